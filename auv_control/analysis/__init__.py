@@ -1,0 +1,1 @@
+"""Post-run analysis: paper metrics and figures (ROS-free)."""

@@ -1,0 +1,1 @@
+"""auv_sim: ROS-free vehicle model, plant integration, sensors, references, disturbances."""

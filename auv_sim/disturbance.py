@@ -1,0 +1,359 @@
+"""External disturbances: pushes and waves (pure functions of time), a seeded current process,
+and scheduled parametric changes of the plant.
+
+Wrenches are [X Y Z K M N] in base_link_fsd (N, Nm); currents are NED velocities (m/s).
+Config dicts give angles in degrees (``*_deg`` keys), converted on load.
+"""
+from __future__ import annotations
+
+import bisect
+import copy
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from auv_control.errors import ConfigError
+
+__all__ = ['Push', 'push_wrench', 'GaussMarkovCurrent', 'Waves', 'DisturbanceSchedule',
+           'schedule_from_config']
+
+Vec = NDArray[np.float64]
+FRAMES = ('world', 'body')
+
+
+def _check(name: str, value: Any, *, lo: float | None = None, strict: bool = False,
+           hi: float | None = None) -> float:
+    """A finite float with optional bounds; ConfigError naming ``name`` otherwise."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f'{name} must be a number, got {value!r}') from None
+    bad = not math.isfinite(v) or (lo is not None and (v <= lo if strict else v < lo)) \
+        or (hi is not None and v > hi)
+    if bad:
+        rule = ''.join([f" {'>' if strict else '>='} {lo}" if lo is not None else '',
+                        f' <= {hi}' if hi is not None else ''])
+        raise ConfigError(f'{name} must be finite{rule}, got {value!r}')
+    return v
+
+
+def _vector(name: str, value: Any, n: int) -> Vec:
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        a = np.full(0, np.nan)
+    if a.shape != (n,) or not np.all(np.isfinite(a)):
+        raise ConfigError(f'{name} must be {n} finite numbers, got {value!r}')
+    return a
+
+
+# --- pushes --------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class Push:
+    """A smooth-edged pulse of peak ``wrench`` (6,) over [start, start + duration].
+
+    The edges are raised-cosine ramps of ``ramp_fraction * duration`` each, so the impulse
+    is ``wrench * duration * (1 - ramp_fraction)`` (0.9 of the rectangle by default).
+    ``frame='world'``: wrench is an NED force/torque; ``'body'``: base_link_fsd.
+    """
+
+    start: float
+    duration: float
+    wrench: Vec
+    frame: str = 'world'
+    ramp_fraction: float = 0.1
+
+    def __post_init__(self) -> None:
+        w = _vector('wrench', self.wrench, 6)
+        w.flags.writeable = False
+        object.__setattr__(self, 'wrench', w)
+        object.__setattr__(self, 'start', _check('start', self.start))
+        object.__setattr__(self, 'duration', _check('duration', self.duration, lo=0.0, strict=True))
+        object.__setattr__(self, 'ramp_fraction',
+                           _check('ramp_fraction', self.ramp_fraction, lo=0.0, strict=True, hi=0.5))
+        if self.frame not in FRAMES:
+            raise ConfigError(f'frame must be one of {FRAMES}, got {self.frame!r}')
+
+    def shape(self, t: float) -> float:
+        """Pulse envelope in [0, 1] at time t."""
+        u = (t - self.start) / self.duration
+        if u <= 0.0 or u >= 1.0:
+            return 0.0
+        edge = min(u, 1.0 - u) / self.ramp_fraction
+        return 1.0 if edge >= 1.0 else 0.5 * (1.0 - math.cos(math.pi * edge))
+
+
+def push_wrench(pushes: Iterable[Push], t: float, R_world_from_body: NDArray[np.float64]) -> Vec:
+    """Body-frame wrench (6,) of the pushes active at t; world pushes rotated by R^T."""
+    out = np.zeros(6)
+    for p in pushes:
+        s = p.shape(t)
+        if s == 0.0:
+            continue
+        w = p.wrench
+        if p.frame == 'world':
+            R_T = np.asarray(R_world_from_body).T
+            w = np.concatenate([R_T @ w[:3], R_T @ w[3:]])
+        out += s * w
+    return out
+
+
+# --- current -------------------------------------------------------------------------
+
+class GaussMarkovCurrent:
+    """Horizontal current of first-order Gauss-Markov speed V and direction beta (Fossen 2011,
+    section 8.3), plus a constant vertical component.
+
+    V_dot = -mu (V - speed) + w, w white noise of intensity sigma (m/s per sqrt(s)), then V is
+    clamped to [v_min, v_max]; beta likewise with direction_mu, direction_sigma (rad per
+    sqrt(s)), unclamped. Fossen writes the process for V itself (mean zero); here it acts on
+    the deviation from the nominal ``speed`` so mu > 0 does not decay the current to zero.
+    Discretised exactly (Ornstein-Uhlenbeck), so statistics do not depend on dt. mu = sigma = 0
+    is a constant current. ``direction`` is where the current flows to, from north to east.
+    """
+
+    def __init__(self, speed: float, direction: float, *, mu: float = 0.0, sigma: float = 0.0,
+                 v_min: float = 0.0, v_max: float = math.inf, direction_mu: float = 0.0,
+                 direction_sigma: float = 0.0, vertical: float = 0.0,
+                 rng: np.random.Generator | int | None = 0) -> None:
+        self.v_min = _check('min', v_min, lo=0.0)
+        self.v_max = float(v_max) if v_max == math.inf else _check('max', v_max, lo=self.v_min)
+        self.mean_speed = _check('speed', speed, lo=self.v_min, hi=self.v_max)
+        self.mean_direction = _check('direction', direction)
+        self.mu, self.sigma = _check('mu', mu, lo=0.0), _check('sigma', sigma, lo=0.0)
+        self.direction_mu = _check('direction_mu', direction_mu, lo=0.0)
+        self.direction_sigma = _check('direction_sigma', direction_sigma, lo=0.0)
+        self.vertical = _check('vertical', vertical)
+        self.rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+        self.speed, self.direction = self.mean_speed, self.mean_direction
+
+    @property
+    def velocity(self) -> Vec:
+        """Current NED velocity (3,) m/s, without advancing."""
+        return np.array([self.speed * math.cos(self.direction),
+                         self.speed * math.sin(self.direction), self.vertical])
+
+    def step(self, dt: float) -> Vec:
+        """Advance the process by dt seconds and return the new NED velocity (3,)."""
+        dt = _check('dt', dt, lo=0.0, strict=True)
+        n_v, n_b = self.rng.standard_normal(2)
+        v = _ou_step(self.speed, self.mean_speed, self.mu, self.sigma, dt, n_v)
+        self.speed = min(max(v, self.v_min), self.v_max)
+        self.direction = _ou_step(self.direction, self.mean_direction, self.direction_mu,
+                                  self.direction_sigma, dt, n_b)
+        return self.velocity
+
+
+def _ou_step(x: float, mean: float, mu: float, sigma: float, dt: float, noise: float) -> float:
+    """Exact step of x_dot = -mu (x - mean) + w, w white of intensity sigma."""
+    if mu == 0.0:
+        return x + sigma * math.sqrt(dt) * noise
+    decay = math.exp(-mu * dt)
+    return mean + (x - mean) * decay + sigma * math.sqrt((1.0 - decay * decay) / (2.0 * mu)) * noise
+
+
+# --- waves ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Waves:
+    """First-order wave force near the surface: a sum of sinusoids decaying as exp(-k z).
+
+    Component j has period ``period * r_j`` (r_j spread geometrically over [0.8, 1.25] when
+    ``components > 1``), amplitude 1/n of the total and phase ``phases[j]``. Its NED force is
+    vertical ``amplitude cos(...)`` and horizontal, along ``direction`` (rad, heading of
+    propagation), ``surge_amplitude sin(...)``, scaled by exp(-k_j depth) with
+    k_j = (2 pi / T_j)^2 / g (deep water), and rotated into the body. The vehicle's own
+    horizontal position is neglected (pool-scale motion).
+    """
+
+    amplitude: float               # N, heave force at the surface
+    period: float                  # s, dominant period
+    direction: float = 0.0         # rad
+    surge_amplitude: float = 0.0   # N, horizontal force at the surface
+    components: int = 1
+    phases: tuple[float, ...] = ()  # rad, one per component; empty -> zeros
+    gravity: float = 9.81
+    _periods: tuple[float, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        _check('amplitude', self.amplitude, lo=0.0)
+        _check('surge_amplitude', self.surge_amplitude, lo=0.0)
+        _check('period', self.period, lo=0.0, strict=True)
+        _check('direction', self.direction)
+        _check('gravity', self.gravity, lo=0.0, strict=True)
+        n = self.components
+        if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+            raise ConfigError(f'components must be an integer >= 1, got {n!r}')
+        phases = tuple(_check('phases', p) for p in self.phases) or (0.0,) * n
+        if len(phases) != n:
+            raise ConfigError(f'phases must have {n} entries (components), got {len(phases)}')
+        object.__setattr__(self, 'phases', phases)
+        ratios = np.geomspace(0.8, 1.25, n) if n > 1 else np.ones(1)
+        object.__setattr__(self, '_periods', tuple(float(r) * self.period for r in ratios))
+
+    def wrench(self, t: float, R_world_from_body: NDArray[np.float64], depth: float) -> Vec:
+        """Body-frame wave wrench (6,) at time t and depth z (m, positive down)."""
+        heave = horiz = 0.0
+        z = max(float(depth), 0.0)
+        for T_j, ph in zip(self._periods, self.phases):
+            w = 2.0 * math.pi / T_j
+            atten = math.exp(-(w * w / self.gravity) * z) / self.components
+            heave += atten * math.cos(w * t + ph)
+            horiz += atten * math.sin(w * t + ph)
+        f = np.array([self.surge_amplitude * horiz * math.cos(self.direction),
+                      self.surge_amplitude * horiz * math.sin(self.direction),
+                      self.amplitude * heave])
+        return np.concatenate([np.asarray(R_world_from_body).T @ f, np.zeros(3)])
+
+
+# --- schedule ------------------------------------------------------------------------
+
+Change = dict[str, Any]
+
+
+@dataclass
+class DisturbanceSchedule:
+    """All disturbances of a scenario. Only ``current_model`` holds state (its random process).
+
+    ``parametric`` is a list of (time, {param: value}) plant changes, kept sorted by time.
+    """
+
+    pushes: tuple[Push, ...] = ()
+    current_model: GaussMarkovCurrent | None = None
+    waves: Waves | None = None
+    parametric: list[tuple[float, Change]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.pushes = tuple(self.pushes)
+        self.parametric = sorted(((float(t), dict(c)) for t, c in self.parametric), key=lambda x: x[0])
+        self._times = [t for t, _ in self.parametric]
+
+    def wrench(self, t: float, R: NDArray[np.float64], depth: float) -> Vec:
+        """Body-frame disturbance wrench (6,): pushes plus waves."""
+        w = push_wrench(self.pushes, t, R)
+        return w if self.waves is None else w + self.waves.wrench(t, R, depth)
+
+    def current(self, dt: float) -> Vec:
+        """Advance the current process by dt and return the NED current (3,); zeros if none."""
+        return np.zeros(3) if self.current_model is None else self.current_model.step(dt)
+
+    def parametric_due(self, t_prev: float, t: float) -> list[Change]:
+        """Copies of the changes with time in (t_prev, t], in time order.
+
+        Pass ``t_prev=-math.inf`` on the first step so changes at t = 0 are applied.
+        """
+        lo, hi = bisect.bisect_right(self._times, t_prev), bisect.bisect_right(self._times, t)
+        return [copy.deepcopy(c) for _, c in self.parametric[lo:hi]]
+
+
+def _mapping(value: Any, where: str, allowed: set[str]) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise ConfigError(f'{where} must be a mapping, got {value!r}')
+    unknown = sorted(set(value) - allowed)
+    if unknown:
+        raise ConfigError(f'{where}: unknown key {unknown[0]!r}; allowed {sorted(allowed)}')
+    return value
+
+
+def _list(value: Any, where: str) -> Sequence[Any]:
+    if not isinstance(value, (list, tuple)):
+        raise ConfigError(f'{where} must be a list, got {value!r}')
+    return value
+
+
+def _need(cfg: Mapping[str, Any], key: str, where: str) -> Any:
+    if key not in cfg:
+        raise ConfigError(f'{where}: missing key {key!r}')
+    return cfg[key]
+
+
+def _push(cfg: Any, where: str) -> Push:
+    c = _mapping(cfg, where, {'start', 'duration', 'force', 'torque', 'frame', 'ramp_fraction'})
+    try:
+        wrench = np.concatenate([_vector('force', c.get('force', [0.0] * 3), 3),
+                                 _vector('torque', c.get('torque', [0.0] * 3), 3)])
+        return Push(start=_need(c, 'start', where), duration=_need(c, 'duration', where),
+                    wrench=wrench, frame=c.get('frame', 'world'),
+                    ramp_fraction=c.get('ramp_fraction', 0.1))
+    except ConfigError as err:
+        msg = str(err)
+        raise ConfigError(msg if msg.startswith(where) else f'{where}.{msg}') from None
+
+
+def _current(cfg: Any, rng: np.random.Generator) -> GaussMarkovCurrent:
+    w = 'current'
+    c = _mapping(cfg, w, {'speed', 'direction_deg', 'mu', 'sigma', 'min', 'max', 'direction_mu',
+                          'direction_sigma_deg', 'vertical'})
+    v_max = c.get('max', math.inf)
+    args = dict(
+        speed=_check(f'{w}.speed', _need(c, 'speed', w), lo=0.0),
+        direction=math.radians(_check(f'{w}.direction_deg', c.get('direction_deg', 0.0))),
+        mu=_check(f'{w}.mu', c.get('mu', 0.0), lo=0.0),
+        sigma=_check(f'{w}.sigma', c.get('sigma', 0.0), lo=0.0),
+        v_min=_check(f'{w}.min', c.get('min', 0.0), lo=0.0),
+        v_max=v_max if v_max == math.inf else _check(f'{w}.max', v_max, lo=0.0),
+        direction_mu=_check(f'{w}.direction_mu', c.get('direction_mu', 0.0), lo=0.0),
+        direction_sigma=math.radians(_check(f'{w}.direction_sigma_deg',
+                                            c.get('direction_sigma_deg', 0.0), lo=0.0)),
+        vertical=_check(f'{w}.vertical', c.get('vertical', 0.0)))
+    try:
+        return GaussMarkovCurrent(**args, rng=rng)
+    except ConfigError as err:  # cross-field rules: min <= speed <= max
+        raise ConfigError(f'{w}.{err} (min={args["v_min"]}, max={args["v_max"]})') from None
+
+
+def _waves(cfg: Any, rng: np.random.Generator) -> Waves:
+    w = 'waves'
+    c = _mapping(cfg, w, {'amplitude', 'period', 'direction_deg', 'surge_amplitude', 'components'})
+    n = c.get('components', 1)
+    if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+        raise ConfigError(f'{w}.components must be an integer >= 1, got {n!r}')
+    phases = tuple(rng.uniform(0.0, 2.0 * math.pi, n)) if n > 1 else (0.0,)
+    return Waves(amplitude=_check(f'{w}.amplitude', _need(c, 'amplitude', w), lo=0.0),
+                 period=_check(f'{w}.period', _need(c, 'period', w), lo=0.0, strict=True),
+                 direction=math.radians(_check(f'{w}.direction_deg', c.get('direction_deg', 0.0))),
+                 surge_amplitude=_check(f'{w}.surge_amplitude', c.get('surge_amplitude', 0.0), lo=0.0),
+                 components=n, phases=phases)
+
+
+def _change(cfg: Any, where: str) -> tuple[float, Change]:
+    c = _mapping(cfg, where, {'time', 'set'})
+    t = _check(f'{where}.time', _need(c, 'time', where))
+    values = _need(c, 'set', where)
+    if not isinstance(values, Mapping) or not values:
+        raise ConfigError(f'{where}.set must be a non-empty mapping of param: value, got {values!r}')
+    out: Change = {}
+    for name, v in values.items():
+        key = f'{where}.set.{name}'
+        if not isinstance(name, str) or not name.isidentifier():
+            raise ConfigError(f'{where}.set: parameter name must be an identifier, got {name!r}')
+        if isinstance(v, (list, tuple)):
+            out[name] = [_check(key, x) for x in v]
+        else:
+            out[name] = _check(key, v)
+    return t, out
+
+
+def schedule_from_config(cfg: Mapping[str, Any], seed: int) -> DisturbanceSchedule:
+    """Build a DisturbanceSchedule from a config dict (keys pushes, current, waves, parametric).
+
+    The seed fixes the current process and the wave phases (independent streams).
+
+    Raises:
+        ConfigError: naming the key and value.
+    """
+    c = _mapping({} if cfg is None else cfg, 'disturbances', {'pushes', 'current', 'waves', 'parametric'})
+    rng_current, rng_waves = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    pushes = tuple(_push(p, f'pushes[{i}]') for i, p in enumerate(_list(c.get('pushes', []), 'pushes')))
+    changes = [_change(p, f'parametric[{i}]')
+               for i, p in enumerate(_list(c.get('parametric', []), 'parametric'))]
+    return DisturbanceSchedule(
+        pushes=pushes,
+        current_model=None if c.get('current') is None else _current(c['current'], rng_current),
+        waves=None if c.get('waves') is None else _waves(c['waves'], rng_waves),
+        parametric=changes)

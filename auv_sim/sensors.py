@@ -1,0 +1,55 @@
+"""Pressure and IMU models (SI units; pressure absolute Pa)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from auv_sim.kinematics import quat_from_euler, quat_multiply
+from auv_sim.plant import NU, P, Q
+
+P_ATM = 101325.0  # Pa
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """Standard deviations of white sensor noise."""
+
+    pressure: float = 20.0        # Pa (2 mm of fresh water)
+    attitude: float = 0.002       # rad per Euler angle
+    gyro: float = 0.002           # rad/s
+    accel: float = 0.02           # m/s^2
+
+
+def pressure_reading(z: float, rho: float, gravity: float, noise: float, rng: np.random.Generator) -> float:
+    """Absolute pressure p_atm + rho g z (+ noise), Pa."""
+    return P_ATM + rho * gravity * z + (noise * rng.standard_normal() if noise > 0 else 0.0)
+
+
+def depth_from_pressure(pressure: float, rho: float, gravity: float) -> float:
+    """Depth z (m, down) from absolute pressure."""
+    return (pressure - P_ATM) / (rho * gravity)
+
+
+@dataclass(frozen=True)
+class ImuReading:
+    """Orientation [w x y z] body -> NED, body rates (rad/s), specific force (m/s^2)."""
+
+    orientation: np.ndarray
+    angular_velocity: np.ndarray
+    linear_acceleration: np.ndarray
+
+
+def imu_reading(x: np.ndarray, f_specific: np.ndarray, noise: SensorNoise, rng: np.random.Generator) -> ImuReading:
+    """IMU sample of plant state x with white noise on attitude, rates and accelerations."""
+    q = x[Q]
+    if noise.attitude > 0:
+        q = quat_multiply(q, quat_from_euler(*(noise.attitude * rng.standard_normal(3))))
+    omega = x[NU][3:] + noise.gyro * rng.standard_normal(3)
+    acc = f_specific + noise.accel * rng.standard_normal(3)
+    return ImuReading(q, omega, acc)
+
+
+def depth_of(x: np.ndarray) -> float:
+    """True depth z of a plant state."""
+    return float(x[P][2])

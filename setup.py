@@ -1,0 +1,42 @@
+"""ament_python package auv_control (also installable with pip)."""
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'auv_control'
+
+
+def tree(src: str) -> list[tuple[str, list[str]]]:
+    """data_files entries installing every file under src into share/auv_control/src."""
+    out = []
+    for root, _dirs, files in os.walk(src):
+        paths = [os.path.join(root, f) for f in files]
+        if paths:
+            out.append((os.path.join('share', PACKAGE, root), paths))
+    return out
+
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+        *tree('config'),
+        ('share/' + PACKAGE + '/launch', glob('launch/*.py')),
+    ],
+    install_requires=['setuptools'],
+    extras_require={'test': ['pytest']},
+    zip_safe=True,
+    maintainer='auv_control developers',
+    maintainer_email='auv-control@example.com',
+    description='IAGSTA AUV control suite for ROS 2 Jazzy',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'closed_loop = auv_control.cli.closed_loop:main',
+        ],
+    },
+)
