@@ -36,6 +36,16 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'simulator = auv_sim.nodes.simulator:main',
+            'trajectory = auv_sim.nodes.trajectory:main',
+            'disturbance = auv_sim.nodes.disturbance:main',
+            'controller = auv_control.nodes.controller:main',
+            'allocator = auv_control.nodes.allocator:main',
+            'recorder = auv_control.nodes.recorder:main',
+            'replay = auv_control.nodes.replay:main',
+            'bringup = auv_control.cli.bringup:main',
+            'analyze = auv_control.cli.analyze:main',
+            'paper = auv_control.cli.paper:main',
             'closed_loop = auv_control.cli.closed_loop:main',
         ],
     },

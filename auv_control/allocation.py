@@ -140,7 +140,8 @@ class Allocator:
         positions: (n, 3) thruster positions in ``base_link_fsd`` (m).
         directions: (n, 3) thrust directions in ``base_link_fsd`` (normalised).
         f_min: (n,) or scalar lower thrust limits (N), each <= 0.
-        f_max: (n,) or scalar upper thrust limits (N), each >= 0.
+        f_max: (n,) or scalar upper thrust limits (N), each >= 0. A thruster with
+            f_min = f_max = 0 is treated as failed.
         weights: (6,) positive weights of the wrench components [X, Y, Z, K, M, N] in
             the error ||W (B u - tau)|| minimised when tau is infeasible; default ones.
 

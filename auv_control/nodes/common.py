@@ -1,0 +1,67 @@
+"""Shared rclpy plumbing for the node shells: entry point, QoS, time stamps, config lookup."""
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import Callable
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from auv_control.errors import ConfigError
+
+# Lockstep data: reliable, deep enough that nothing is dropped at lockstep rates.
+QOS_DATA = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+# Latched: the last sample is delivered to late joiners (reference windows).
+QOS_LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
+
+NS = 1_000_000_000
+
+
+def stamp_to_ns(stamp) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds."""
+    return int(stamp.sec) * NS + int(stamp.nanosec)
+
+
+def ns_to_stamp(ns: int):
+    """Integer nanoseconds -> builtin_interfaces/Time."""
+    from builtin_interfaces.msg import Time
+    return Time(sec=int(ns // NS), nanosec=int(ns % NS))
+
+
+def config_dir() -> Path:
+    """The package's config/ directory: the source tree's if present, else share/auv_control."""
+    src = Path(__file__).resolve().parents[2] / 'config'
+    if src.is_dir():
+        return src
+    from ament_index_python.packages import get_package_share_directory
+    return Path(get_package_share_directory('auv_control')) / 'config'
+
+
+def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
+    """Standard entry point: init, spin, clean exit on SIGINT/SIGTERM (no traceback),
+    one clear line and exit code 2 for configuration errors."""
+    rclpy.init(args=args if args is not None else sys.argv)
+    node = None
+    code = 0
+    try:
+        node = factory()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not getattr(node, 'done', False):
+            executor.spin_once(timeout_sec=0.1)
+        code = getattr(node, 'exit_code', 0)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ConfigError as err:
+        print(f'{os.path.basename(sys.argv[0])}: {err}', file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
