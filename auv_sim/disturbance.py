@@ -242,6 +242,14 @@ class DisturbanceSchedule:
         """Advance the current process by dt and return the NED current (3,); zeros if none."""
         return np.zeros(3) if self.current_model is None else self.current_model.step(dt)
 
+    def current_now(self) -> Vec:
+        """The NED current (3,) without advancing the process; zeros if none."""
+        return np.zeros(3) if self.current_model is None else self.current_model.velocity
+
+    def pushes_starting(self, t_prev: float, t: float) -> list[tuple[int, Push]]:
+        """(index, push) of the pushes whose start lies in (t_prev, t], in schedule order."""
+        return [(i, p) for i, p in enumerate(self.pushes) if t_prev < p.start <= t]
+
     def parametric_due(self, t_prev: float, t: float) -> list[Change]:
         """Copies of the changes with time in (t_prev, t], in time order.
 

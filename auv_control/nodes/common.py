@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Callable
 
 import rclpy
+from rclpy.exceptions import InvalidParameterException, ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -57,7 +58,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         code = getattr(node, 'exit_code', 0)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except ConfigError as err:
+    except (ConfigError, ParameterException, InvalidParameterException) as err:
         print(f'{os.path.basename(sys.argv[0])}: {err}', file=sys.stderr)
         code = 2
     finally:

@@ -1,0 +1,163 @@
+"""Start the whole suite for one scenario and controller, run it to the scenario's end in
+lockstep, shut every process down cleanly, exit with the simulator's code.
+
+    bringup --scenario nominal --controller iagsta [--record BAG_DIR] [--compose]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from auv_control.errors import ConfigError
+from auv_control.nodes.common import config_dir
+from auv_control.params import CONTROLLER_TYPES
+from auv_sim.scenario import load_scenario
+
+NODES = {  # executable -> (module, node name)
+    'simulator': ('auv_sim.nodes.simulator', 'simulator'),
+    'trajectory': ('auv_sim.nodes.trajectory', 'trajectory_generator'),
+    'disturbance': ('auv_sim.nodes.disturbance', 'disturbance_injector'),
+    'controller': ('auv_control.nodes.controller', 'controller'),
+    'allocator': ('auv_control.nodes.allocator', 'thrust_allocator'),
+    'recorder': ('auv_control.nodes.recorder', 'recorder'),
+}
+
+
+@dataclass
+class Plan:
+    """What to start: per executable its ROS arguments."""
+
+    ros_args: dict[str, list[str]]
+    scenario_path: Path
+
+
+def _p(name: str, value) -> list[str]:
+    if isinstance(value, (list, tuple)):
+        value = '[' + ','.join(str(v) for v in value) + ']'
+    elif isinstance(value, bool):
+        value = 'true' if value else 'false'
+    return ['-p', f'{name}:={value}']
+
+
+def plan(args: argparse.Namespace) -> Plan:
+    """ROS arguments for every node of the run (no processes started)."""
+    sc = load_scenario(args.scenario)
+    vehicle = args.vehicle or sc.vehicle
+    scenario_path = sc.path
+    params_dir = config_dir() / 'params'
+    common = _p('use_sim_time', True)
+    ros: dict[str, list[str]] = {}
+    for exe in ('simulator', 'trajectory', 'controller', 'allocator'):
+        ros[exe] = []
+        f = params_dir / f'{exe}.yaml'
+        if f.is_file():
+            ros[exe] += ['--params-file', str(f)]
+    for f in args.params_file:
+        for exe in ros:
+            ros[exe] += ['--params-file', str(f)]
+    has_disturbance = bool(sc.disturbance_cfg)
+    waited = ['controller', 'thrust_allocator', 'trajectory_generator']
+    if has_disturbance:
+        ros['disturbance'] = _p('scenario', scenario_path) + common
+        waited.append('disturbance_injector')
+    if args.record:
+        waited.append('recorder')
+        prov = {'scenario': sc.name, 'scenario_file': str(scenario_path), 'scenario_yaml': scenario_path.read_text(),
+                'vehicle': vehicle, 'controller_type': args.controller, 'ros_args': ros}
+        # a YAML double-quoted string keeps the JSON a string parameter
+        ros['recorder'] = _p('output', args.record) + common + ['-p', 'provenance:=' + json.dumps(json.dumps(prov))]
+    ros['simulator'] += (_p('scenario', scenario_path) + _p('vehicle', vehicle) + _p('mode', args.mode)
+                         + _p('wait_for', waited) + _p('lockstep_disturbance', has_disturbance))
+    if args.duration is not None:
+        ros['simulator'] += _p('duration', float(args.duration))
+    ros['trajectory'] += _p('scenario', scenario_path) + common
+    ros['controller'] += (_p('vehicle', vehicle) + _p('controller_type', args.controller) + common)
+    for k, v in sc.controller.items():
+        ros['controller'] += _p(k, v)
+    ros['allocator'] += _p('vehicle', vehicle) + common
+    if sc.failed_thrusters:
+        ros['allocator'] += _p('failed_thrusters', list(sc.failed_thrusters))
+    if args.namespace:
+        for exe in ros:
+            ros[exe] += ['-r', f'__ns:={args.namespace}']
+    return Plan(ros, scenario_path)
+
+
+def _stop(procs: dict[str, subprocess.Popen], names: list[str], timeout: float = 10.0) -> None:
+    for n in names:
+        if n in procs and procs[n].poll() is None:
+            procs[n].send_signal(signal.SIGINT)
+    deadline = time.monotonic() + timeout
+    for n in names:
+        if n not in procs:
+            continue
+        try:
+            procs[n].wait(max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            procs[n].kill()
+            procs[n].wait()
+
+
+def run(args: argparse.Namespace) -> int:
+    """Start the processes, wait for the simulator, stop the others (recorder last)."""
+    p = plan(args)
+    log_dir = Path(args.log_dir or tempfile.mkdtemp(prefix='auv_bringup_'))
+    log_dir.mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ)
+    procs: dict[str, subprocess.Popen] = {}
+    order = [e for e in ('recorder', 'trajectory', 'disturbance', 'controller', 'allocator', 'simulator') if e in p.ros_args]
+    try:
+        for exe in order:
+            module = NODES[exe][0]
+            cmd = [sys.executable, '-m', module, '--ros-args', *p.ros_args[exe]]
+            out = open(log_dir / f'{exe}.log', 'w')
+            procs[exe] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env)
+        code = procs['simulator'].wait(timeout=args.timeout)
+    except subprocess.TimeoutExpired:
+        print(f'bringup: simulator did not finish within {args.timeout} s; stopping', file=sys.stderr)
+        code = 3
+    except KeyboardInterrupt:
+        code = 130
+    finally:
+        _stop(procs, [e for e in order if e not in ('recorder',)])
+        _stop(procs, ['recorder'], timeout=20.0)
+    failed = {e: pr.returncode for e, pr in procs.items() if pr.returncode not in (0, None)}
+    if code != 0 or failed:
+        print(f'bringup: exit codes {failed or {"simulator": code}}; logs in {log_dir}', file=sys.stderr)
+    return code if code != 0 else (1 if failed else 0)
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(description='Run the auv_control suite for one scenario.')
+    ap.add_argument('--scenario', default='nominal', help='name in config/scenarios or a path')
+    ap.add_argument('--controller', default='iagsta', choices=CONTROLLER_TYPES)
+    ap.add_argument('--vehicle', default='', help='override the scenario\'s vehicle preset')
+    ap.add_argument('--duration', type=float, default=None, help='override the scenario duration (s)')
+    ap.add_argument('--mode', default='lockstep', choices=('lockstep', 'realtime'))
+    ap.add_argument('--record', default='', help='record an MCAP bag into this (new) directory')
+    ap.add_argument('--params-file', action='append', default=[], help='extra ROS params file(s)')
+    ap.add_argument('--namespace', default='', help='e.g. /leonard')
+    ap.add_argument('--log-dir', default='', help='where node logs go (default: a temp dir)')
+    ap.add_argument('--timeout', type=float, default=1800.0, help='wall-clock limit (s)')
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return run(args)
+    except ConfigError as err:
+        print(f'bringup: {err}', file=sys.stderr)
+        return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())
