@@ -172,7 +172,7 @@ class SimulatorNode(Node):
             return
         idle = time.monotonic() - self.last_pub_wall
         if self.k == 0 and self.commands == 0 and idle > 0.5:
-            self._publish_step()  # start-up handshake: nodes still matching
+            self._publish(self.step_msgs)  # start-up handshake: the same messages again
         elif idle > self.watchdog_timeout:
             self.watchdog_fired += 1
             self.get_logger().warn(f'lockstep watchdog fired at t={self.k * self.period:.2f} s '
@@ -211,18 +211,22 @@ class SimulatorNode(Node):
         self._publish_step()
 
     # --- outputs -----------------------------------------------------------------------
+    def _publish(self, msgs) -> None:
+        for pub, msg in zip((self.pub_clock, self.pub_pressure, self.pub_imu, self.pub_odom, self.pub_thrust), msgs):
+            pub.publish(msg)
+        self.last_pub_wall = time.monotonic()
+
     def _publish_step(self) -> None:
+        """Build (sampling the sensor noise once) and publish the messages of step k."""
         t_ns = self.k * self.period_ns
         stamp = ns_to_stamp(t_ns)
         x = self.x
-        self.pub_clock.publish(Clock(clock=stamp))
         f_sp = specific_force(self.plant, x, plant_dynamics(0.0, x, self.plant, self.tau_total, self.current))
         imu = imu_reading(x, f_sp, self.noise, self.rng)
         p = FluidPressure()
         p.header.stamp, p.header.frame_id = stamp, BODY_FRAME
         p.fluid_pressure = pressure_reading(x[2], self.plant.rho, self.plant.gravity, self.noise.pressure, self.rng)
         p.variance = self.noise.pressure ** 2
-        self.pub_pressure.publish(p)
         m = Imu()
         m.header.stamp, m.header.frame_id = stamp, BODY_FRAME
         array_to_quat_msg(imu.orientation, m.orientation)
@@ -231,16 +235,15 @@ class SimulatorNode(Node):
         m.orientation_covariance[0::4] = [self.noise.attitude ** 2] * 3
         m.angular_velocity_covariance[0::4] = [self.noise.gyro ** 2] * 3
         m.linear_acceleration_covariance[0::4] = [self.noise.accel ** 2] * 3
-        self.pub_imu.publish(m)
         o = Odometry()
         o.header.stamp, o.header.frame_id, o.child_frame_id = stamp, WORLD_FRAME, BODY_FRAME
         o.pose.pose.position.x, o.pose.pose.position.y, o.pose.pose.position.z = (float(v) for v in x[P])
         array_to_quat_msg(x[Q], o.pose.pose.orientation)
         o.twist.twist.linear = to_vector3(x[NU][:3])
         o.twist.twist.angular = to_vector3(x[NU][3:])
-        self.pub_odom.publish(o)
-        self.pub_thrust.publish(joint_state(self.nominal.thrusters.names, t_ns, effort=self.thrust))
-        self.last_pub_wall = time.monotonic()
+        self.step_msgs = (Clock(clock=stamp), p, m, o,
+                          joint_state(self.nominal.thrusters.names, t_ns, effort=self.thrust))
+        self._publish(self.step_msgs)
         if self.k % 100 == 0:
             self._report()
 

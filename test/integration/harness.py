@@ -1,0 +1,93 @@
+"""Helpers for integration tests over real DDS: isolated environment, bringup, a listener."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import threading
+import time
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def ros_env(domain_id: int) -> dict[str, str]:
+    """The environment for ROS processes of one test: own domain, localhost discovery."""
+    env = dict(os.environ)
+    venv = Path(sys.executable).resolve().parent.parent
+    env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               PYTHONPATH=str(ROOT) + os.pathsep + env.get('PYTHONPATH', ''))
+    if 'AMENT_PREFIX_PATH' not in env:
+        env['AMENT_PREFIX_PATH'] = str(venv)
+    return env
+
+
+def use_domain(domain_id: int) -> None:
+    """Put this test process on its own domain (call before rclpy.init)."""
+    os.environ.update(ros_env(domain_id))
+
+
+def bringup(*args: str, domain_id: int, log_dir: Path, timeout: float = 300.0) -> subprocess.CompletedProcess:
+    """Run the bringup to completion."""
+    cmd = [sys.executable, '-m', 'auv_control.cli.bringup', '--log-dir', str(log_dir), *args]
+    return subprocess.run(cmd, env=ros_env(domain_id), cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+
+
+def start_bringup(*args: str, domain_id: int, log_dir: Path) -> subprocess.Popen:
+    cmd = [sys.executable, '-m', 'auv_control.cli.bringup', '--log-dir', str(log_dir), *args]
+    return subprocess.Popen(cmd, env=ros_env(domain_id), cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+class Listener:
+    """A test-side node spinning in a thread that stores every message of the given topics."""
+
+    def __init__(self, topics: dict[str, type], name: str = 'test_listener') -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        from auv_control.nodes.common import QOS_DATA, QOS_LATCHED
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.msgs: dict[str, list] = defaultdict(list)
+        self.lock = threading.Lock()
+        for topic, mtype in topics.items():
+            qos = QOS_LATCHED if topic == 'reference' else QOS_DATA
+            self.node.create_subscription(mtype, topic, self._cb(topic), qos)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.running = True
+        self.thread.start()
+
+    def _cb(self, topic):
+        def store(msg):
+            with self.lock:
+                self.msgs[topic].append(msg)
+        return store
+
+    def _spin(self):
+        while self.running and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def get(self, topic: str) -> list:
+        with self.lock:
+            return list(self.msgs[topic])
+
+    def wait_for(self, topic: str, count: int = 1, timeout: float = 20.0) -> list:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if len(self.get(topic)) >= count:
+                return self.get(topic)
+            time.sleep(0.02)
+        raise TimeoutError(f'{topic}: fewer than {count} messages within {timeout} s')
+
+    def close(self) -> None:
+        import rclpy
+        self.running = False
+        self.thread.join(timeout=2)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
