@@ -109,11 +109,14 @@ def _stop(procs: dict[str, subprocess.Popen], names: list[str], timeout: float =
 def run(args: argparse.Namespace) -> int:
     """Start the processes, wait for the simulator, stop the others (recorder last)."""
     p = plan(args)
+    order = [e for e in ('recorder', 'trajectory', 'disturbance', 'controller', 'allocator', 'simulator') if e in p.ros_args]
+    if args.compose:
+        from auv_control.cli.compose import run_composed
+        return run_composed(p.ros_args, order)
     log_dir = Path(args.log_dir or tempfile.mkdtemp(prefix='auv_bringup_'))
     log_dir.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ)
     procs: dict[str, subprocess.Popen] = {}
-    order = [e for e in ('recorder', 'trajectory', 'disturbance', 'controller', 'allocator', 'simulator') if e in p.ros_args]
     try:
         for exe in order:
             module = NODES[exe][0]
@@ -145,6 +148,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument('--record', default='', help='record an MCAP bag into this (new) directory')
     ap.add_argument('--params-file', action='append', default=[], help='extra ROS params file(s)')
     ap.add_argument('--namespace', default='', help='e.g. /leonard')
+    ap.add_argument('--compose', action='store_true', help='run all nodes in this one process')
     ap.add_argument('--log-dir', default='', help='where node logs go (default: a temp dir)')
     ap.add_argument('--timeout', type=float, default=1800.0, help='wall-clock limit (s)')
     return ap

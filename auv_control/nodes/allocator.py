@@ -16,8 +16,8 @@ from auv_sim.vehicle import load_vehicle
 
 
 class AllocatorNode(Node):
-    def __init__(self) -> None:
-        super().__init__('thrust_allocator')
+    def __init__(self, **kwargs) -> None:
+        super().__init__('thrust_allocator', **kwargs)
         vehicle = self.declare_parameter('vehicle', 'leonard', ParameterDescriptor(
             description='Vehicle preset giving the thruster layout', read_only=True)).value
         self.th = load_vehicle(vehicle).thrusters

@@ -31,8 +31,8 @@ INTERNALS = ('e', 'sigma', 'k1', 'k2', 'lambda')
 
 
 class ControllerNode(Node):
-    def __init__(self) -> None:
-        super().__init__('controller')
+    def __init__(self, **kwargs) -> None:
+        super().__init__('controller', **kwargs)
         ro = ParameterDescriptor(read_only=True)
         self.model = load_vehicle(self.declare_parameter(
             'vehicle', 'leonard', ParameterDescriptor(description='Nominal model preset', read_only=True)).value)

@@ -51,8 +51,8 @@ class _Outgoing:
 class DisturbanceInjector(Node):
     """Wraps auv_sim.disturbance.DisturbanceSchedule (built from the scenario)."""
 
-    def __init__(self) -> None:
-        super().__init__('disturbance_injector')
+    def __init__(self, **kwargs) -> None:
+        super().__init__('disturbance_injector', **kwargs)
         scenario = self.declare_parameter('scenario', 'nominal', ParameterDescriptor(
             description='Scenario: a name in config/scenarios or a path to a YAML file',
             read_only=True)).value
@@ -64,7 +64,8 @@ class DisturbanceInjector(Node):
         self._prev_ns: int | None = None
         self._queue: deque[_Outgoing] = deque()
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._client = self.create_client(SetParameters, f'{sim}/set_parameters')
+        self._service = self.resolve_service_name(f'{sim}/set_parameters')
+        self._client = self.create_client(SetParameters, self._service)
         self._pub_wrench = self.create_publisher(WrenchStamped, 'disturbance/wrench', QOS_DATA)
         self._pub_current = self.create_publisher(Vector3Stamped, 'disturbance/current', QOS_DATA)
         # A steady-clock timer: with use_sim_time a lockstep sim clock stands still while we wait.
@@ -74,7 +75,7 @@ class DisturbanceInjector(Node):
         self.get_logger().info(
             f"scenario '{self._scenario.name}': {len(s.pushes)} push(es), "
             f"current {'on' if s.current_model else 'off'}, waves {'on' if s.waves else 'off'}, "
-            f'{len(s.parametric)} parametric change(s) via {self._client.srv_name}')
+            f'{len(s.parametric)} parametric change(s) via {self._service}')
 
     def _on_odom(self, msg: Odometry) -> None:
         t_ns, prev = stamp_to_ns(msg.header.stamp), self._prev_ns
@@ -87,7 +88,7 @@ class DisturbanceInjector(Node):
         v_c = self._schedule.current_now() if prev in (None, t_ns) else self._schedule.current((t_ns - prev) / NS)
         for i, push in self._schedule.pushes_starting(t_prev, t):
             self.get_logger().info(f'push {i} starts at t = {push.start} s ({push.duration} s, '
-                                   f'{push.frame} frame, peak {list(push.wrench)})')
+                                   f'{push.frame} frame, peak {push.wrench.tolist()})')
         self._prev_ns = t_ns
         self._queue.append(_Outgoing(t_ns, wrench_stamped(tau, t_ns), _vector3_stamped(v_c, t_ns),
                                      self._request(t, self._schedule.parametric_due(t_prev, t))))
@@ -97,7 +98,7 @@ class DisturbanceInjector(Node):
         """One SetParameters request for all changes due now (later ones win), or None."""
         merged: dict[str, Any] = {}
         for change in changes:
-            self.get_logger().info(f'parametric change at t = {t} s on {self._client.srv_name}: '
+            self.get_logger().info(f'parametric change at t = {t} s on {self._service}: '
                                    + ', '.join(f'{k}={v}' for k, v in change.items()))
             merged.update(change)
         if not merged:
@@ -133,7 +134,7 @@ class DisturbanceInjector(Node):
             if head.future is not None:
                 self._client.remove_pending_request(head.future)
             self.get_logger().error(
-                f'no answer from {self._client.srv_name} within {SERVICE_TIMEOUT} s: '
+                f'no answer from {self._service} within {SERVICE_TIMEOUT} s: '
                 f'publishing t = {head.t_ns / NS} s without its parametric change')
             head.request = None
             return True
@@ -144,11 +145,11 @@ class DisturbanceInjector(Node):
             return
         err = future.exception()
         if err is not None:
-            self.get_logger().error(f'{self._client.srv_name} failed: {err!r}')
+            self.get_logger().error(f'{self._service} failed: {err!r}')
         else:
             for p, res in zip(head.request.parameters, future.result().results):
                 if not res.successful:
-                    self.get_logger().error(f'{self._client.srv_name} rejected {p.name}: {res.reason}')
+                    self.get_logger().error(f'{self._service} rejected {p.name}: {res.reason}')
         head.request = None
         self._pump()
 

@@ -42,8 +42,8 @@ def _desc(text: str, lo: float | None = None, hi: float | None = None, read_only
 
 
 class SimulatorNode(Node):
-    def __init__(self) -> None:
-        super().__init__('simulator')
+    def __init__(self, **kwargs) -> None:
+        super().__init__('simulator', **kwargs)
         dp = self.declare_parameter
         self.scenario = load_scenario(dp('scenario', 'nominal', _desc('Scenario name or path', read_only=True)).value)
         vehicle = dp('vehicle', '', _desc('Vehicle preset (empty: the scenario\'s)', read_only=True)).value

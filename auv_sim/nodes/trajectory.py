@@ -31,8 +31,8 @@ QOS_CLOCK = 10  # rclpy default profile: reliable, volatile, keep last 10
 class TrajectoryGenerator(Node):
     """Wraps auv_sim.trajectory.Reference (built from the scenario) in reference windows."""
 
-    def __init__(self) -> None:
-        super().__init__('trajectory_generator')
+    def __init__(self, **kwargs) -> None:
+        super().__init__('trajectory_generator', **kwargs)
         scenario = self._declare('scenario', 'nominal',
                                  'Scenario: a name in config/scenarios or a path to a YAML file')
         period = self._declare('period', 0.01, 'Window grid step (s); must equal the control period',

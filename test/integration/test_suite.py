@@ -160,3 +160,19 @@ def test_a_parametric_change_through_the_parameter_service_changes_the_plant(tmp
     before = w[(w[:, 0] > t_set - 4) & (w[:, 0] <= t_set), 1].mean()
     after = w[(w[:, 0] > t_set + 4) & (w[:, 0] <= t_set + 8), 1].mean()
     assert after - before == pytest.approx(40.0, abs=8.0)  # the controller now holds 40 N more buoyancy down
+
+
+def test_composed_run_matches_separate_processes(tmp_path):
+    runs = []
+    for i, extra in enumerate(([], ['--compose'])):
+        use_domain(55)
+        lis = Listener(TOPICS)
+        try:
+            res = bringup('--scenario', 'pushes', '--duration', '6.0', *extra, domain_id=55, log_dir=tmp_path / str(i))
+            time.sleep(0.5)
+        finally:
+            lis.close()
+        assert res.returncode == 0, res.stderr
+        runs.append(_sequence(lis, 'thrusters/command'))
+    assert len(runs[0]) >= 600
+    assert runs[0] == runs[1]

@@ -1,0 +1,496 @@
+"""Read a recorded run (an MCAP rosbag2 directory) into a named :class:`Run` (ROS-free).
+
+The ``.mcap`` is read record by record with mcap's stream reader and decoded with
+``get_typestore(Stores.ROS2_JAZZY)``; this copes with a bag whose recorder was killed
+(``metadata.yaml`` missing, the file cut after its last flushed chunk): reading stops at the
+first broken record, keeps what came before and says so in ``Run.warnings`` and
+``Run.truncated``.
+
+All times come from message stamps (sim time): ``Series.stamp_ns`` in integer ns,
+``Series.t`` in s. Samples of a topic are sorted by stamp and de-duplicated (the
+controller answers the lockstep handshake again with the same wrench: one control sample
+per stamp; the last copy wins).
+
+Provenance is taken from the ``/auv_control/provenance`` topic, else ``provenance.json`` in
+the bag directory, else ``metadata.yaml``'s custom_data. Keys read here: ``scenario`` (the
+scenario mapping with a ``name``, or a name), ``controller_type`` (or ``controller``),
+``vehicle_preset`` (or ``vehicle``: the preset mapping, or a preset name) for thrust limits.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeAlias
+
+import numpy as np
+import yaml
+from mcap.records import Channel, Footer, Message, Schema
+from mcap.stream_reader import StreamReader
+from numpy.typing import NDArray
+from rosbags.typesys import Stores, get_typestore
+
+from auv_control.errors import BagError
+from auv_control.reference_window import ReferenceWindows
+from auv_sim.kinematics import euler_from_quat
+
+__all__ = ['TOPICS', 'Run', 'Series', 'Window', 'read_run', 'sample_reference']
+
+Vec: TypeAlias = NDArray[np.float64]
+Mat: TypeAlias = NDArray[np.float64]
+Stamps: TypeAlias = NDArray[np.int64]
+
+#: Topics read (relative names of docs/interfaces.md; matched in any namespace).
+TOPICS = {
+    'odometry': 'odometry/ground_truth',
+    'reference': 'reference',
+    'wrench': 'controller/wrench',
+    'internals': 'controller/internals',
+    'thrust': 'thrusters/command',
+    'thrust_state': 'thrusters/state',
+    'unmet': 'allocator/unmet',
+}
+PROVENANCE_TOPIC = '/auv_control/provenance'
+PROVENANCE_KEY = 'auv_control.provenance'
+AXES = ('x', 'y', 'z', 'phi', 'theta', 'psi')
+NS = 1_000_000_000
+
+_TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+
+
+# --------------------------------------------------------------------------- data
+
+
+@dataclass(frozen=True, eq=False)
+class Series:
+    """One topic's samples, sorted by stamp, one row per distinct stamp.
+
+    Attributes:
+        stamp_ns: Message stamps, shape (N,), int ns (sim time).
+        values: Samples, shape (N, k) (NaN where a named column was absent).
+        names: Column names (thruster names ...), empty for fixed layouts.
+    """
+
+    stamp_ns: Stamps
+    values: Mat
+    names: tuple[str, ...] = ()
+
+    @property
+    def t(self) -> Vec:
+        """Stamps in s, shape (N,)."""
+        return self.stamp_ns.astype(np.float64) / NS
+
+    def __len__(self) -> int:
+        """Number of samples."""
+        return int(self.stamp_ns.size)
+
+    @classmethod
+    def empty(cls, width: int, names: tuple[str, ...] = ()) -> Series:
+        """A series without samples, shape (0, width)."""
+        return cls(np.zeros(0, dtype=np.int64), np.zeros((0, width)), names)
+
+
+@dataclass(frozen=True, eq=False)
+class Window:
+    """One reference window: grid times (N,) int ns and (N, 6) eta, eta_dot, eta_ddot."""
+
+    times_ns: Stamps
+    eta: Mat
+    eta_dot: Mat
+    eta_ddot: Mat
+
+
+@dataclass(frozen=True, eq=False)
+class Run:
+    """Everything the analysis needs from one bag.
+
+    Attributes:
+        path: Bag directory.
+        name: Bag directory name.
+        scenario: Scenario name (provenance; fallback: ``name``).
+        controller: Controller type (provenance; fallback: ``name``).
+        t: Odometry stamps, shape (N,), s.
+        t_ns: The same in int ns.
+        eta: Pose [x y z phi theta psi] from ``odometry/ground_truth``, shape (N, 6), m and rad.
+        nu: Body twist [u v w p q r], shape (N, 6).
+        eta_d: Reference at the odometry stamps (exact grid lookup in the latest window
+            covering the stamp), shape (N, 6), NaN where no window covers it.
+        tau: ``controller/wrench`` (6 columns), N and N m.
+        internals: quantity -> axis -> (t s, values) from ``controller/internals``.
+        thrust: ``thrusters/command`` effort per thruster (N), names = thruster names.
+        thrust_state: ``thrusters/state`` effort per thruster (N).
+        unmet: ``allocator/unmet`` (6 columns).
+        windows: Reference windows in arrival order.
+        provenance: The recorder's provenance mapping ({} if none).
+        counts: Messages read per topic.
+        warnings: What was missing or damaged, one sentence each.
+        truncated: True when the ``.mcap`` ended before its footer (recorder killed).
+    """
+
+    path: Path
+    name: str
+    scenario: str
+    controller: str
+    t: Vec
+    t_ns: Stamps
+    eta: Mat
+    nu: Mat
+    eta_d: Mat
+    tau: Series
+    internals: dict[str, dict[str, tuple[Vec, Vec]]]
+    thrust: Series
+    thrust_state: Series
+    unmet: Series
+    windows: tuple[Window, ...]
+    provenance: dict[str, Any]
+    counts: dict[str, int]
+    warnings: list[str] = field(default_factory=list)
+    truncated: bool = False
+
+    @property
+    def axes(self) -> tuple[str, ...]:
+        """Controlled axes found in the internals, in ``AXES`` order."""
+        found = {a for q in self.internals.values() for a in q}
+        return tuple(a for a in AXES if a in found)
+
+
+# --------------------------------------------------------------------------- reading
+
+
+@dataclass
+class _Raw:
+    """Messages of one file: topic -> list of (log_time, msgtype, data)."""
+
+    messages: dict[str, list[tuple[int, str, bytes]]] = field(default_factory=dict)
+    truncated: bool = False
+    error: str = ''
+    size: int = 0
+
+
+def _read_mcap(path: Path) -> _Raw:
+    """Iterate the records of ``path``, stopping at the first broken one."""
+    raw = _Raw(size=path.stat().st_size)
+    if raw.size == 0:
+        msg = f'{path}: the .mcap file is empty (0 bytes)'
+        raise BagError(msg)
+    schemas: dict[int, str] = {}
+    channels: dict[int, tuple[str, str]] = {}
+    complete = False
+    n_records = 0
+    with path.open('rb') as f:
+        reader = StreamReader(f)
+        try:
+            for rec in reader.records:
+                n_records += 1
+                if isinstance(rec, Schema):
+                    schemas[rec.id] = rec.name
+                elif isinstance(rec, Channel):
+                    channels[rec.id] = (rec.topic, schemas.get(rec.schema_id, ''))
+                elif isinstance(rec, Message) and rec.channel_id in channels:
+                    topic, msgtype = channels[rec.channel_id]
+                    raw.messages.setdefault(topic, []).append((rec.log_time, msgtype, bytes(rec.data)))
+                elif isinstance(rec, Footer):
+                    complete = True
+        except Exception as err:  # noqa: BLE001 - any broken record ends the readable part
+            raw.error = f'{type(err).__name__}: {err}' if str(err) else type(err).__name__
+    if n_records == 0:
+        msg = f'{path}: not a readable MCAP file ({raw.error or "no records"})'
+        raise BagError(msg)
+    raw.truncated = not complete
+    return raw
+
+
+def _mcap_files(bag: Path, warnings: list[str]) -> list[Path]:
+    if not bag.exists():
+        msg = f'{bag}: no such bag (directory or .mcap file)'
+        raise BagError(msg)
+    if bag.is_file():
+        if bag.suffix != '.mcap':
+            msg = f'{bag}: expected a bag directory or a .mcap file'
+            raise BagError(msg)
+        return [bag]
+    meta = bag / 'metadata.yaml'
+    if meta.is_file():
+        try:
+            info = yaml.safe_load(meta.read_text(encoding='utf-8'))['rosbag2_bagfile_information']
+            files = [bag / p for p in info['relative_file_paths']]
+            if all(p.is_file() for p in files) and files:
+                return files
+            warnings.append('metadata.yaml lists files that are missing: reading the .mcap files present')
+        except (yaml.YAMLError, KeyError, TypeError):
+            warnings.append('metadata.yaml is unreadable: reading the .mcap files present')
+    else:
+        warnings.append('no metadata.yaml (the recorder did not close the bag cleanly)')
+    files = sorted(bag.glob('*.mcap'))
+    if not files:
+        msg = f'{bag}: no .mcap file in the bag directory'
+        raise BagError(msg)
+    return files
+
+
+def _find_topic(present: Iterable[str], rel: str, warnings: list[str]) -> str | None:
+    cands = sorted(t for t in present if t == '/' + rel or t.endswith('/' + rel))
+    if len(cands) > 1:
+        warnings.append(f'several {rel!r} topics {cands}: using {cands[0]}')
+    return cands[0] if cands else None
+
+
+def _decode(rows: list[tuple[int, str, bytes]]) -> list[Any]:
+    return [_TYPESTORE.deserialize_cdr(data, msgtype) for _, msgtype, data in rows]
+
+
+def _stamp(msg: Any) -> int:
+    return int(msg.header.stamp.sec) * NS + int(msg.header.stamp.nanosec)
+
+
+def _sorted_unique(stamps: list[int], rows: list[Any]) -> tuple[Stamps, list[Any]]:
+    """Sort by stamp (stable) and keep the last sample of each stamp."""
+    s = np.asarray(stamps, dtype=np.int64)
+    order = np.argsort(s, kind='stable')
+    s = s[order]
+    keep = np.ones(s.size, dtype=bool)
+    keep[:-1] = s[1:] != s[:-1]
+    idx = order[keep]
+    return s[keep], [rows[i] for i in idx]
+
+
+def _xyz(v: Any) -> list[float]:
+    return [float(v.x), float(v.y), float(v.z)]
+
+
+def _euler(q: Any) -> NDArray[np.float64]:
+    return euler_from_quat(np.array([q.w, q.x, q.y, q.z]))
+
+
+def _vec6_series(msgs: list[Any], get: Any) -> Series:
+    if not msgs:
+        return Series.empty(6)
+    s, rows = _sorted_unique([_stamp(m) for m in msgs], msgs)
+    return Series(s, np.array([get(m) for m in rows], dtype=np.float64).reshape(-1, 6))
+
+
+def _named_series(msgs: list[Any], attr: str) -> Series:
+    """JointState -> Series of ``attr`` (effort/position) aligned by name (NaN if absent)."""
+    if not msgs:
+        return Series.empty(0)
+    s, rows = _sorted_unique([_stamp(m) for m in msgs], msgs)
+    names: list[str] = []
+    for m in rows:
+        names.extend(n for n in m.name if n not in names)
+    col = {n: i for i, n in enumerate(names)}
+    values = np.full((len(rows), len(names)), np.nan)
+    for r, m in enumerate(rows):
+        vals = np.asarray(getattr(m, attr), dtype=np.float64)
+        for n, v in zip(m.name, vals, strict=False):
+            values[r, col[n]] = v
+    return Series(s, values, tuple(names))
+
+
+def _internals(msgs: list[Any], warnings: list[str]) -> dict[str, dict[str, tuple[Vec, Vec]]]:
+    series = _named_series(msgs, 'position')
+    out: dict[str, dict[str, tuple[Vec, Vec]]] = {}
+    for i, name in enumerate(series.names):
+        quantity, _, axis = name.partition('.')
+        if not axis:
+            warnings.append(f'controller/internals: name {name!r} is not <quantity>.<axis>: ignored')
+            continue
+        ok = np.isfinite(series.values[:, i])
+        out.setdefault(quantity, {})[axis] = (series.t[ok], series.values[ok, i].copy())
+    return out
+
+
+def _window(msg: Any) -> Window:
+    t0 = _stamp(msg)
+    n = len(msg.points)
+    times = np.empty(n, dtype=np.int64)
+    eta, eta_dot, eta_ddot = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
+    for i, pt in enumerate(msg.points):
+        times[i] = t0 + int(pt.time_from_start.sec) * NS + int(pt.time_from_start.nanosec)
+        tr = pt.transforms[0]
+        eta[i, :3] = _xyz(tr.translation)
+        eta[i, 3:] = _euler(tr.rotation)
+        eta_dot[i] = _xyz(pt.velocities[0].linear) + _xyz(pt.velocities[0].angular)
+        eta_ddot[i] = _xyz(pt.accelerations[0].linear) + _xyz(pt.accelerations[0].angular)
+    return Window(times, eta, eta_dot, eta_ddot)
+
+
+def sample_reference(windows: Iterable[Window], t_ns: Stamps | Sequence[int]) -> tuple[Mat, int]:
+    """The reference eta_d at stamps ``t_ns``, as the controller samples it.
+
+    Each stamp takes the window with the latest start that covers it; a stamp on the
+    window's grid is an exact lookup, one between grid points is Hermite-interpolated
+    (``auv_control.reference_window``).
+
+    Args:
+        windows: Reference windows (any order).
+        t_ns: Stamps, shape (N,), int ns.
+
+    Returns:
+        eta_d, shape (N, 6) (NaN where no window covers the stamp), and the number of
+        stamps that fell between grid points.
+
+    Examples:
+        >>> w = Window(np.array([0, 10]), np.zeros((2, 6)), np.zeros((2, 6)), np.zeros((2, 6)))
+        >>> eta_d, off = sample_reference([w], np.array([0, 10, 20]))
+        >>> (eta_d[:, 0].tolist()[:2], bool(np.isnan(eta_d[2, 0])), off)
+        ([0.0, 0.0], True, 0)
+    """
+    t = np.asarray(t_ns, dtype=np.int64)
+    out = np.full((t.size, 6), np.nan)
+    off_grid = np.zeros(t.size, dtype=bool)
+    for w in sorted(windows, key=lambda w: int(w.times_ns[0]) if w.times_ns.size else 0):
+        if w.times_ns.size == 0:
+            continue
+        inside = np.flatnonzero((t >= w.times_ns[0]) & (t <= w.times_ns[-1]))
+        if inside.size == 0:
+            continue
+        j = np.clip(np.searchsorted(w.times_ns, t[inside]), 0, w.times_ns.size - 1)
+        exact = w.times_ns[j] == t[inside]
+        out[inside[exact]] = w.eta[j[exact]]
+        off_grid[inside[exact]] = False
+        between = inside[~exact]
+        if between.size:
+            rw = ReferenceWindows(keep=1)
+            rw.add(w.times_ns, w.eta, w.eta_dot, w.eta_ddot)
+            for k in between:
+                ref = rw.sample(int(t[k]))
+                if ref is not None:
+                    out[k] = ref[0]
+            off_grid[between] = True
+    return out, int(np.count_nonzero(off_grid))
+
+
+def _provenance(bag: Path, raw_topic: list[tuple[int, str, bytes]] | None,
+                warnings: list[str]) -> dict[str, Any]:
+    texts: list[tuple[str, str]] = []
+    root = bag if bag.is_dir() else bag.parent
+    if raw_topic:
+        texts.append((PROVENANCE_TOPIC, str(_decode(raw_topic[:1])[0].data)))
+    if (root / 'provenance.json').is_file():
+        texts.append(('provenance.json', (root / 'provenance.json').read_text(encoding='utf-8')))
+    meta = root / 'metadata.yaml'
+    if meta.is_file():
+        try:
+            info = yaml.safe_load(meta.read_text(encoding='utf-8'))['rosbag2_bagfile_information']
+            custom = info.get('custom_data') or {}
+            if PROVENANCE_KEY in custom:
+                texts.append(('metadata.yaml', str(custom[PROVENANCE_KEY])))
+        except (yaml.YAMLError, KeyError, TypeError, AttributeError):
+            pass
+    for source, text in texts:
+        try:
+            prov = json.loads(text)
+        except json.JSONDecodeError:
+            warnings.append(f'provenance in {source} is not JSON: ignored')
+            continue
+        if isinstance(prov, dict):
+            return prov
+        warnings.append(f'provenance in {source} is not a JSON object: ignored')
+    warnings.append('no provenance in the bag: scenario and controller named after the bag')
+    return {}
+
+
+def _name(prov: Mapping[str, Any], keys: tuple[str, ...]) -> str | None:
+    for key in keys:
+        v = prov.get(key)
+        if isinstance(v, str) and v:
+            return v
+        if isinstance(v, Mapping):
+            for sub in ('name', 'type', 'controller_type'):
+                if isinstance(v.get(sub), str) and v[sub]:
+                    return str(v[sub])
+    return None
+
+
+def read_run(bag_dir: str | Path) -> Run:
+    """Read one recorded run.
+
+    Args:
+        bag_dir: A rosbag2 directory written by the recorder (or a ``.mcap`` file in it).
+
+    Returns:
+        A :class:`Run`. Damage that still leaves data (no metadata.yaml, a truncated
+        ``.mcap``, missing topics) is described in ``Run.warnings``.
+
+    Raises:
+        BagError: The path does not exist, holds no ``.mcap``, the file is empty or not
+            MCAP, or it holds no messages.
+    """
+    bag = Path(bag_dir)
+    warnings: list[str] = []
+    files = _mcap_files(bag, warnings)
+    messages: dict[str, list[tuple[int, str, bytes]]] = {}
+    truncated = False
+    for path in files:
+        raw = _read_mcap(path)
+        for topic, rows in raw.messages.items():
+            messages.setdefault(topic, []).extend(rows)
+        if raw.truncated:
+            truncated = True
+            n = sum(len(r) for r in raw.messages.values())
+            last = max((row[0] for r in raw.messages.values() for row in r), default=0) / NS
+            warnings.append(f'{path.name} is truncated ({raw.size} bytes, no footer; '
+                            f'{raw.error or "ends early"}): {n} messages readable, up to log time '
+                            f'{last:.3f} s; analysing those')
+    if not any(messages.values()):
+        msg = f'{bag}: the bag holds no messages'
+        raise BagError(msg)
+
+    counts = {topic: len(rows) for topic, rows in sorted(messages.items())}
+    try:
+        decoded: dict[str, list[Any]] = {}
+        for key, rel in TOPICS.items():
+            topic = _find_topic(messages, rel, warnings)
+            decoded[key] = _decode(messages[topic]) if topic else []
+            if not topic:
+                warnings.append(f'no {rel!r} messages in the bag')
+        prov = _provenance(bag, messages.get(PROVENANCE_TOPIC), warnings)
+    except (KeyError, ValueError, IndexError, AttributeError, TypeError, struct.error) as err:
+        msg = f'{bag}: cannot decode the messages ({type(err).__name__}: {err})'
+        raise BagError(msg) from None
+
+    odom = decoded['odometry']
+    if odom:
+        t_ns, rows = _sorted_unique([_stamp(m) for m in odom], odom)
+        pose = [m.pose.pose for m in rows]
+        eta = np.array([_xyz(p.position) + list(_euler(p.orientation)) for p in pose]).reshape(-1, 6)
+        nu = np.array([_xyz(m.twist.twist.linear) + _xyz(m.twist.twist.angular) for m in rows]).reshape(-1, 6)
+    else:
+        t_ns, eta, nu = np.zeros(0, dtype=np.int64), np.zeros((0, 6)), np.zeros((0, 6))
+    windows = tuple(_window(m) for m in decoded['reference'] if len(m.points))
+    eta_d, off_grid = sample_reference(windows, t_ns)
+    if off_grid:
+        warnings.append(f'{off_grid} odometry stamps fall between reference grid points '
+                        '(Hermite-interpolated)')
+    uncovered = int(np.count_nonzero(np.isnan(eta_d[:, 0]))) if windows else 0
+    if uncovered:
+        warnings.append(f'{uncovered} odometry stamps are not covered by a reference window (eta_d NaN)')
+
+    def _wrench(m: Any) -> list[float]:
+        return _xyz(m.wrench.force) + _xyz(m.wrench.torque)
+
+    name = bag.name if bag.is_dir() else bag.stem
+    return Run(
+        path=bag,
+        name=name,
+        scenario=_name(prov, ('scenario', 'scenario_name')) or name,
+        controller=_name(prov, ('controller_type', 'controller')) or name,
+        t=t_ns.astype(np.float64) / NS,
+        t_ns=t_ns,
+        eta=eta,
+        nu=nu,
+        eta_d=eta_d,
+        tau=_vec6_series(decoded['wrench'], _wrench),
+        internals=_internals(decoded['internals'], warnings),
+        thrust=_named_series(decoded['thrust'], 'effort'),
+        thrust_state=_named_series(decoded['thrust_state'], 'effort'),
+        unmet=_vec6_series(decoded['unmet'], _wrench),
+        windows=windows,
+        provenance=prov,
+        counts=counts,
+        warnings=warnings,
+        truncated=truncated,
+    )

@@ -1,0 +1,13 @@
+# Thrust allocator parameters.
+/**/thrust_allocator:
+  ros__parameters:
+    vehicle: leonard
+    failed_thrusters:
+    - -1
+    weights:
+    - 1.0
+    - 1.0
+    - 1.0
+    - 1.0
+    - 1.0
+    - 1.0

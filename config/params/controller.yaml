@@ -1,0 +1,54 @@
+# Controller node parameters (ROS params-file format). Gains of uncontrolled axes keep their
+# code defaults; `ros2 param describe /controller <name>` shows each range.
+/**/controller:
+  ros__parameters:
+    controller_type: iagsta
+    axes:
+    - z
+    - psi
+    wrench_limit:
+    - 200.0
+    - 200.0
+    - 200.0
+    - 50.0
+    - 50.0
+    - 50.0
+    vehicle: leonard
+    depth_rate: observer
+    observer_bandwidth: 2.0
+    levant_L: 5.0
+    period: 0.01
+    z:
+      Lambda: 1.0
+      mu1: 1.0
+      mu2: 1.0
+      k1_init: 1.0
+      k_min: 0.2
+      k_max: 50.0
+      omega: 1.0
+      varsigma: 0.5
+      mu: 0.02
+      eta_bar: 0.5
+      eps: 0.5
+      beta: 0.5
+      kp: 60.0
+      ki: 5.0
+      kd: 40.0
+      i_max: 1.0
+    psi:
+      Lambda: 1.0
+      mu1: 1.0
+      mu2: 1.0
+      k1_init: 1.0
+      k_min: 0.2
+      k_max: 50.0
+      omega: 1.0
+      varsigma: 0.5
+      mu: 0.02
+      eta_bar: 0.5
+      eps: 0.5
+      beta: 0.5
+      kp: 20.0
+      ki: 1.0
+      kd: 8.0
+      i_max: 1.0
