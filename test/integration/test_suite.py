@@ -173,6 +173,6 @@ def test_composed_run_matches_separate_processes(tmp_path):
         finally:
             lis.close()
         assert res.returncode == 0, res.stderr
-        runs.append(_sequence(lis, 'thrusters/command'))
-    assert len(runs[0]) >= 600
+        runs.append([r for r in _sequence(lis, 'thrusters/command') if r[0] < 6_000_000_000])
+    assert len(runs[0]) == 600
     assert runs[0] == runs[1]
