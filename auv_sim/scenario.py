@@ -12,7 +12,6 @@ from auv_control.errors import ConfigError
 from auv_sim.disturbance import DisturbanceSchedule, schedule_from_config
 from auv_sim.trajectory import Reference, reference_from_config
 
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / 'config' / 'scenarios'
 KNOWN_KEYS = {'name', 'description', 'vehicle', 'duration', 'seed', 'initial', 'reference',
               'disturbance', 'failed_thrusters', 'controller'}
 
@@ -88,7 +87,8 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load by name (config/scenarios/NAME.yaml) or path."""
     path = Path(name_or_path)
     if path.suffix not in ('.yaml', '.yml'):
-        path = SCENARIO_DIR / f'{name_or_path}.yaml'
+        from auv_control.paths import config_dir
+        path = config_dir() / 'scenarios' / f'{name_or_path}.yaml'
     if not path.is_file():
         raise ConfigError(f'{path}: scenario not found')
     try:

@@ -11,7 +11,6 @@ import yaml
 
 from auv_control.errors import ConfigError
 
-VEHICLE_DIR = Path(__file__).resolve().parent.parent / 'config' / 'vehicles'
 
 
 @dataclass(frozen=True)
@@ -188,7 +187,8 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParams:
     """Load a preset by name (config/vehicles/NAME.yaml) or by path."""
     path = Path(name_or_path)
     if path.suffix not in ('.yaml', '.yml'):
-        path = VEHICLE_DIR / f'{name_or_path}.yaml'
+        from auv_control.paths import config_dir
+        path = config_dir() / 'vehicles' / f'{name_or_path}.yaml'
     if not path.is_file():
         raise ConfigError(f'{path}: vehicle preset not found')
     try:

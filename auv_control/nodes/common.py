@@ -13,6 +13,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from auv_control.errors import ConfigError
+from auv_control.paths import config_dir  # noqa: F401 (re-exported)
 
 # Lockstep data: reliable, deep enough that nothing is dropped at lockstep rates.
 QOS_DATA = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
@@ -32,15 +33,6 @@ def ns_to_stamp(ns: int):
     """Integer nanoseconds -> builtin_interfaces/Time."""
     from builtin_interfaces.msg import Time
     return Time(sec=int(ns // NS), nanosec=int(ns % NS))
-
-
-def config_dir() -> Path:
-    """The package's config/ directory: the source tree's if present, else share/auv_control."""
-    src = Path(__file__).resolve().parents[2] / 'config'
-    if src.is_dir():
-        return src
-    from ament_index_python.packages import get_package_share_directory
-    return Path(get_package_share_directory('auv_control')) / 'config'
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:

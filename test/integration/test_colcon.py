@@ -137,8 +137,6 @@ print(plan(parser().parse_args(['--scenario', 'nominal'])).scenario_path)
 """
 
 
-@pytest.mark.xfail(strict=True, reason='auv_sim VEHICLE_DIR/SCENARIO_DIR point into site-packages/config '
-                                       '(not installed there); remove this mark when they use share/auv_control/config')
 def test_installed_presets_and_scenarios_resolve(built):
     """Named presets and scenarios load from the install's share/auv_control/config."""
     share_cfg = built['prefix'] / 'share' / PKG / 'config'
@@ -156,7 +154,11 @@ def test_installed_presets_and_scenarios_resolve(built):
 def _load_launch_module(name: str = 'suite_launch'):
     spec = importlib.util.spec_from_file_location(name, LAUNCH_FILE)
     module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    dont_write, sys.dont_write_bytecode = sys.dont_write_bytecode, True  # no launch/__pycache__
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        sys.dont_write_bytecode = dont_write
     return module
 
 

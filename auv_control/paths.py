@@ -1,0 +1,24 @@
+"""Where the package's config/ lives: source tree, install prefix, or the ament index."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from auv_control.errors import ConfigError
+
+
+def config_dir() -> Path:
+    """config/ of this package (source checkout, colcon/pip install prefix, or ament index)."""
+    here = Path(__file__).resolve().parent
+    src = here.parent / 'config'
+    if (here.parent / 'package.xml').is_file() and src.is_dir():
+        return src
+    if len(here.parents) > 3:
+        prefix = here.parents[3]  # <prefix>/lib/pythonX.Y/site-packages/auv_control
+        installed = prefix / 'share' / 'auv_control' / 'config'
+        if installed.is_dir():
+            return installed
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory('auv_control')) / 'config'
+    except Exception:  # noqa: BLE001 (no ament index, or not registered)
+        raise ConfigError(f'cannot find the auv_control config/ directory (looked beside {here})') from None
