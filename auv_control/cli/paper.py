@@ -1,0 +1,168 @@
+"""The paper's comparison on the full node suite: scenarios 1-3 with IAGSTA and AGSTA, each
+run recorded to MCAP in lockstep, then tables, figures and a claim-by-claim report.
+
+    paper [--out DIR] [--duration S] [--jobs N]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from auv_control.analysis import plots
+from auv_control.analysis.bag import read_run
+from auv_control.analysis.report import analyze_run, csv_text, figures, json_text, markdown, paper_tables
+
+RUNS = [(s, c) for s in ('nominal', 'parametric', 'pushes') for c in ('iagsta', 'agsta')]
+PAPER = {  # Tables I and IV of the paper (real pool, Leonard): (IAGSTA, AGSTA)
+    ('nominal', 'rmse', 'z'): (0.0005, 0.0013), ('nominal', 'rmse', 'psi'): (0.3629, 0.2077),
+    ('parametric', 'rmse', 'z'): (0.0013, 0.0196), ('parametric', 'rmse', 'psi'): (0.6969, 0.1758),
+    ('nominal', 'int', 'z'): (2824, 17295), ('nominal', 'int', 'psi'): (417, 1005),
+    ('parametric', 'int', 'z'): (6628, 33349), ('parametric', 'int', 'psi'): (709, 1211),
+}
+
+
+def _run_one(job: tuple[int, str, str], out: Path, duration: float | None) -> tuple[str, str, int, float]:
+    i, scenario, controller = job
+    bag = out / 'bags' / f'{scenario}_{controller}'
+    args = ['--scenario', scenario, '--controller', controller, '--record', str(bag),
+            '--log-dir', str(out / 'logs' / f'{scenario}_{controller}')]
+    if duration is not None:
+        args += ['--duration', str(duration)]
+    base = int(os.environ.get('ROS_DOMAIN_ID', '0'))
+    t0 = time.monotonic()
+    env = dict(os.environ, ROS_DOMAIN_ID=str((base + 1 + i) % 100),
+               ROS_AUTOMATIC_DISCOVERY_RANGE=os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST'))
+    code = subprocess.run([sys.executable, '-m', 'auv_control.cli.bringup', *args], env=env).returncode
+    return scenario, controller, code, time.monotonic() - t0
+
+
+def _axis(result, axis):
+    return next((a for a in result.axes if a.axis == axis), None)
+
+
+def claims(results) -> list[str]:
+    """Each of the paper's claims (DESIGN.md section 8) checked on these runs."""
+    by = {(r.scenario, r.controller): r for r in results}
+    lines = []
+
+    def metric(sc, ctrl, axis, name):
+        r = by.get((sc, ctrl))
+        a = _axis(r, axis) if r else None
+        return getattr(a.metrics, name) if a and a.metrics else None
+
+    def gain(sc, ctrl, axis):
+        r = by.get((sc, ctrl))
+        a = _axis(r, axis) if r else None
+        return a.k1 if a else None
+
+    for sc in ('nominal', 'parametric'):
+        gi, ga = [gain(sc, 'IAGSTA', ax) for ax in ('z', 'psi')], [gain(sc, 'AGSTA', ax) for ax in ('z', 'psi')]
+        if all(gi) and all(ga):
+            settled = not any(g.growing for g in gi)
+            growing = all(g.final > g.start for g in ga)
+            lines.append(f'* {sc}: IAGSTA gains settle, AGSTA gains keep growing: '
+                         f'**{"reproduced" if settled and growing else "not reproduced"}** '
+                         f'(k1 depth/yaw IAGSTA start->final {gi[0].start:.2f}->{gi[0].final:.2f} / '
+                         f'{gi[1].start:.2f}->{gi[1].final:.2f}, still growing: {[g.growing for g in gi]}; '
+                         f'AGSTA {ga[0].start:.2f}->{ga[0].final:.2f} / {ga[1].start:.2f}->{ga[1].final:.2f}, '
+                         f'still growing: {[g.growing for g in ga]})')
+        for axis, label in (('z', 'depth'), ('psi', 'yaw')):
+            ii, ia = metric(sc, 'IAGSTA', axis, 'int'), metric(sc, 'AGSTA', axis, 'int')
+            if ii is not None and ia is not None:
+                lines.append(f'* {sc}: IAGSTA spends less control effort on {label} (INT): '
+                             f'**{"reproduced" if ii < ia else "not reproduced"}** ({ii:.0f} vs {ia:.0f}; '
+                             f'paper {PAPER[(sc, "int", axis)][0]} vs {PAPER[(sc, "int", axis)][1]})')
+        ri, ra = metric(sc, 'IAGSTA', 'z', 'rmse'), metric(sc, 'AGSTA', 'z', 'rmse')
+        if ri is not None and ra is not None:
+            lines.append(f'* {sc}: depth tracking better with IAGSTA (RMSE): '
+                         f'**{"reproduced" if ri < ra else "not reproduced"}** ({ri:.4f} vs {ra:.4f} m; '
+                         f'paper {PAPER[(sc, "rmse", "z")][0]} vs {PAPER[(sc, "rmse", "z")][1]})')
+        ri, ra = metric(sc, 'IAGSTA', 'psi', 'rmse'), metric(sc, 'AGSTA', 'psi', 'rmse')
+        if ri is not None and ra is not None:
+            lines.append(f'* {sc}: yaw tracking slightly better with AGSTA (RMSE): '
+                         f'**{"reproduced" if ra < ri else "not reproduced"}** ({ri:.4f} vs {ra:.4f} deg; '
+                         f'paper {PAPER[(sc, "rmse", "psi")][0]} vs {PAPER[(sc, "rmse", "psi")][1]})')
+    return lines
+
+
+def push_claim(runs) -> list[str]:
+    """After a push the IAGSTA gains rise and fall again (paper Fig. 10)."""
+    from auv_sim.scenario import load_scenario
+    lines = []
+    for run in runs:
+        if run.scenario != 'pushes' or run.controller.upper() != 'IAGSTA':
+            continue
+        k1 = run.internals.get('k1', {}).get('z')
+        if k1 is None:
+            continue
+        t, k = k1
+        for p in load_scenario('pushes').disturbance_cfg.get('pushes', []):
+            t0 = p['start']
+            if t0 + 10 > t[-1]:
+                continue
+            before = np.interp(t0, t, k)
+            peak = k[(t >= t0) & (t <= t0 + 5)].max()
+            after = np.interp(t0 + 10, t, k)
+            ok = peak > before + 0.05 and after < peak - 0.05
+            lines.append(f'* pushes: depth k1 rises and falls again after the push at {t0:g} s: '
+                         f'**{"reproduced" if ok else "not reproduced"}** (k1 {before:.2f} -> peak {peak:.2f} '
+                         f'-> {after:.2f} 10 s later)')
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description='The paper\'s IAGSTA vs AGSTA comparison on the node suite.')
+    ap.add_argument('--out', type=Path, default=Path('out/paper'))
+    ap.add_argument('--duration', type=float, default=None, help='override every scenario\'s duration (s)')
+    ap.add_argument('--jobs', type=int, default=2, help='runs in parallel (each on its own ROS domain)')
+    args = ap.parse_args(argv)
+    if (args.out / 'bags').exists():
+        print(f'paper: {args.out / "bags"} exists; choose another --out', file=sys.stderr)
+        return 2
+    t_start = time.monotonic()
+    jobs = [(i, s, c) for i, (s, c) in enumerate(RUNS)]
+    print(f'paper: {len(jobs)} runs on the node suite, {args.jobs} at a time', file=sys.stderr)
+    failed = []
+    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        for n, (sc, ctrl, code, wall) in enumerate(pool.map(lambda j: _run_one(j, args.out, args.duration), jobs), 1):
+            print(f'paper: [{n}/{len(jobs)}] {sc} {ctrl}: {"ok" if code == 0 else f"exit {code}"} ({wall:.1f} s)',
+                  file=sys.stderr)
+            if code != 0:
+                failed.append((sc, ctrl, code))
+    bad = {(f[0], f[1]) for f in failed}
+    runs = [read_run(args.out / 'bags' / f'{s}_{c}') for s, c in RUNS if (s, c) not in bad]
+    results = [analyze_run(r) for r in runs]
+    tables = paper_tables(results)
+    for name, fig in figures(runs, results).items():
+        plots.save(fig, args.out / 'figures' / (name if name.endswith('.png') else f'{name}.png'))
+    for t in tables:
+        (args.out / f'table_{t.key}.csv').write_text(csv_text(t))
+    (args.out / 'results.json').write_text(json_text(results, tables))
+    wall = time.monotonic() - t_start
+    report = ['# The paper\'s comparison on the auv_control node suite', '',
+              f'{len(runs)} runs (scenarios nominal, parametric, pushes x IAGSTA, AGSTA) in lockstep on the full '
+              f'node suite (simulator, trajectory, disturbance, controller, allocator, recorder as separate '
+              f'processes), each recorded to an MCAP bag in `bags/`. Vehicle: `leonard` (an estimate: its '
+              f'coefficients are not published). Wall time of the whole job: {wall:.0f} s.', '',
+              '## The paper\'s claims', '', *claims(results), *push_claim(runs), '',
+              'The pool numbers of the paper (Tables I-IV) are not expected from a simulation; the orderings are.',
+              '', markdown(tables, results), '', '## Figures', '']
+    for png in sorted((args.out / 'figures').rglob('*.png')):
+        rel = png.relative_to(args.out).as_posix()
+        report.append(f'![{png.stem}]({rel})')
+    if failed:
+        report += ['', f'Failed runs: {failed}']
+    (args.out / 'report.md').write_text('\n'.join(report) + '\n')
+    print(f'paper: report in {args.out / "report.md"} ({wall:.0f} s)', file=sys.stderr)
+    return 1 if failed else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
