@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import json
 import struct
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeAlias
@@ -53,6 +53,8 @@ TOPICS = {
     'thrust_state': 'thrusters/state',
     'unmet': 'allocator/unmet',
 }
+#: Topics the metrics need: their absence is a warning.
+REQUIRED = ('odometry', 'reference', 'wrench', 'internals', 'thrust')
 PROVENANCE_TOPIC = '/auv_control/provenance'
 PROVENANCE_KEY = 'auv_control.provenance'
 AXES = ('x', 'y', 'z', 'phi', 'theta', 'psi')
@@ -363,24 +365,31 @@ def sample_reference(windows: Iterable[Window], t_ns: Stamps | Sequence[int]) ->
     return out, int(np.count_nonzero(off_grid))
 
 
+def _custom_data_provenance(meta: Path) -> str | None:
+    if not meta.is_file():
+        return None
+    try:
+        info = yaml.safe_load(meta.read_text(encoding='utf-8'))['rosbag2_bagfile_information']
+        custom = info.get('custom_data') or {}
+    except (yaml.YAMLError, KeyError, TypeError, AttributeError):
+        return None
+    return str(custom[PROVENANCE_KEY]) if PROVENANCE_KEY in custom else None
+
+
 def _provenance(bag: Path, raw_topic: list[tuple[int, str, bytes]] | None,
                 warnings: list[str]) -> dict[str, Any]:
-    texts: list[tuple[str, str]] = []
+    """The first usable of: the provenance topic, provenance.json, metadata.yaml custom_data."""
     root = bag if bag.is_dir() else bag.parent
-    if raw_topic:
-        texts.append((PROVENANCE_TOPIC, str(_decode(raw_topic[:1])[0].data)))
-    if (root / 'provenance.json').is_file():
-        texts.append(('provenance.json', (root / 'provenance.json').read_text(encoding='utf-8')))
-    meta = root / 'metadata.yaml'
-    if meta.is_file():
-        try:
-            info = yaml.safe_load(meta.read_text(encoding='utf-8'))['rosbag2_bagfile_information']
-            custom = info.get('custom_data') or {}
-            if PROVENANCE_KEY in custom:
-                texts.append(('metadata.yaml', str(custom[PROVENANCE_KEY])))
-        except (yaml.YAMLError, KeyError, TypeError, AttributeError):
-            pass
-    for source, text in texts:
+    prov_json = root / 'provenance.json'
+    sources: list[tuple[str, Callable[[], str | None]]] = [
+        (PROVENANCE_TOPIC, lambda: str(_decode(raw_topic[:1])[0].data) if raw_topic else None),
+        ('provenance.json', lambda: prov_json.read_text(encoding='utf-8') if prov_json.is_file() else None),
+        ('metadata.yaml', lambda: _custom_data_provenance(root / 'metadata.yaml')),
+    ]
+    for source, get in sources:
+        text = get()
+        if text is None:
+            continue
         try:
             prov = json.loads(text)
         except json.JSONDecodeError:
@@ -445,7 +454,7 @@ def read_run(bag_dir: str | Path) -> Run:
         for key, rel in TOPICS.items():
             topic = _find_topic(messages, rel, warnings)
             decoded[key] = _decode(messages[topic]) if topic else []
-            if not topic:
+            if not topic and key in REQUIRED:
                 warnings.append(f'no {rel!r} messages in the bag')
         prov = _provenance(bag, messages.get(PROVENANCE_TOPIC), warnings)
     except (KeyError, ValueError, IndexError, AttributeError, TypeError, struct.error) as err:

@@ -64,6 +64,8 @@ SATURATION_REL_TOL = 1e-3
 CONTROLLER_ORDER = ('IAGSTA', 'AGSTA', 'GSTA', 'PID')
 SCENARIO_ORDER = ('nominal', 'parametric', 'pushes', 'current', 'thruster_failure')
 NOT_COMPUTED = 'N.C.'
+#: The paper's Tables I-IV.
+PAPER_TABLES = ('rmse', 'ise', 'iae', 'int')
 SOURCE_TRUTH = 'odometry/ground_truth vs reference'
 SOURCE_INTERNALS = 'controller internals e (estimate-based)'
 
@@ -350,14 +352,14 @@ def analyze_run(run: Run, settle: float | None = None) -> RunResult:
 
 # --------------------------------------------------------------------------- tables
 
-_METRICS: tuple[tuple[str, str, str], ...] = (
-    ('rmse', 'RMSE', '[P eq. 45], {u}'),
-    ('ise', 'ISE', '[P eq. 46], {u}^2 s'),
-    ('iae', 'IAE', '[P eq. 47], {u} s'),
-    ('int', 'INT', '[P eq. 48], {tu}: a sum over the control samples'),
-    ('itae', 'ITAE', '{u} s^2'),
-    ('max_error_after_settle', 'Max |error| after settling', '{u}'),
-    ('chattering', 'Chattering (total variation of tau per second)', '{tu}/s'),
+_METRICS: tuple[tuple[str, str, str, str], ...] = (
+    ('rmse', 'RMSE', '[P eq. 45]', '{u}'),
+    ('ise', 'ISE', '[P eq. 46]', '{u}^2 s'),
+    ('iae', 'IAE', '[P eq. 47]', '{u} s'),
+    ('int', 'INT', '[P eq. 48]', '{tu}'),
+    ('itae', 'ITAE', 'integral of (t - t0) |e| dt', '{u} s^2'),
+    ('max_error_after_settle', 'Max |error| after settling', 'max |e| after the settling time', '{u}'),
+    ('chattering', 'Chattering', 'total variation of tau per second', '{tu}/s'),
 )
 _GAINS: tuple[tuple[str, str, str], ...] = (
     ('k1_start', 'k1 start', 'start'), ('k1_max', 'k1 max', 'max'), ('k1_final', 'k1 final', 'final'),
@@ -406,11 +408,14 @@ def paper_tables(results: Sequence[RunResult]) -> list[Table]:
     scenarios = _order([r.scenario for r in results], SCENARIO_ORDER)
     controllers = _order(labels, CONTROLLER_ORDER)
     axes = [a for a in AXES if any(x.axis == a for r in results for x in r.axes)]
-    unit = {a: AXIS_INFO[a][1] for a in axes}
+    unit = {a: AXIS_INFO[a][1] for a in axes}  # of the error: m or deg
     index: dict[tuple[str, str], tuple[RunResult, dict[str, AxisResult]]] = {
         (r.scenario, lab): (r, {x.axis: x for x in r.axes}) for r, lab in zip(results, labels, strict=True)}
-    columns = tuple(f'{c} {AXIS_INFO[a][0]} ({unit[a]})' for c in controllers for a in axes)
-    units = ', '.join(f'{AXIS_INFO[a][0]} in {unit[a]}, tau in {AXIS_INFO[a][2]}' for a in axes)
+    columns = tuple(f'{c} {AXIS_INFO[a][0]}' for c in controllers for a in axes)
+
+    def units(fmt: str) -> str:
+        return 'units: ' + ', '.join(
+            f'{AXIS_INFO[a][0]} {fmt.format(u=unit[a], tu=AXIS_INFO[a][2])}' for a in axes)
 
     def cells(get: Any) -> tuple[tuple[str, tuple[Cell, ...]], ...]:
         rows = []
@@ -425,11 +430,11 @@ def paper_tables(results: Sequence[RunResult]) -> list[Table]:
         return tuple(rows)
 
     tables = []
-    for key, title, note in _METRICS:
-        text = note.replace('{u}', 'unit').replace('{tu}', 'tau unit')
+    for key, title, eq, fmt in _METRICS:
+        note = f'{eq}; {units(fmt)}'
         if key == 'int':
-            text += f'; {_rates_note(results)}'
-        tables.append(Table(key, title, f'{text} ({units})', columns,
+            note += f'; a sum over the {_rates_note(results)}'
+        tables.append(Table(key, title, note, columns,
                             cells(lambda x, k=key: None if x.metrics is None else getattr(x.metrics, k))))
     for key, title, attr in _GAINS:
         gain = key[:2]
@@ -460,12 +465,14 @@ def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]
     return out
 
 
-def markdown(tables: Sequence[Table], results: Sequence[RunResult]) -> str:
+def markdown(tables: Sequence[Table], results: Sequence[RunResult],
+             keys: Sequence[str] | None = None) -> str:
     """Markdown report: one section per run (axis x metric), then the paper-layout tables.
 
     Args:
         tables: From :func:`paper_tables`.
         results: The analysed runs.
+        keys: Table keys to include (default: all), e.g. ``PAPER_TABLES``.
 
     Returns:
         The Markdown text.
@@ -474,14 +481,14 @@ def markdown(tables: Sequence[Table], results: Sequence[RunResult]) -> str:
     for r in results:
         rate = f'{r.control_rate_hz:g} Hz' if r.control_rate_hz else 'unknown'
         lines += [f'## {r.name}: scenario {r.scenario}, controller {r.controller}', '',
-                  f'Control rate {rate}; duration {r.duration:.3f} s; thruster saturation time '
+                  f'Control rate {rate}; {r.duration:.3f} s analysed; thruster saturation time '
                   f'{_fmt(r.saturation_time)} s' + ('; **bag truncated**' if r.truncated else '') + '.', '']
         header = ['axis', 'RMSE', 'ISE', 'IAE', 'INT', 'ITAE', 'max err (settled)', 'chattering',
                   'k1 start/max/final', 'k2 start/max/final', 'error from']
         rows = []
         for x in r.axes:
             m = x.metrics
-            vals = [_fmt(None if m is None else getattr(m, k)) for k, _, _ in _METRICS]
+            vals = [_fmt(None if m is None else getattr(m, k)) for k, _, _, _ in _METRICS]
             gains = [NOT_COMPUTED if g is None else
                      f'{_fmt(g.start)}/{_fmt(g.max)}/{_fmt(g.final)}' + (' growing' if g.growing else '')
                      for g in (x.k1, x.k2)]
@@ -490,6 +497,8 @@ def markdown(tables: Sequence[Table], results: Sequence[RunResult]) -> str:
         if r.warnings:
             lines += ['Warnings:', ''] + [f'- {w}' for w in r.warnings] + ['']
     for t in tables:
+        if keys is not None and t.key not in keys:
+            continue
         lines += [f'## {t.title}', '', t.note + '.', '']
         lines += _md_table(['Scenario', *t.columns], [[s, *(_fmt(v) for v in vals)] for s, vals in t.rows])
         lines.append('')

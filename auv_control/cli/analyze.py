@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     (out / 'metrics.json').write_text(report.json_text(results, tables), encoding='utf-8')
     for name, fig in report.figures(runs, results).items():
         plots.save(fig, out / name)
-    print(text)
+    print(report.markdown(tables, results, keys=report.PAPER_TABLES))
     print(f'{PROG}: wrote {out}/tables.md, table_*.csv, metrics.json and figures', file=sys.stderr)
     return 0
 

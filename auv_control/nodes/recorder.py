@@ -158,8 +158,8 @@ def _supports_flush(writer: Writer) -> bool:
 class Recorder(Node):
     """Raw subscriptions -> rosbags MCAP Writer; see the module docstring."""
 
-    def __init__(self) -> None:
-        super().__init__('recorder')
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('recorder', **kwargs)
         self.done = False
         self.exit_code = 0
         self._closed = False
@@ -218,7 +218,6 @@ class Recorder(Node):
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(DISCOVERY_PERIOD, self._discover, clock=wall)
         self.create_timer(flush_period, self._flush, clock=wall)
-        self._install_signal_handlers()
         self.get_logger().info(f'recording {len(self._subs)} topics into {self.path} '
                                f'(discover={self.discover}, flush every {flush_period} s)')
 
@@ -246,9 +245,11 @@ class Recorder(Node):
         return prov
 
     # --- signals ---------------------------------------------------------------------------
-    def _install_signal_handlers(self) -> None:
-        """SIGINT/SIGTERM end the spin loop (run_node checks ``done``) while the context is
-        still valid, so in-flight messages can be drained before the writer closes."""
+    def install_signal_handlers(self) -> None:
+        """Standalone process only: SIGINT/SIGTERM end the spin loop (run_node checks
+        ``done``) while the context is still valid, so in-flight messages are drained before
+        the writer closes. (A composed process keeps rclpy's handlers; ``destroy_node`` then
+        drains while the context is still up.)"""
         uninstall_signal_handlers()
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
@@ -369,9 +370,15 @@ class Recorder(Node):
         super().destroy_node()
 
 
+def _standalone() -> Recorder:
+    node = Recorder()
+    node.install_signal_handlers()
+    return node
+
+
 def main(args: list[str] | None = None) -> int:
     """Entry point ``recorder``: record until SIGINT/SIGTERM; exit code 2 on a bad parameter."""
-    return run_node(Recorder, args)
+    return run_node(_standalone, args)
 
 
 if __name__ == '__main__':
