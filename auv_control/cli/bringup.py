@@ -64,7 +64,7 @@ def plan(args: argparse.Namespace) -> Plan:
         for exe in ros:
             ros[exe] += ['--params-file', str(f)]
     has_disturbance = bool(sc.disturbance_cfg)
-    waited = ['controller', 'thrust_allocator', 'trajectory_generator']
+    waited = ['controller', 'thrust_allocator', 'trajectory_generator', *args.wait_for]
     if has_disturbance:
         ros['disturbance'] = _p('scenario', scenario_path) + common
         waited.append('disturbance_injector')
@@ -148,6 +148,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument('--record', default='', help='record an MCAP bag into this (new) directory')
     ap.add_argument('--params-file', action='append', default=[], help='extra ROS params file(s)')
     ap.add_argument('--namespace', default='', help='e.g. /leonard')
+    ap.add_argument('--wait-for', action='append', default=[], metavar='NODE',
+                    help='also wait for this node (e.g. a monitor) before the first step')
     ap.add_argument('--compose', action='store_true', help='run all nodes in this one process')
     ap.add_argument('--log-dir', default='', help='where node logs go (default: a temp dir)')
     ap.add_argument('--timeout', type=float, default=1800.0, help='wall-clock limit (s)')

@@ -28,9 +28,10 @@ def use_domain(domain_id: int) -> None:
     os.environ.update(ros_env(domain_id))
 
 
-def bringup(*args: str, domain_id: int, log_dir: Path, timeout: float = 300.0) -> subprocess.CompletedProcess:
-    """Run the bringup to completion."""
-    cmd = [sys.executable, '-m', 'auv_control.cli.bringup', '--log-dir', str(log_dir), *args]
+def bringup(*args: str, domain_id: int, log_dir: Path, timeout: float = 300.0,
+            wait: tuple[str, ...] = ('--wait-for', 'test_listener')) -> subprocess.CompletedProcess:
+    """Run the bringup to completion; the first step waits for the test's listener node."""
+    cmd = [sys.executable, '-m', 'auv_control.cli.bringup', '--log-dir', str(log_dir), *wait, *args]
     return subprocess.run(cmd, env=ros_env(domain_id), cwd=ROOT, capture_output=True, text=True, timeout=timeout)
 
 

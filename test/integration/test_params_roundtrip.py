@@ -60,7 +60,8 @@ def test_dumped_parameters_reload_to_the_same_values(tmp_path):
 
 def test_real_time_mode_paces_to_the_wall_clock(tmp_path):
     t0 = time.monotonic()
-    res = bringup('--scenario', 'nominal', '--mode', 'realtime', '--duration', '3.0', domain_id=58, log_dir=tmp_path)
+    res = bringup('--scenario', 'nominal', '--mode', 'realtime', '--duration', '3.0', domain_id=58, log_dir=tmp_path,
+                  wait=())
     wall = time.monotonic() - t0
     assert res.returncode == 0, res.stderr
     assert wall >= 3.0
