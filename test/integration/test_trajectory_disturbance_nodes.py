@@ -37,7 +37,7 @@ from auv_sim.kinematics import euler_from_quat, quat_from_euler, rotation_from_q
 from auv_sim.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
-DEADLINE = 10.0  # s, for every wait
+DEADLINE = 30.0  # s, for every wait (discovery is slow on a loaded 2-core machine)
 PERIOD_NS = 10_000_000
 _DOMAINS = count(60)
 
