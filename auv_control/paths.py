@@ -22,3 +22,17 @@ def config_dir() -> Path:
         return Path(get_package_share_directory('auv_control')) / 'config'
     except Exception:  # noqa: BLE001 (no ament index, or not registered)
         raise ConfigError(f'cannot find the auv_control config/ directory (looked beside {here})') from None
+
+
+def load_config_file(name_or_path, kind: str, what: str):
+    """Parse config/<kind>/NAME.yaml (or a path) -> (mapping, path); one clear ConfigError otherwise."""
+    import yaml
+    path = Path(name_or_path)
+    if path.suffix not in ('.yaml', '.yml'):
+        path = config_dir() / kind / f'{name_or_path}.yaml'
+    if not path.is_file():
+        raise ConfigError(f'{path}: {what} not found')
+    try:
+        return yaml.safe_load(path.read_text()), path
+    except yaml.YAMLError as err:
+        raise ConfigError(f'{path}: not valid YAML ({err})') from None

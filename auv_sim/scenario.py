@@ -6,7 +6,6 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import yaml
 
 from auv_control.errors import ConfigError
 from auv_sim.disturbance import DisturbanceSchedule, schedule_from_config
@@ -85,14 +84,6 @@ def scenario_from_config(cfg: Any, where: str = '<config>', path: Path | None = 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load by name (config/scenarios/NAME.yaml) or path."""
-    path = Path(name_or_path)
-    if path.suffix not in ('.yaml', '.yml'):
-        from auv_control.paths import config_dir
-        path = config_dir() / 'scenarios' / f'{name_or_path}.yaml'
-    if not path.is_file():
-        raise ConfigError(f'{path}: scenario not found')
-    try:
-        cfg = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as err:
-        raise ConfigError(f'{path}: not valid YAML ({err})') from None
+    from auv_control.paths import load_config_file
+    cfg, path = load_config_file(name_or_path, 'scenarios', 'scenario')
     return scenario_from_config(cfg, where=str(path), path=path)

@@ -7,7 +7,6 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import yaml
 
 from auv_control.errors import ConfigError
 
@@ -185,14 +184,6 @@ def vehicle_from_config(cfg: Mapping, where: str = '<config>') -> VehicleParams:
 
 def load_vehicle(name_or_path: str | Path) -> VehicleParams:
     """Load a preset by name (config/vehicles/NAME.yaml) or by path."""
-    path = Path(name_or_path)
-    if path.suffix not in ('.yaml', '.yml'):
-        from auv_control.paths import config_dir
-        path = config_dir() / 'vehicles' / f'{name_or_path}.yaml'
-    if not path.is_file():
-        raise ConfigError(f'{path}: vehicle preset not found')
-    try:
-        cfg = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as err:
-        raise ConfigError(f'{path}: not valid YAML ({err})') from None
+    from auv_control.paths import load_config_file
+    cfg, path = load_config_file(name_or_path, 'vehicles', 'vehicle preset')
     return vehicle_from_config(cfg, where=str(path))

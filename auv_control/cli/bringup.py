@@ -21,13 +21,13 @@ from auv_control.nodes.common import config_dir
 from auv_control.params import CONTROLLER_TYPES
 from auv_sim.scenario import load_scenario
 
-NODES = {  # executable -> (module, node name)
-    'simulator': ('auv_sim.nodes.simulator', 'simulator'),
-    'trajectory': ('auv_sim.nodes.trajectory', 'trajectory_generator'),
-    'disturbance': ('auv_sim.nodes.disturbance', 'disturbance_injector'),
-    'controller': ('auv_control.nodes.controller', 'controller'),
-    'allocator': ('auv_control.nodes.allocator', 'thrust_allocator'),
-    'recorder': ('auv_control.nodes.recorder', 'recorder'),
+NODES = {  # executable -> (module, node name, node class)
+    'simulator': ('auv_sim.nodes.simulator', 'simulator', 'SimulatorNode'),
+    'trajectory': ('auv_sim.nodes.trajectory', 'trajectory_generator', 'TrajectoryGenerator'),
+    'disturbance': ('auv_sim.nodes.disturbance', 'disturbance_injector', 'DisturbanceInjector'),
+    'controller': ('auv_control.nodes.controller', 'controller', 'ControllerNode'),
+    'allocator': ('auv_control.nodes.allocator', 'thrust_allocator', 'AllocatorNode'),
+    'recorder': ('auv_control.nodes.recorder', 'recorder', 'Recorder'),
 }
 
 

@@ -9,14 +9,11 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from auv_control.errors import ConfigError
 
-CLASSES = {
-    'simulator': ('auv_sim.nodes.simulator', 'SimulatorNode'),
-    'trajectory': ('auv_sim.nodes.trajectory', 'TrajectoryGenerator'),
-    'disturbance': ('auv_sim.nodes.disturbance', 'DisturbanceInjector'),
-    'controller': ('auv_control.nodes.controller', 'ControllerNode'),
-    'allocator': ('auv_control.nodes.allocator', 'AllocatorNode'),
-    'recorder': ('auv_control.nodes.recorder', 'Recorder'),
-}
+
+def _nodes():
+    from auv_control.cli.bringup import NODES
+    return NODES
+
 
 
 def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
@@ -26,7 +23,7 @@ def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
     code = 0
     try:
         for exe in order:
-            module, cls = CLASSES[exe]
+            module, _, cls = _nodes()[exe]
             node_cls = getattr(importlib.import_module(module), cls)
             nodes.append(node_cls(cli_args=['--ros-args', *ros_args[exe]]))
         sim = nodes[order.index('simulator')]

@@ -58,3 +58,17 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+def declare_read_only(node: Node, name: str, default, description: str, *, lo: float | None = None,
+                      hi: float | None = None):
+    """Declare a read-only parameter (closed range [lo, hi]); a bad value becomes a ConfigError."""
+    from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+    from rclpy.exceptions import InvalidParameterValueException
+    d = ParameterDescriptor(description=description, read_only=True)
+    if lo is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi)]
+    try:
+        return node.declare_parameter(name, default, d).value
+    except InvalidParameterValueException as err:
+        raise ConfigError(f'parameter {name!r}: {err}') from None

@@ -45,7 +45,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from auv_control.errors import BagError, ConfigError
-from auv_control.nodes.common import QOS_DATA, QOS_LATCHED, run_node
+from auv_control.nodes.common import declare_read_only, QOS_DATA, QOS_LATCHED, run_node
 
 __all__ = ['CONTRACT_TOPICS', 'PROVENANCE_TOPIC', 'Recorder', 'flush_chunk', 'main', 'provenance_arg']
 
@@ -222,15 +222,8 @@ class Recorder(Node):
                                f'(discover={self.discover}, flush every {flush_period} s)')
 
     # --- parameters ------------------------------------------------------------------------
-    def _declare(self, name: str, default: Any, description: str, *, lo: float | None = None,
-                 hi: float | None = None) -> Any:
-        d = ParameterDescriptor(description=description, read_only=True)
-        if lo is not None:
-            d.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi)]
-        try:
-            return self.declare_parameter(name, default, d).value
-        except InvalidParameterValueException as err:
-            raise ConfigError(f'parameter {name!r}: {err}') from None
+    def _declare(self, name: str, default, description: str, **limits):
+        return declare_read_only(self, name, default, description, **limits)
 
     def _provenance(self, text: str, output: str, flush_period: float) -> dict[str, Any]:
         try:

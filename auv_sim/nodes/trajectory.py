@@ -19,7 +19,7 @@ from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_control.errors import ConfigError
-from auv_control.nodes.common import NS, QOS_LATCHED, run_node, stamp_to_ns
+from auv_control.nodes.common import declare_read_only, NS, QOS_LATCHED, run_node, stamp_to_ns
 from auv_control.nodes.convert import reference_window
 from auv_sim.scenario import load_scenario
 
@@ -58,16 +58,8 @@ class TrajectoryGenerator(Node):
             f"scenario '{sc.name}': windows of {self._n_points} points every {period} s "
             f'({window} s look-ahead) until t = {self._end_ns / NS} s')
 
-    def _declare(self, name: str, default, description: str, *, lo: float | None = None,
-                 hi: float | None = None):
-        """Declare a read-only parameter; an out-of-range value becomes a ConfigError."""
-        d = ParameterDescriptor(description=description, read_only=True)
-        if lo is not None:
-            d.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi)]
-        try:
-            return self.declare_parameter(name, default, d).value
-        except InvalidParameterValueException as err:
-            raise ConfigError(f'parameter {name!r}: {err}') from None
+    def _declare(self, name: str, default, description: str, **limits):
+        return declare_read_only(self, name, default, description, **limits)
 
     def _publish(self, start_index: int) -> None:
         self._start_index = start_index
