@@ -1,0 +1,203 @@
+"""Input validation, sensor-staleness supervision and output guards (ROS-free).
+
+The node shells call these so that nothing non-finite, implausible or out of limit passes
+from a sensor to the law, or from the law to a thruster:
+
+* `check_pressure`, `check_imu`: one sample -> cleaned value or the reason it is rejected.
+* `Supervisor`: last accepted stamp (ROS clock) and arrival (steady clock) per sensor; the
+  failsafe is active while any sensor is older than the timeout on either clock.
+* `hold_wrench`: the failsafe "hold" wrench, buoyancy compensation g(eta) of the nominal model.
+* `guard_wrench`, `guard_thrust`, `check_command`: the final guards before publishing.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from auv_sim.model import restoring
+from auv_sim.sensors import depth_from_pressure
+from auv_sim.vehicle import VehicleParams
+
+# Why a sample was rejected (counter keys).
+REASONS = ('non_finite', 'quaternion', 'depth', 'range', 'stamp')
+SENSORS = ('pressure', 'imu')
+FAILSAFE_MODES = ('zero', 'hold')
+
+
+@dataclass(frozen=True)
+class SampleLimits:
+    """Plausibility bounds of one sensor sample.
+
+    Attributes:
+        depth_min: shallowest plausible depth (m, NED down; negative = above the surface).
+        depth_max: deepest plausible depth (m).
+        quat_tolerance: accepted | |q| - 1 | of the IMU orientation quaternion.
+        max_angular_rate: accepted |omega| per axis (rad/s).
+        max_specific_force: accepted |f| per axis of the accelerometer (m/s^2).
+    """
+
+    depth_min: float = -2.0
+    depth_max: float = 100.0
+    quat_tolerance: float = 0.01
+    max_angular_rate: float = 20.0
+    max_specific_force: float = 200.0
+
+    def __post_init__(self) -> None:
+        from auv_control.errors import ConfigError
+        vals = (self.depth_min, self.depth_max, self.quat_tolerance, self.max_angular_rate,
+                self.max_specific_force)
+        if not all(np.isfinite(vals)):
+            raise ConfigError(f'sample limits must be finite, got {self}')
+        if self.depth_min >= self.depth_max:
+            raise ConfigError(f'depth_min={self.depth_min!r} must be < depth_max={self.depth_max!r}')
+        if not 0.0 < self.quat_tolerance < 1.0:
+            raise ConfigError(f'quat_tolerance={self.quat_tolerance!r} must be in (0, 1)')
+        if self.max_angular_rate <= 0 or self.max_specific_force <= 0:
+            raise ConfigError('max_angular_rate and max_specific_force must be > 0')
+
+
+def check_pressure(pressure: float, rho: float, gravity: float,
+                   limits: SampleLimits) -> tuple[float | None, str | None]:
+    """Depth (m) from an absolute pressure (Pa), or (None, reason)."""
+    if not np.isfinite(pressure):
+        return None, 'non_finite'
+    depth = depth_from_pressure(float(pressure), rho, gravity)
+    if not limits.depth_min <= depth <= limits.depth_max:
+        return None, 'depth'
+    return depth, None
+
+
+def check_imu(q: np.ndarray, omega: np.ndarray, f_sp: np.ndarray,
+              limits: SampleLimits) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray] | None, str | None]:
+    """(unit quaternion [w x y z], body rates (3,), specific force (3,)), or (None, reason).
+
+    A quaternion whose norm is within `quat_tolerance` of 1 is renormalised; a zero or
+    non-unit one is rejected.
+    """
+    q, omega, f_sp = (np.asarray(a, dtype=float) for a in (q, omega, f_sp))
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(omega)) and np.all(np.isfinite(f_sp))):
+        return None, 'non_finite'
+    n = float(np.linalg.norm(q))
+    if abs(n - 1.0) > limits.quat_tolerance:
+        return None, 'quaternion'
+    if np.any(np.abs(omega) > limits.max_angular_rate) or np.any(np.abs(f_sp) > limits.max_specific_force):
+        return None, 'range'
+    return (q / n, omega, f_sp), None
+
+
+@dataclass
+class Supervisor:
+    """Sensor freshness and the failsafe state.
+
+    A sensor is stale when its last accepted stamp is older than `timeout` on the ROS clock
+    the node uses (sim time in the suite), or when nothing from it arrived for `timeout` on
+    the steady clock (the source stopped entirely, so the ROS clock may have stopped too).
+    The supervisor arms on the first accepted sample; before that nothing is stale. While
+    `hold_steady` is set (the node is itself holding an unanswered sample, e.g. waiting for
+    a reference window), the steady-clock test is suspended: in lockstep no new sample can
+    arrive until the node answers.
+
+    Attributes:
+        timeout: staleness limit (s) on both clocks.
+    """
+
+    timeout: float
+    last_stamp: dict[str, int] = field(default_factory=dict)      # ns, ROS clock
+    last_arrival: dict[str, float] = field(default_factory=dict)  # s, steady clock
+    active: bool = False
+    since: float = 0.0          # steady time of the last transition
+    entries: int = 0
+    stale: tuple[str, ...] = ()
+
+    @property
+    def armed(self) -> bool:
+        return bool(self.last_stamp)
+
+    def order(self, key: str, t_ns: int) -> str:
+        """'new', 'duplicate' (same stamp again: the lockstep handshake) or 'old'."""
+        last = self.last_stamp.get(key)
+        if last is None or t_ns > last:
+            return 'new'
+        return 'duplicate' if t_ns == last else 'old'
+
+    def accept(self, key: str, t_ns: int, steady: float) -> None:
+        """Record an accepted sample (arms the supervisor for every sensor)."""
+        if not self.armed:
+            for k in SENSORS:
+                self.last_stamp[k], self.last_arrival[k] = t_ns, steady
+        self.last_stamp[key] = max(t_ns, self.last_stamp[key])
+        self.last_arrival[key] = steady
+
+    def alive(self, key: str, steady: float) -> None:
+        """A duplicate arrived: the source is alive (steady clock only)."""
+        if self.armed:
+            self.last_arrival[key] = steady
+
+    def ages(self, now_ns: int, steady: float) -> dict[str, tuple[float, float]]:
+        """Per sensor (age on the ROS clock, age on the steady clock), s."""
+        return {k: ((now_ns - self.last_stamp[k]) * 1e-9, steady - self.last_arrival[k])
+                for k in SENSORS if k in self.last_stamp}
+
+    def update(self, now_ns: int, steady: float, hold_steady: bool = False) -> str | None:
+        """Re-evaluate; returns 'enter', 'leave' or None."""
+        if not self.armed:
+            return None
+        self.stale = tuple(k for k, (ros, wall) in self.ages(now_ns, steady).items()
+                           if ros > self.timeout or (wall > self.timeout and not hold_steady))
+        if self.stale and not self.active:
+            self.active, self.since = True, steady
+            self.entries += 1
+            return 'enter'
+        if not self.stale and self.active:
+            self.active, self.since = False, steady
+            return 'leave'
+        return None
+
+
+def hold_wrench(model: VehicleParams, eta: np.ndarray, mask: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """Failsafe 'hold' wrench: the nominal model's gravity and buoyancy g(eta) on the
+    controlled axes (so the nominal vehicle neither sinks nor rises), within the limits."""
+    tau = np.where(mask, restoring(model, eta), 0.0)
+    return np.clip(tau, -limit, limit)
+
+
+def guard_wrench(tau: np.ndarray, limit: np.ndarray, fallback: np.ndarray | None = None) -> tuple[np.ndarray, bool]:
+    """Final guard: (a finite wrench within +-limit, True if it was already one).
+
+    A non-finite wrench becomes `fallback` (zero by default); an out-of-limit one is clipped.
+    """
+    tau = np.asarray(tau, dtype=float)
+    ok = bool(np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= limit))
+    if not np.all(np.isfinite(tau)):
+        tau = np.zeros(6) if fallback is None else np.asarray(fallback, dtype=float)
+    return np.clip(tau, -limit, limit), ok
+
+
+def guard_thrust(u: np.ndarray, f_min: np.ndarray, f_max: np.ndarray,
+                 failed: tuple[int, ...] = ()) -> tuple[np.ndarray, bool]:
+    """Final guard: (thrusts within [f_min, f_max], exactly 0 for failed ones; True if u was
+    already so). A non-finite u becomes all zeros."""
+    u = np.asarray(u, dtype=float)
+    out = np.zeros_like(f_min, dtype=float) if u.shape != np.shape(f_min) or not np.all(np.isfinite(u)) \
+        else np.clip(u, f_min, f_max)
+    out[list(failed)] = 0.0
+    ok = out.shape == u.shape and bool(np.array_equal(out, u))
+    return out, ok
+
+
+def check_command(u: np.ndarray, f_min: np.ndarray, f_max: np.ndarray, rel_tol: float = 0.01) -> str | None:
+    """Why a thrust command must not reach the thrusters ('shape', 'non_finite', 'oversize':
+    beyond a limit by more than rel_tol of it), or None."""
+    u = np.asarray(u, dtype=float)
+    if u.shape != np.shape(f_min):
+        return 'shape'
+    if not np.all(np.isfinite(u)):
+        return 'non_finite'
+    if np.any(u > f_max * (1 + rel_tol) + 1e-9) or np.any(u < f_min * (1 + rel_tol) - 1e-9):
+        return 'oversize'
+    return None
+
+
+__all__ = ['FAILSAFE_MODES', 'REASONS', 'SENSORS', 'SampleLimits', 'Supervisor', 'check_command', 'check_imu',
+           'check_pressure', 'guard_thrust', 'guard_wrench', 'hold_wrench']
