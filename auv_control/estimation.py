@@ -6,7 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from auv_sim.kinematics import Tzyx, euler_from_quat
+from auv_control import kernels as K
+from auv_sim.kinematics import _cos_theta, euler_from_quat
 
 # Levant (2003) second-order differentiator constants (non-recursive form).
 LEVANT_LAMBDA = (2.0, 2.12, 1.1)
@@ -33,14 +34,7 @@ def levant_step(st: DifferentiatorState, f: float, dt: float, L: float) -> Diffe
     if not st.initialised:
         return DifferentiatorState(np.array([f, 0.0, 0.0]), True)
     z0, z1, z2 = st.z
-    l2, l1, l0 = LEVANT_LAMBDA
-    e = z0 - f
-    s = np.sign(e)
-    a = abs(e)
-    d0 = -l2 * L ** (1 / 3) * a ** (2 / 3) * s + z1
-    d1 = -l1 * L ** (2 / 3) * a ** (1 / 3) * s + z2
-    d2 = -l0 * L * s
-    return DifferentiatorState(np.array([z0 + dt * d0, z1 + dt * d1, z2 + dt * d2]), True)
+    return DifferentiatorState(np.array(K.levant_k(float(z0), float(z1), float(z2), float(f), float(dt), float(L))), True)
 
 
 def eta_from_sensors(depth: float, depth_rate: float, orientation: np.ndarray,
@@ -49,11 +43,11 @@ def eta_from_sensors(depth: float, depth_rate: float, orientation: np.ndarray,
 
     Horizontal position and velocity are not measured by these sensors: they are returned as 0.
     """
-    att = euler_from_quat(orientation)
-    eta = np.array([0.0, 0.0, depth, *att])
-    eta_dot = np.zeros(6)
-    eta_dot[2] = depth_rate
-    eta_dot[3:] = Tzyx(att[0], att[1]) @ angular_velocity  # [P eq. 2], angular part
+    q = np.ascontiguousarray(orientation, dtype=float)
+    _cos_theta(euler_from_quat(q)[1])
+    eta, eta_dot = np.empty(6), np.empty(6)
+    K.eta_from_sensors_into(float(depth), float(depth_rate), q, np.ascontiguousarray(angular_velocity, dtype=float),
+                            eta, eta_dot, np.empty((3, 3)))  # [P eq. 2], angular part
     return eta, eta_dot
 
 
@@ -68,8 +62,9 @@ class DepthObserverState:
 
 def vertical_acceleration(orientation: np.ndarray, specific_force: np.ndarray, gravity: float) -> float:
     """NED vertical acceleration z_ddot = (R f)_z + g from the IMU."""
-    from auv_sim.kinematics import rotation_from_quat
-    return float(rotation_from_quat(orientation)[2] @ specific_force + gravity)
+    return float(K.vertical_acceleration_k(np.ascontiguousarray(orientation, dtype=float),
+                                           np.ascontiguousarray(specific_force, dtype=float), float(gravity),
+                                           np.empty((3, 3))))
 
 
 def depth_observer_step(st: DepthObserverState, depth: float, accel_z: float, dt: float,
@@ -78,7 +73,5 @@ def depth_observer_step(st: DepthObserverState, depth: float, accel_z: float, dt
     l2 = w0^2): low-lag depth rate without differentiating the pressure noise."""
     if not st.initialised:
         return DepthObserverState(depth, 0.0, True)
-    z = st.z + dt * st.w + 0.5 * dt * dt * accel_z
-    w = st.w + dt * accel_z
-    r = depth - z
-    return DepthObserverState(z + dt * 2.0 * bandwidth * r, w + dt * bandwidth**2 * r, True)
+    z, w = K.depth_observer_k(float(st.z), float(st.w), float(depth), float(accel_z), float(dt), float(bandwidth))
+    return DepthObserverState(z, w, True)

@@ -6,10 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from auv_control import gsta
+from auv_control import kernels as K
 from auv_control.params import AXES, ControllerParams
-from auv_sim.kinematics import J, J_dot, J_inv, wrap_angle
-from auv_sim.model import coriolis, damping, restoring
+from auv_sim.kinematics import _cos_theta, wrap_angle
 from auv_sim.vehicle import VehicleParams
 
 
@@ -46,6 +45,8 @@ class GainTable:
         self.mask = np.array(p.axis_mask())
         self.g = _gain_vectors(p)
         self.limit = np.array(p.wrench_limit)
+        self.G = np.array([self.g[name] for name in K.GAIN_ROWS])  # (16, 6) for the kernels
+        self.code = K.CONTROLLER_CODES[p.controller_type]
 
 
 def initial_state(p: ControllerParams) -> ControllerState:
@@ -71,11 +72,12 @@ def model_wrench(model: VehicleParams, eta: np.ndarray, eta_dot: np.ndarray, a: 
 
     tau = J^T M_eta (a - F) = M J^-1 (a - J_dot nu) + C(nu) nu + D(nu) nu + g(eta).
     """
-    Ji = J_inv(eta)
-    nu = Ji @ eta_dot
-    M = model.M
-    return (M @ (Ji @ (a - J_dot(eta, nu) @ nu)) + coriolis(M, nu) @ nu
-            + damping(model, nu) @ nu + restoring(model, eta))
+    _cos_theta(eta[4])
+    out = np.empty(6)
+    f = np.ascontiguousarray
+    K.model_wrench_into(model.pv, f(eta, dtype=float), f(eta_dot, dtype=float), f(a, dtype=float), out,
+                        np.empty((3, 6, 6)), np.empty(64))
+    return out
 
 
 def control_step(table: GainTable, model: VehicleParams, ref: tuple[np.ndarray, np.ndarray, np.ndarray],
@@ -86,39 +88,15 @@ def control_step(table: GainTable, model: VehicleParams, ref: tuple[np.ndarray, 
     ref = (eta_d, eta_d_dot, eta_d_ddot). Uncontrolled axes get zero wrench. With adapt=False
     (failsafe) gains and integrals are frozen.
     """
-    p, g, mask = table.params, table.g, table.mask
-    eta_d, eta_d_dot, eta_d_ddot = ref
-    e = np.where(mask, tracking_error(eta_d, eta), 0.0)
-    e_dot = np.where(mask, eta_d_dot - eta_dot, 0.0)
-    sigma = sliding_surface(e, e_dot, g['Lambda'])
-    if p.controller_type == 'pid':
-        integral = np.clip(st.integral + dt * e, -g['i_max'], g['i_max']) if adapt else st.integral
-        tau_eta = g['kp'] * e + g['ki'] * integral + g['kd'] * e_dot
-        tau = J(eta).T @ np.where(mask, tau_eta, 0.0)  # tau_eta = J^-T tau  [P eq. 3]
-        nxt = ControllerState(st.k1, st.lam, integral)
-        zeros = np.zeros(6)
-        internals = Internals(e, sigma, zeros, zeros, zeros, zeros)
-    else:
-        k1 = st.k1
-        k2 = gsta.k2_of_k1(k1, g['eps'], g['beta'])                       # [P eq. 14]
-        v = gsta.gsta_output(sigma, k1, st.lam, g['mu1'], g['mu2'])        # [P eq. 12]
-        a = np.where(mask, eta_d_ddot + g['Lambda'] * e_dot - v, 0.0)
-        tau = model_wrench(model, eta, eta_dot, a)                        # [P eq. 11]
-        if adapt:
-            lam = st.lam + dt * gsta.lambda_rate(sigma, k2, g['mu1'], g['mu2'])
-            if p.controller_type == 'iagsta':
-                rate = gsta.k1_rate_iagsta(sigma, k1, g['omega'], g['varsigma'], g['mu'],
-                                           g['k_min'], g['eta_bar'])       # [P eq. 13]
-            elif p.controller_type == 'agsta':
-                rate = gsta.k1_rate_agsta(sigma, g['omega'], g['varsigma'], g['mu'])  # [P eq. 43]
-            else:
-                rate = np.zeros(6)
-            k1_next = np.where(mask, np.clip(k1 + dt * rate, 0.0, g['k_max']), k1)
-            nxt = ControllerState(k1_next, np.where(mask, lam, 0.0), st.integral)
-        else:
-            nxt = st
-        internals = Internals(e, sigma, k1, k2, st.lam, v)
-    tau = np.clip(np.where(mask, tau, 0.0), -table.limit, table.limit)
+    _cos_theta(eta[4])  # J, J^-1 are singular at theta = +-pi/2 (Assumption 1)
+    f = np.ascontiguousarray
+    eta_d, eta_d_dot, eta_d_ddot = (f(r, dtype=float) for r in ref)
+    tau, k1, lam, integral, inner = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty((6, 6))
+    K.control_step_into(table.G, table.mask, table.limit, table.code, model.pv, eta_d, eta_d_dot, eta_d_ddot,
+                        f(eta, dtype=float), f(eta_dot, dtype=float), st.k1, st.lam, st.integral, float(dt),
+                        bool(adapt), tau, k1, lam, integral, inner, np.empty((3, 6, 6)), np.empty(64))
+    nxt = ControllerState(k1, lam, integral) if adapt else st
+    internals = Internals(*inner)
     return tau, nxt, internals
 
 

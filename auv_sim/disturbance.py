@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auv_control.errors import ConfigError
+from auv_sim import kernels as K
 
 __all__ = ['Push', 'push_wrench', 'GaussMarkovCurrent', 'Waves', 'DisturbanceSchedule',
            'schedule_from_config']
@@ -81,26 +82,25 @@ class Push:
 
     def shape(self, t: float) -> float:
         """Pulse envelope in [0, 1] at time t."""
-        u = (t - self.start) / self.duration
-        if u <= 0.0 or u >= 1.0:
-            return 0.0
-        edge = min(u, 1.0 - u) / self.ramp_fraction
-        return 1.0 if edge >= 1.0 else 0.5 * (1.0 - math.cos(math.pi * edge))
+        return K.push_shape_k(float(t), self.start, self.duration, self.ramp_fraction)
+
+    def row(self) -> Vec:
+        """[start, duration, ramp_fraction, world?, wrench (6)]: the kernels' packed form."""
+        return np.array([self.start, self.duration, self.ramp_fraction,
+                         1.0 if self.frame == 'world' else 0.0, *self.wrench])
 
 
 def push_wrench(pushes: Iterable[Push], t: float, R_world_from_body: NDArray[np.float64]) -> Vec:
     """Body-frame wrench (6,) of the pushes active at t; world pushes rotated by R^T."""
     out = np.zeros(6)
-    for p in pushes:
-        s = p.shape(t)
-        if s == 0.0:
-            continue
-        w = p.wrench
-        if p.frame == 'world':
-            R_T = np.asarray(R_world_from_body).T
-            w = np.concatenate([R_T @ w[:3], R_T @ w[3:]])
-        out += s * w
+    K.push_wrench_add(pack_pushes(pushes), float(t), np.ascontiguousarray(R_world_from_body, dtype=float), out)
     return out
+
+
+def pack_pushes(pushes: Iterable[Push]) -> NDArray[np.float64]:
+    """(k, 10) rows of `Push.row` for the kernels."""
+    rows = [p.row() for p in pushes]
+    return np.array(rows) if rows else np.zeros((0, 10))
 
 
 # --- current -------------------------------------------------------------------------
@@ -151,10 +151,7 @@ class GaussMarkovCurrent:
 
 def _ou_step(x: float, mean: float, mu: float, sigma: float, dt: float, noise: float) -> float:
     """Exact step of x_dot = -mu (x - mean) + w, w white of intensity sigma."""
-    if mu == 0.0:
-        return x + sigma * math.sqrt(dt) * noise
-    decay = math.exp(-mu * dt)
-    return mean + (x - mean) * decay + sigma * math.sqrt((1.0 - decay * decay) / (2.0 * mu)) * noise
+    return K.ou_step_k(float(x), float(mean), float(mu), float(sigma), float(dt), float(noise))
 
 
 # --- waves ---------------------------------------------------------------------------
@@ -198,17 +195,15 @@ class Waves:
 
     def wrench(self, t: float, R_world_from_body: NDArray[np.float64], depth: float) -> Vec:
         """Body-frame wave wrench (6,) at time t and depth z (m, positive down)."""
-        heave = horiz = 0.0
-        z = max(float(depth), 0.0)
-        for T_j, ph in zip(self._periods, self.phases):
-            w = 2.0 * math.pi / T_j
-            atten = math.exp(-(w * w / self.gravity) * z) / self.components
-            heave += atten * math.cos(w * t + ph)
-            horiz += atten * math.sin(w * t + ph)
-        f = np.array([self.surge_amplitude * horiz * math.cos(self.direction),
-                      self.surge_amplitude * horiz * math.sin(self.direction),
-                      self.amplitude * heave])
-        return np.concatenate([np.asarray(R_world_from_body).T @ f, np.zeros(3)])
+        out = np.zeros(6)
+        K.wave_wrench_add(self.packed(), float(t), np.ascontiguousarray(R_world_from_body, dtype=float),
+                          float(depth), out)
+        return out
+
+    def packed(self) -> Vec:
+        """[amplitude, surge_amplitude, direction, gravity, T_1, phase_1, ...] for the kernels."""
+        return np.array([self.amplitude, self.surge_amplitude, self.direction, self.gravity,
+                         *(v for pair in zip(self._periods, self.phases) for v in pair)], dtype=float)
 
 
 # --- schedule ------------------------------------------------------------------------

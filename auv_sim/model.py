@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from auv_sim.kinematics import Rzyx, skew
+from auv_sim import kernels as K
+from auv_sim.kinematics import Rzyx
 from auv_sim.vehicle import VehicleParams
 
 GRAVITY_NED = np.array([0.0, 0.0, 1.0])  # unit 'down' in odom_ned
@@ -22,32 +23,31 @@ def coriolis(M: np.ndarray, nu: np.ndarray) -> np.ndarray:
 
     Skew-symmetric by construction, so nu^T C(nu) nu = 0.
     """
-    Ms = 0.5 * (M + M.T)
-    a = Ms[:3, :3] @ nu[:3] + Ms[:3, 3:] @ nu[3:]
-    b = Ms[3:, :3] @ nu[:3] + Ms[3:, 3:] @ nu[3:]
-    C = np.zeros((6, 6))
-    Sa = skew(a)
-    C[:3, 3:] = -Sa
-    C[3:, :3] = -Sa
-    C[3:, 3:] = -skew(b)
+    C = np.empty((6, 6))
+    K.coriolis_into(np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(nu, dtype=float), C)
     return C
 
 
 def damping(p: VehicleParams, nu: np.ndarray) -> np.ndarray:
     """D(nu) = D_L + D_NL |nu| (diagonal, positive), times the plant's damping scale."""
-    return np.diag(p.damping_scale * (p.linear_damping + p.quadratic_damping * np.abs(nu)))
+    d = np.empty(6)
+    K.damping_diag_into(p.pv, np.ascontiguousarray(nu, dtype=float), d)
+    return np.diag(d)
 
 
 def restoring_R(p: VehicleParams, R: np.ndarray) -> np.ndarray:
     """g for rotation body -> NED R: weight at r_g, buoyancy at r_b."""
-    f_g = R.T @ (p.W * GRAVITY_NED)
-    f_b = -R.T @ (p.B * GRAVITY_NED)
-    return -np.concatenate([f_g + f_b, np.cross(p.r_g, f_g) + np.cross(p.r_b, f_b)])
+    g = np.empty(6)
+    K.restoring_into(p.pv, np.ascontiguousarray(R, dtype=float), g)
+    return g
 
 
 def restoring(p: VehicleParams, eta: np.ndarray) -> np.ndarray:
     """Gravity and buoyancy vector g(eta)  [P eq. 1]."""
     return restoring_R(p, Rzyx(eta[3], eta[4], eta[5]))
+
+
+_ZERO3 = np.zeros(3)
 
 
 def nu_dot(p: VehicleParams, R: np.ndarray, nu: np.ndarray, tau: np.ndarray,
@@ -58,15 +58,12 @@ def nu_dot(p: VehicleParams, R: np.ndarray, nu: np.ndarray, tau: np.ndarray,
     form M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r + g = tau); nu_c_dot follows from the
     current's NED velocity and rate.
     """
-    if v_c is None:
-        rhs = tau - coriolis(p.M, nu) @ nu - damping(p, nu) @ nu - restoring_R(p, R)
-        return p.M_inv @ rhs
-    nu_c = np.concatenate([R.T @ v_c, np.zeros(3)])
-    nu_r = nu - nu_c
-    rhs = tau - coriolis(p.M, nu_r) @ nu_r - damping(p, nu_r) @ nu_r - restoring_R(p, R)
-    dvc = np.zeros(3) if v_c_dot is None else v_c_dot
-    nu_c_dot = np.concatenate([-skew(nu[3:]) @ nu_c[:3] + R.T @ dvc, np.zeros(3)])
-    return p.M_inv @ rhs + nu_c_dot
+    out = np.empty(6)
+    f = np.ascontiguousarray
+    K.nu_dot_into(p.pv, f(R, dtype=float), f(nu, dtype=float), f(tau, dtype=float),
+                  _ZERO3 if v_c is None else f(v_c, dtype=float),
+                  _ZERO3 if v_c_dot is None else f(v_c_dot, dtype=float), out, np.empty(24))
+    return out
 
 
 def kinetic_energy(p: VehicleParams, nu: np.ndarray) -> float:

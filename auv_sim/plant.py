@@ -6,9 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from auv_sim.integrate import rk4_step
-from auv_sim.kinematics import euler_from_quat, quat_from_euler, quat_rate, rotation_from_quat
-from auv_sim.model import nu_dot
+from auv_sim import kernels as K
+from auv_sim.kinematics import euler_from_quat, quat_from_euler
 from auv_sim.vehicle import VehicleParams
 
 P, Q, NU = slice(0, 3), slice(3, 7), slice(7, 13)
@@ -28,30 +27,34 @@ def eta_of(x: np.ndarray) -> np.ndarray:
     return np.concatenate([x[P], euler_from_quat(x[Q])])
 
 
+_ZERO3 = np.zeros(3)
+
+
+def _f(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=float)
+
+
 def plant_dynamics(t: float, x: np.ndarray, p: VehicleParams, tau: np.ndarray,
                    v_c: np.ndarray | None = None, v_c_dot: np.ndarray | None = None) -> np.ndarray:
-    """x_dot for total body wrench tau (thrust + disturbance) and NED current v_c."""
-    q = x[Q]
-    R = rotation_from_quat(q / np.linalg.norm(q))
-    nu = x[NU]
+    """x_dot for total body wrench tau (thrust + disturbance) and NED current v_c  [P eqs. 1-2]."""
     out = np.empty(13)
-    out[P] = R @ nu[:3]                       # [P eq. 2], linear part
-    out[Q] = quat_rate(q, nu[3:])             # [P eq. 2], angular part as quaternion
-    out[NU] = nu_dot(p, R, nu, tau, v_c, v_c_dot)  # [P eq. 1]
+    K.plant_dynamics_into(_f(x), p.pv, _f(tau), _ZERO3 if v_c is None else _f(v_c),
+                          _ZERO3 if v_c_dot is None else _f(v_c_dot), out, np.empty((3, 3)), np.empty(28))
     return out
 
 
 def plant_step(x: np.ndarray, p: VehicleParams, tau: np.ndarray, dt: float,
                v_c: np.ndarray | None = None, v_c_dot: np.ndarray | None = None) -> np.ndarray:
     """One RK4 step of the plant (wrench held over the step); quaternion renormalised."""
-    x_new = rk4_step(plant_dynamics, 0.0, x, dt, p, tau, v_c, v_c_dot)
-    x_new[Q] /= np.linalg.norm(x_new[Q])
-    return x_new
+    out = np.empty(13)
+    K.plant_step_into(_f(x), p.pv, _f(tau), float(dt), _ZERO3 if v_c is None else _f(v_c),
+                      _ZERO3 if v_c_dot is None else _f(v_c_dot), out, np.empty((5, 13)),
+                      np.empty((3, 3)), np.empty(28))
+    return out
 
 
 def specific_force(p: VehicleParams, x: np.ndarray, x_dot: np.ndarray) -> np.ndarray:
     """What an accelerometer at the body origin measures: a_body - R^T g (m/s^2)."""
-    R = rotation_from_quat(x[Q])
-    nu = x[NU]
-    a = x_dot[NU][:3] + np.cross(nu[3:], nu[:3])
-    return a - R.T @ np.array([0.0, 0.0, p.gravity])
+    out = np.empty(3)
+    K.specific_force_into(p.pv, _f(x), _f(x_dot), out, np.empty((3, 3)))
+    return out

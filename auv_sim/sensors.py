@@ -5,8 +5,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from auv_sim.kinematics import quat_from_euler, quat_multiply
-from auv_sim.plant import NU, P, Q
+from auv_sim import kernels as K
+from auv_sim.plant import P
 
 P_ATM = 101325.0  # Pa
 
@@ -23,12 +23,13 @@ class SensorNoise:
 
 def pressure_reading(z: float, rho: float, gravity: float, noise: float, rng: np.random.Generator) -> float:
     """Absolute pressure p_atm + rho g z (+ noise), Pa."""
-    return P_ATM + rho * gravity * z + (noise * rng.standard_normal() if noise > 0 else 0.0)
+    return K.pressure_k(float(z), float(rho), float(gravity), float(noise),
+                        rng.standard_normal() if noise > 0 else 0.0)
 
 
 def depth_from_pressure(pressure: float, rho: float, gravity: float) -> float:
     """Depth z (m, down) from absolute pressure."""
-    return (pressure - P_ATM) / (rho * gravity)
+    return K.depth_from_pressure_k(float(pressure), float(rho), float(gravity))
 
 
 @dataclass(frozen=True)
@@ -42,11 +43,14 @@ class ImuReading:
 
 def imu_reading(x: np.ndarray, f_specific: np.ndarray, noise: SensorNoise, rng: np.random.Generator) -> ImuReading:
     """IMU sample of plant state x with white noise on attitude, rates and accelerations."""
-    q = x[Q]
+    n = np.zeros(9)
     if noise.attitude > 0:
-        q = quat_multiply(q, quat_from_euler(*(noise.attitude * rng.standard_normal(3))))
-    omega = x[NU][3:] + noise.gyro * rng.standard_normal(3)
-    acc = f_specific + noise.accel * rng.standard_normal(3)
+        n[0:3] = rng.standard_normal(3)
+    n[3:6] = rng.standard_normal(3)
+    n[6:9] = rng.standard_normal(3)
+    q, omega, acc = np.empty(4), np.empty(3), np.empty(3)
+    K.imu_into(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(f_specific, dtype=float),
+               float(noise.attitude), float(noise.gyro), float(noise.accel), n, q, omega, acc, np.empty(8))
     return ImuReading(q, omega, acc)
 
 

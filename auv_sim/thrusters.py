@@ -3,17 +3,22 @@ from __future__ import annotations
 
 import numpy as np
 
+from auv_sim import kernels as K
+
 from auv_sim.vehicle import Thrusters
 
 
 def thruster_step(thrust: np.ndarray, command: np.ndarray, th: Thrusters, dt: float,
                   failed: np.ndarray | None = None) -> np.ndarray:
     """Actual thrust after dt: exact first-order lag towards the saturated command (N)."""
-    target = np.clip(command, th.f_min, th.f_max)
-    a = 1.0 - np.exp(-dt / th.time_constant)
-    out = thrust + a * (target - thrust)
-    if failed is not None:
-        out = np.where(failed, 0.0, out)
+    f = np.ascontiguousarray
+    n = th.n
+    out = np.empty(n)
+    fl = np.zeros(n, dtype=bool) if failed is None else np.broadcast_to(np.asarray(failed, dtype=bool), (n,))
+    K.thruster_step_into(f(np.broadcast_to(np.asarray(thrust, dtype=float), (n,))),
+                         f(np.broadcast_to(np.asarray(command, dtype=float), (n,))),
+                         f(np.broadcast_to(th.f_min, (n,)), dtype=float), f(np.broadcast_to(th.f_max, (n,)), dtype=float),
+                         f(np.broadcast_to(th.time_constant, (n,)), dtype=float), float(dt), f(fl), out)
     return out
 
 

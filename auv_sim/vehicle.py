@@ -55,11 +55,14 @@ class VehicleParams:
     source: str = ''
     M: np.ndarray = field(init=False, repr=False)
     M_inv: np.ndarray = field(init=False, repr=False)
+    pv: np.ndarray = field(init=False, repr=False, compare=False)  # flat vector for auv_sim.kernels
 
     def __post_init__(self) -> None:
+        from auv_sim.kernels import vehicle_vector  # local: kernels import numba
         M = _mass_matrix(self)
         object.__setattr__(self, 'M', M)
         object.__setattr__(self, 'M_inv', np.linalg.inv(M))
+        object.__setattr__(self, 'pv', vehicle_vector(self))
 
     @property
     def W(self) -> float:
