@@ -30,8 +30,10 @@ def check_bounds(obj: Any, prefix: str = '') -> None:
         for x in values:
             if m.get('choices') is not None and x not in m['choices']:
                 raise ConfigError(f'{prefix}{f.name}={x!r} is not one of {m["choices"]}')
-            if isinstance(x, bool) or not isinstance(x, (int, float)):
+            if m['lo'] is None and m['hi'] is None:
                 continue
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                raise ConfigError(f'{prefix}{f.name}={x!r} must be a number')
             if not math.isfinite(x):
                 raise ConfigError(f'{prefix}{f.name}={x!r} must be finite')
             if m['lo'] is not None and x < m['lo']:
@@ -45,17 +47,19 @@ class AxisGains:
     """Gains of one axis (units: m or rad for the axis, s)."""
 
     Lambda: float = spec(1.0, 'Sliding-surface slope Lambda_i [P eq. 15] (1/s)', lo=1e-3, hi=50.0)
-    mu1: float = spec(1.0, 'GSTA square-root term weight mu_1 [P eq. 12]', lo=0.0, hi=100.0)
+    mu1: float = spec(1.0, 'GSTA square-root term weight mu_1 [P eq. 12] (> 0)', lo=1e-6, hi=100.0)
     mu2: float = spec(1.0, 'GSTA linear term weight mu_2 [P eq. 12]', lo=0.0, hi=100.0)
-    k1_init: float = spec(1.0, 'Initial (GSTA: fixed) gain k1 [P eq. 12]', lo=0.0, hi=1000.0)
+    k1_init: float = spec(1.0, 'Initial (GSTA: fixed) gain k1 [P eq. 12]; k_min <= k1_init <= k_max',
+                          lo=0.0, hi=1000.0)
     k_min: float = spec(0.2, 'IAGSTA lower gain bound k_min [P eq. 13]', lo=0.0, hi=1000.0)
-    k_max: float = spec(50.0, 'Upper clamp on k1 (anti-windup; ours, not the paper)', lo=0.0, hi=1000.0)
+    k_max: float = spec(50.0, 'Upper clamp on k1 (anti-windup; ours, not the paper); >= k_min',
+                        lo=1e-6, hi=1000.0)
     omega: float = spec(1.0, 'Adaptation rate omega [P eq. 13]', lo=0.0, hi=100.0)
     varsigma: float = spec(0.5, 'Adaptation constant varsigma [P eq. 13]', lo=0.0, hi=100.0)
     mu: float = spec(0.02, 'Sliding boundary mu on |sigma| [P eq. 13] (axis unit/s)', lo=0.0, hi=10.0)
     eta_bar: float = spec(0.5, 'k1 rate below k_min, eta_bar [P eq. 13] (1/s)', lo=0.0, hi=100.0)
-    eps: float = spec(0.5, 'epsilon of k2 = 2 eps k1 + beta + 4 eps^2 [P eq. 14]', lo=0.0, hi=100.0)
-    beta: float = spec(0.5, 'beta of k2 = 2 eps k1 + beta + 4 eps^2 [P eq. 14]', lo=0.0, hi=1000.0)
+    eps: float = spec(0.5, 'epsilon of k2 = 2 eps k1 + beta + 4 eps^2 [P eq. 14] (> 0)', lo=1e-6, hi=100.0)
+    beta: float = spec(0.5, 'beta of k2 = 2 eps k1 + beta + 4 eps^2 [P eq. 14] (> 0)', lo=1e-6, hi=1000.0)
     kp: float = spec(60.0, 'PID proportional gain (N/m or Nm/rad)', lo=0.0, hi=1e5)
     ki: float = spec(5.0, 'PID integral gain (N/(m s) or Nm/(rad s))', lo=0.0, hi=1e5)
     kd: float = spec(40.0, 'PID derivative gain (N s/m or Nm s/rad)', lo=0.0, hi=1e5)
@@ -63,10 +67,28 @@ class AxisGains:
 
     def __post_init__(self) -> None:
         check_bounds(self)
-        if self.k_min > self.k_max:
-            raise ConfigError(f'k_min={self.k_min!r} exceeds k_max={self.k_max!r}')
-        if self.k1_init > self.k_max:
-            raise ConfigError(f'k1_init={self.k1_init!r} exceeds k_max={self.k_max!r}')
+        check_rules(self)
+
+
+#: Cross-field rules of AxisGains (checked after the ranges, on the merged values, so the
+#: order of the names in one atomic set never matters). docs/interfaces.md lists them.
+GAIN_RULES: tuple[tuple[str, str], ...] = (
+    ('k_min <= k_max', 'k_min={k_min!r} exceeds k_max={k_max!r}'),
+    ('k_min <= k1_init <= k_max', 'k1_init={k1_init!r} is outside [k_min={k_min!r}, k_max={k_max!r}]'),
+)
+
+
+def check_rules(g: AxisGains) -> None:
+    """Raise ConfigError for the first broken cross-field rule of one axis' gains.
+
+    The ranges already give mu >= 0, eps > 0, beta > 0 (so k2 > 0), mu1 > 0, k_max > 0.
+    k_min <= k1_init keeps IAGSTA's k1 within [k_min - dt omega sqrt(varsigma/2), k_max]
+    from the first step on (below k_min the law only raises k1, at eta_bar).
+    """
+    if g.k_min > g.k_max:
+        raise ConfigError(GAIN_RULES[0][1].format(**vars(g)))
+    if not g.k_min <= g.k1_init <= g.k_max:
+        raise ConfigError(GAIN_RULES[1][1].format(**vars(g)))
 
 
 def _default_gains() -> tuple[AxisGains, ...]:
@@ -134,7 +156,10 @@ def params_from_flat(flat: Mapping[str, Any], base: ControllerParams | None = No
         except ConfigError as err:
             raise ConfigError(f'{axis}.{err}') from None
     if 'wrench_limit' in top:
-        top['wrench_limit'] = tuple(float(v) for v in top['wrench_limit'])
+        try:
+            top['wrench_limit'] = tuple(float(v) for v in top['wrench_limit'])
+        except (TypeError, ValueError):
+            raise ConfigError(f'wrench_limit={top["wrench_limit"]!r} must be 6 numbers') from None
     return replace(base, gains=tuple(gains), **top)
 
 

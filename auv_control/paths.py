@@ -34,5 +34,16 @@ def load_config_file(name_or_path, kind: str, what: str):
         raise ConfigError(f'{path}: {what} not found')
     try:
         return yaml.safe_load(path.read_text()), path
+    except OSError as err:
+        raise ConfigError(f'{path}: {what} not readable ({err.strerror})') from None
+    except UnicodeDecodeError:
+        raise ConfigError(f'{path}: {what} is not UTF-8 text') from None
     except yaml.YAMLError as err:
-        raise ConfigError(f'{path}: not valid YAML ({err})') from None
+        raise ConfigError(f'{path}: {what} is not valid YAML ({yaml_error_line(err)})') from None
+
+
+def yaml_error_line(err: Exception) -> str:
+    """A PyYAML error as one line: the problem and where it is."""
+    problem = getattr(err, 'problem', None) or (str(err).splitlines() or ['unknown error'])[0]
+    mark = getattr(err, 'problem_mark', None)
+    return f'{problem} at line {mark.line + 1}, column {mark.column + 1}' if mark else problem

@@ -17,9 +17,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from auv_control.errors import ConfigError
-from auv_control.nodes.common import config_dir
+from auv_control.nodes.common import check_params_file, config_dir
 from auv_control.params import CONTROLLER_TYPES
 from auv_sim.scenario import load_scenario
+from auv_sim.vehicle import load_vehicle
 
 NODES = {  # executable -> (module, node name, node class)
     'simulator': ('auv_sim.nodes.simulator', 'simulator', 'SimulatorNode'),
@@ -51,6 +52,12 @@ def plan(args: argparse.Namespace) -> Plan:
     """ROS arguments for every node of the run (no processes started)."""
     sc = load_scenario(args.scenario)
     vehicle = args.vehicle or sc.vehicle
+    n = load_vehicle(vehicle).thrusters.n  # a bad preset fails here, in one line, not in node logs
+    if any(i >= n for i in sc.failed_thrusters):
+        raise ConfigError(f'{sc.path}: failed_thrusters {list(sc.failed_thrusters)} outside 0..{n - 1} '
+                          f'of vehicle {vehicle}')
+    for f in args.params_file:
+        check_params_file(f)
     scenario_path = sc.path
     params_dir = config_dir() / 'params'
     common = _p('use_sim_time', True)
@@ -70,10 +77,6 @@ def plan(args: argparse.Namespace) -> Plan:
         waited.append('disturbance_injector')
     if args.record:
         waited.append('recorder')
-        prov = {'scenario': sc.name, 'scenario_file': str(scenario_path), 'scenario_yaml': scenario_path.read_text(),
-                'vehicle': vehicle, 'controller_type': args.controller, 'ros_args': ros}
-        # a YAML double-quoted string keeps the JSON a string parameter
-        ros['recorder'] = _p('output', args.record) + common + ['-p', 'provenance:=' + json.dumps(json.dumps(prov))]
     ros['simulator'] += (_p('scenario', scenario_path) + _p('vehicle', vehicle) + _p('mode', args.mode)
                          + _p('wait_for', waited) + _p('lockstep_disturbance', has_disturbance))
     if args.duration is not None:
@@ -88,6 +91,13 @@ def plan(args: argparse.Namespace) -> Plan:
     if args.namespace:
         for exe in ros:
             ros[exe] += ['-r', f'__ns:={args.namespace}']
+    if args.record:  # last: the provenance holds every other node's final arguments
+        prov = {'scenario': sc.name, 'scenario_file': str(scenario_path), 'scenario_yaml': scenario_path.read_text(),
+                'vehicle': vehicle, 'controller_type': args.controller, 'ros_args': ros}
+        # a YAML double-quoted string keeps the JSON a string parameter
+        ros['recorder'] = _p('output', args.record) + common + ['-p', 'provenance:=' + json.dumps(json.dumps(prov))]
+        if args.namespace:
+            ros['recorder'] += ['-r', f'__ns:={args.namespace}']
     return Plan(ros, scenario_path)
 
 

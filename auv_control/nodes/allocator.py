@@ -10,6 +10,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from auv_control.allocation import Allocator
+from auv_control.errors import ConfigError
 from auv_control.nodes.common import QOS_DATA, run_node, stamp_to_ns
 from auv_control.nodes.convert import joint_state, wrench_stamped, wrench_to_array
 from auv_sim.vehicle import load_vehicle
@@ -27,7 +28,7 @@ class AllocatorNode(Node):
                 description=f'Indices of failed thrusters (0..{n - 1}; [-1] = none), excluded from B',
                 integer_range=[IntegerRange(from_value=-1, to_value=n - 1)])).value))
         w = list(self.declare_parameter('weights', [1.0] * 6, ParameterDescriptor(
-            description='Wrench-component weights used when the wrench is infeasible (> 0)')).value)
+            description='Wrench-component weights used when the wrench is infeasible (6 finite values > 0)')).value)
         self.alloc = Allocator(self.th.positions, self.th.directions, self.th.f_min, self.th.f_max, weights=w)
         self.add_on_set_parameters_callback(self._on_set)
         self.rejected = 0
@@ -39,20 +40,23 @@ class AllocatorNode(Node):
         ids = [i for i in ids if i != -1]
         bad = [i for i in ids if not 0 <= i < self.th.n]
         if bad:
-            raise ValueError(f'failed_thrusters: indices {bad} outside 0..{self.th.n - 1}')
+            raise ConfigError(f'failed_thrusters: indices {bad} outside 0..{self.th.n - 1}')
         return tuple(sorted(set(ids)))
 
     def _on_set(self, params) -> SetParametersResult:
-        for p in params:
-            try:
+        failed, alloc = self.failed, self.alloc  # all checked first: a rejected set changes nothing
+        try:
+            for p in params:
                 if p.name == 'failed_thrusters':
-                    self.failed = self._check_failed(list(p.value))
-                    self.get_logger().warn(f'failed thrusters now {list(self.failed)}')
+                    failed = self._check_failed(list(p.value))
                 elif p.name == 'weights':
-                    self.alloc = Allocator(self.th.positions, self.th.directions, self.th.f_min,
-                                           self.th.f_max, weights=list(p.value))
-            except ValueError as err:
-                return SetParametersResult(successful=False, reason=str(err))
+                    alloc = Allocator(self.th.positions, self.th.directions, self.th.f_min,
+                                      self.th.f_max, weights=list(p.value))
+        except (ValueError, TypeError) as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        if failed != self.failed:
+            self.get_logger().warn(f'failed thrusters now {list(failed)}')
+        self.failed, self.alloc = failed, alloc
         return SetParametersResult(successful=True)
 
     def _on_wrench(self, msg: WrenchStamped) -> None:

@@ -7,13 +7,13 @@ from pathlib import Path
 from typing import Callable
 
 import rclpy
-from rclpy.exceptions import InvalidParameterException, ParameterException
+from rclpy.exceptions import InvalidParameterException, InvalidParameterValueException, ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from auv_control.errors import ConfigError
-from auv_control.paths import config_dir  # noqa: F401 (re-exported)
+from auv_control.paths import config_dir, yaml_error_line  # noqa: F401 (config_dir re-exported)
 
 # Lockstep data: reliable, deep enough that nothing is dropped at lockstep rates.
 QOS_DATA = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
@@ -35,10 +35,95 @@ def ns_to_stamp(ns: int):
     return Time(sec=int(ns // NS), nanosec=int(ns % NS))
 
 
+class ParameterError(ConfigError):
+    """A parameter value (from -p, a params file or a set) breaks its range or a rule."""
+
+
+def params_files(args: list[str]) -> list[str]:
+    """The ``--params-file`` paths among the ROS arguments of a command line."""
+    out, ros = [], False
+    for i, a in enumerate(args):
+        if a == '--ros-args':
+            ros = True
+        elif a == '--':
+            ros = False
+        elif ros and a == '--params-file' and i + 1 < len(args):
+            out.append(args[i + 1])
+    return out
+
+
+def check_params_file(path: str) -> None:
+    """Raise ConfigError (one line, naming the file) unless ``path`` is a readable ROS params
+    file: a YAML mapping of node names (``/**``, namespaces) down to ``ros__parameters``
+    mappings. rcl would otherwise fail in rclpy.init with a multi-line error."""
+    import yaml
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f'{path}: params file not found')
+    try:
+        data = yaml.safe_load(p.read_text())
+    except OSError as err:
+        raise ConfigError(f'{path}: params file not readable ({err.strerror})') from None
+    except yaml.YAMLError as err:
+        raise ConfigError(f'{path}: params file is not valid YAML ({yaml_error_line(err)})') from None
+
+    def walk(node, where: str) -> int:
+        if not isinstance(node, dict) or not node:
+            at = f"key '{where.rstrip('.')}'" if where else 'the top level'
+            raise ConfigError(f'{path}: params file: {at} must be a non-empty mapping '
+                              'of node names down to ros__parameters')
+        found = 0
+        for key, value in node.items():
+            if key == 'ros__parameters':
+                if not isinstance(value, dict):
+                    raise ConfigError(f'{path}: params file: {where}ros__parameters must be a mapping')
+                _check_values(path, value, where + 'ros__parameters.')
+                found += 1
+            else:
+                found += walk(value, f'{where}{key}.')
+        return found
+
+    walk(data, '')
+
+
+def _check_values(path: str, values: dict, where: str) -> None:
+    for key, v in values.items():
+        if isinstance(v, dict):
+            _check_values(path, v, f'{where}{key}.')
+        elif isinstance(v, list):
+            kinds = {bool if isinstance(x, bool) else float if isinstance(x, (int, float)) else type(x) for x in v}
+            if not v or len(kinds) > 1 or not kinds <= {bool, float, str}:
+                raise ConfigError(f'{path}: params file: {where}{key}={v!r} must be a non-empty list of '
+                                  'numbers, booleans or strings (one kind)')
+        elif v is None:
+            raise ConfigError(f'{path}: params file: {where}{key} has no value')
+
+
+def _error_line(err: Exception, files: list[str]) -> str:
+    text = str(err)
+    if files and isinstance(err, (ParameterError, ParameterException)):
+        text += f' (parameters from {", ".join(files)} and -p)'
+    return ' '.join(text.split())  # one line
+
+
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """Standard entry point: init, spin, clean exit on SIGINT/SIGTERM (no traceback),
-    one clear line and exit code 2 for configuration errors."""
-    rclpy.init(args=args if args is not None else sys.argv)
+    one clear line and exit code 2 for configuration errors (parameters, params files,
+    presets, scenarios, bag paths)."""
+    argv = args if args is not None else sys.argv
+    prog = os.path.basename(sys.argv[0])
+    files = params_files(list(argv))
+    try:
+        for f in files:
+            check_params_file(f)
+    except ConfigError as err:
+        print(f'{prog}: {err}', file=sys.stderr)
+        return 2
+    try:
+        rclpy.init(args=argv)
+    except RuntimeError as err:  # rcl's argument parser (RCLError): a params file it rejects
+        print(f'{prog}: bad ROS arguments: {" ".join(str(err).split())}', file=sys.stderr)
+        return 2
     node = None
     code = 0
     try:
@@ -51,7 +136,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ConfigError, ParameterException, InvalidParameterException) as err:
-        print(f'{os.path.basename(sys.argv[0])}: {err}', file=sys.stderr)
+        print(f'{prog}: {_error_line(err, files)}', file=sys.stderr)
         code = 2
     finally:
         if node is not None:
@@ -61,14 +146,31 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
 
 
 def declare_read_only(node: Node, name: str, default, description: str, *, lo: float | None = None,
-                      hi: float | None = None):
-    """Declare a read-only parameter (closed range [lo, hi]); a bad value becomes a ConfigError."""
-    from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
-    from rclpy.exceptions import InvalidParameterValueException
-    d = ParameterDescriptor(description=description, read_only=True)
+                      hi: float | None = None, choices: tuple[str, ...] | None = None):
+    """Declare a read-only parameter; a bad value becomes a ParameterError naming it.
+
+    Numbers get the closed range [lo, hi] (IntegerRange for an int default; rclpy rejects
+    NaN and infinities against it); strings may be restricted to ``choices``."""
+    return declare_checked(node, name, default, description, lo=lo, hi=hi, choices=choices, read_only=True)
+
+
+def declare_checked(node: Node, name: str, default, description: str, *, lo: float | None = None,
+                    hi: float | None = None, choices: tuple[str, ...] | None = None,
+                    read_only: bool = False):
+    """declare_parameter with a range (or choices) in the descriptor; see declare_read_only."""
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    d = ParameterDescriptor(description=description, read_only=read_only)
     if lo is not None:
-        d.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi)]
+        if isinstance(default, int) and not isinstance(default, bool):
+            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+        else:
+            d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi))]
+    if choices:
+        d.additional_constraints = 'one of: ' + ', '.join(choices)
     try:
-        return node.declare_parameter(name, default, d).value
+        value = node.declare_parameter(name, default, d).value
     except InvalidParameterValueException as err:
-        raise ConfigError(f'parameter {name!r}: {err}') from None
+        raise ParameterError(f'parameter {name!r}: {err}') from None
+    if choices and value not in choices:
+        raise ParameterError(f'parameter {name!r}={value!r} is not one of {", ".join(choices)}')
+    return value

@@ -18,7 +18,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from auv_control.estimation import (DepthObserverState, depth_observer_step, differentiator_init,
                                     eta_from_sensors, levant_step, vertical_acceleration)
 from auv_control.law import GainTable, control_step, initial_state
-from auv_control.nodes.common import QOS_DATA, QOS_LATCHED, run_node, stamp_to_ns
+from auv_control.nodes.common import QOS_DATA, QOS_LATCHED, declare_read_only, run_node, stamp_to_ns
 from auv_control.nodes.convert import (joint_state, quat_msg_to_array, vec3, window_to_arrays,
                                        wrench_stamped)
 from auv_control.nodes.params_bridge import declare_controller_params, merge_params
@@ -33,16 +33,17 @@ INTERNALS = ('e', 'sigma', 'k1', 'k2', 'lambda')
 class ControllerNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('controller', **kwargs)
-        ro = ParameterDescriptor(read_only=True)
         self.model = load_vehicle(self.declare_parameter(
             'vehicle', 'leonard', ParameterDescriptor(description='Nominal model preset', read_only=True)).value)
-        self.depth_rate = self.declare_parameter(
-            'depth_rate', 'observer', ParameterDescriptor(
-                description='Depth-rate estimator: observer (pressure + accelerometer) | levant',
-                read_only=True)).value
-        self.bandwidth = self.declare_parameter('observer_bandwidth', 2.0, ro).value
-        self.levant_L = self.declare_parameter('levant_L', 5.0, ro).value
-        self.period = self.declare_parameter('period', 0.01, ro).value
+        self.depth_rate = declare_read_only(
+            self, 'depth_rate', 'observer', 'Depth-rate estimator: observer (pressure + accelerometer) | levant',
+            choices=('observer', 'levant'))
+        self.bandwidth = declare_read_only(self, 'observer_bandwidth', 2.0, 'Depth observer bandwidth w0 (rad/s)',
+                                           lo=0.01, hi=20.0)
+        self.levant_L = declare_read_only(self, 'levant_L', 5.0, "Levant differentiator bound on |z'''| (m/s^3)",
+                                          lo=1e-3, hi=1e4)
+        self.period = declare_read_only(self, 'period', 0.01, 'Control period (s) assumed for the first step',
+                                        lo=1e-4, hi=1.0)
         self.params = declare_controller_params(self)
         self.table = GainTable(self.params)
         self.state = initial_state(self.params)

@@ -6,9 +6,11 @@ from typing import Any, Iterable
 
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.parameter import Parameter
 
 from auv_control.errors import ConfigError
+from auv_control.nodes.common import ParameterError
 from auv_control.params import AXES, AxisGains, ControllerParams, params_from_flat, params_to_flat
 
 
@@ -40,8 +42,14 @@ def declare_controller_params(node: Node, base: ControllerParams | None = None) 
     descs = controller_descriptors()
     values: dict[str, Any] = {}
     for name, default in flat.items():
-        values[name] = node.declare_parameter(name, default, descs[name]).value
-    return params_from_flat(_plain(values))
+        try:
+            values[name] = node.declare_parameter(name, default, descs[name]).value
+        except InvalidParameterValueException as err:
+            raise ParameterError(f'parameter {name!r}: {err}') from None
+    try:
+        return params_from_flat(_plain(values))
+    except ConfigError as err:
+        raise ParameterError(str(err)) from None
 
 
 def _plain(values: dict[str, Any]) -> dict[str, Any]:

@@ -21,7 +21,7 @@ from sensor_msgs.msg import FluidPressure, Imu, JointState
 
 from auv_control.allocation import allocation_matrix
 from auv_control.errors import ConfigError
-from auv_control.nodes.common import QOS_DATA, ns_to_stamp, run_node, stamp_to_ns
+from auv_control.nodes.common import QOS_DATA, declare_read_only, ns_to_stamp, run_node, stamp_to_ns
 from auv_control.nodes.convert import (BODY_FRAME, WORLD_FRAME, array_to_quat_msg, joint_state, to_vector3,
                                        vec3, wrench_to_array)
 from auv_sim.kinematics import rotation_from_quat
@@ -49,29 +49,32 @@ class SimulatorNode(Node):
         vehicle = dp('vehicle', '', _desc('Vehicle preset (empty: the scenario\'s)', read_only=True)).value
         self.nominal = load_vehicle(vehicle or self.scenario.vehicle)
         self.period = dp('period', 0.01, _desc('Control and sensor period (s)', 1e-4, 1.0, True)).value
-        self.substeps = dp('substeps', 2, ParameterDescriptor(description='RK4 steps per period', read_only=True)).value
+        self.substeps = declare_read_only(self, 'substeps', 2, 'RK4 steps per period', lo=1, hi=1000)
         self.mode = dp('mode', 'lockstep', _desc('lockstep | realtime', read_only=True)).value
         if self.mode not in ('lockstep', 'realtime'):
             raise ConfigError(f'simulator: mode={self.mode!r} must be lockstep or realtime')
-        duration = dp('duration', -1.0, _desc('Run length (s); -1: the scenario\'s; 0: forever', -1.0, 1e6)).value
+        duration = dp('duration', -1.0, _desc('Run length (s); -1: the scenario\'s; 0: forever', -1.0, 1e6, True)).value
         self.duration = self.scenario.duration if duration < 0 else duration
-        self.watchdog_timeout = dp('watchdog_timeout', 2.0, _desc('Lockstep wall-clock watchdog (s)', 0.01, 60.0)).value
-        seed = dp('seed', -1, ParameterDescriptor(description='Noise seed (-1: the scenario\'s)', read_only=True)).value
+        self.watchdog_timeout = dp('watchdog_timeout', 2.0, _desc('Lockstep wall-clock watchdog (s)', 0.01, 60.0, True)).value
+        seed = declare_read_only(self, 'seed', -1, 'Noise seed (-1: the scenario\'s)', lo=-1, hi=2**31 - 1)
         self.wait_for = [n for n in dp('wait_for', [''], ParameterDescriptor(
             description='Node names to wait for before the first step', read_only=True)).value if n]
         self.lockstep_disturbance = dp('lockstep_disturbance', False, ParameterDescriptor(
             description='Also wait for disturbance/wrench stamped t_k each step', read_only=True)).value
         self.noise = SensorNoise(
-            pressure=dp('noise.pressure', 20.0, _desc('Pressure noise std (Pa)', 0.0, 1e4)).value,
-            attitude=dp('noise.attitude', 0.002, _desc('Attitude noise std (rad)', 0.0, 1.0)).value,
-            gyro=dp('noise.gyro', 0.002, _desc('Gyro noise std (rad/s)', 0.0, 10.0)).value,
-            accel=dp('noise.accel', 0.02, _desc('Accelerometer noise std (m/s^2)', 0.0, 100.0)).value)
+            pressure=dp('noise.pressure', 20.0, _desc('Pressure noise std (Pa)', 0.0, 1e4, True)).value,
+            attitude=dp('noise.attitude', 0.002, _desc('Attitude noise std (rad)', 0.0, 1.0, True)).value,
+            gyro=dp('noise.gyro', 0.002, _desc('Gyro noise std (rad/s)', 0.0, 10.0, True)).value,
+            accel=dp('noise.accel', 0.02, _desc('Accelerometer noise std (m/s^2)', 0.0, 100.0, True)).value)
         dp('buoyancy_offset', 0.0, _desc('Buoyancy added to rho g V (N), e.g. floats', -1e3, 1e3))
-        dp('damping_scale', [1.0] * 6, _desc('Per-axis damping scale of the plant (> 0)'))
+        dp('damping_scale', [1.0] * 6, _desc('Per-axis damping scale of the plant (6 finite values > 0)'))
         dp('added_mass_scale', 1.0, _desc('Added-mass scale of the plant', 0.01, 100.0))
         th = self.nominal.thrusters
         self.B = allocation_matrix(th.positions, th.directions)
         self.failed = np.zeros(th.n, dtype=bool)
+        if any(i >= th.n for i in self.scenario.failed_thrusters):
+            raise ConfigError(f'{self.scenario.path}: failed_thrusters {list(self.scenario.failed_thrusters)} '
+                              f'outside 0..{th.n - 1} of {self.nominal.name}')
         self.failed[list(self.scenario.failed_thrusters)] = True
         self.plant = self._plant_with({})
         self.add_on_set_parameters_callback(self._on_set)
