@@ -21,6 +21,12 @@ close, ``metadata.yaml``.
   missing; ``auv_control.analysis.bag.read_run`` still reads every flushed chunk.
 * SIGINT/SIGTERM: the messages already received are drained, the writer is closed
   (metadata.yaml), the per-topic counts are logged and written to ``counts.json``.
+* Bursts: reliable topics are subscribed KEEP_ALL, so the middleware keeps what the recorder
+  has not taken yet instead of overwriting it (a 1000 Hz burst on three topics is recorded
+  whole: test/integration/test_recorder_burst.py). Messages the middleware reports lost
+  (a publisher's KEEP_LAST history overrun, far beyond 10x the suite's rate) are counted per
+  topic, logged (throttled, and as an error at close) and stored with the received counts in
+  the ``auv_control.counts`` custom data of metadata.yaml and the MCAP metadata record.
 """
 from __future__ import annotations
 
@@ -36,6 +42,7 @@ from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks, UnsupportedEventTypeError
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -72,6 +79,7 @@ LATCHED = frozenset({'reference'})
 PROVENANCE_TOPIC = '/auv_control/provenance'
 PROVENANCE_TYPE = 'std_msgs/msg/String'
 PROVENANCE_KEY = 'auv_control.provenance'
+COUNTS_KEY = 'auv_control.counts'  # custom_data: {"received": {topic: n}, "lost": {topic: n}}
 DISCOVERY_PERIOD = 1.0  # s of wall time between graph checks
 DRAIN_TIMEOUT = 1.0  # s of wall time spent at most on taking in-flight messages at shutdown
 DEPTH = 1000  # subscription history: the recorder must not drop at lockstep rates
@@ -83,8 +91,10 @@ _QOS_DUR = {DurabilityPolicy.TRANSIENT_LOCAL: QosDurability.TRANSIENT_LOCAL,
 
 
 def _profile(reliability: ReliabilityPolicy, durability: DurabilityPolicy) -> QoSProfile:
-    return QoSProfile(depth=DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=reliability,
-                      durability=durability)
+    # KEEP_ALL for reliable topics: the middleware then holds what the recorder has not taken
+    # yet (and applies back-pressure) instead of overwriting it; depth only sizes transient-local.
+    history = HistoryPolicy.KEEP_ALL if reliability == ReliabilityPolicy.RELIABLE else HistoryPolicy.KEEP_LAST
+    return QoSProfile(depth=DEPTH, history=history, reliability=reliability, durability=durability)
 
 
 def _bag_qos(p: QoSProfile) -> Qos:
@@ -204,6 +214,8 @@ class Recorder(Node):
         self._prov_written = False
 
         self.counts: dict[str, int] = {}
+        self.lost: dict[str, int] = {}  # the RMW's message-lost events (samples it dropped)
+        self._lost_supported = True
         self._subs: dict[str, tuple[Any, QoSProfile]] = {}
         self._conns: dict[str, Any] = {}
         self._skipped: set[str] = set()
@@ -271,9 +283,23 @@ class Recorder(Node):
             self.counts[topic] = 0
         conn = self._conns[topic]
         stamped = _has_leading_stamp(cls)
-        sub = self.create_subscription(
-            cls, topic, lambda data, c=conn, s=stamped: self._on_message(c, s, data), qos, raw=True)
+        callback = (lambda data, c=conn, s=stamped: self._on_message(c, s, data))
+        events = SubscriptionEventCallbacks(message_lost=lambda info, t=topic: self._on_lost(t, info))
+        try:
+            sub = self.create_subscription(cls, topic, callback, qos, raw=True,
+                                           event_callbacks=events if self._lost_supported else None)
+        except UnsupportedEventTypeError:
+            self._lost_supported = False
+            self.get_logger().warning('this RMW reports no message-lost events: drops are visible only '
+                                      'by comparing the counts with what was published')
+            sub = self.create_subscription(cls, topic, callback, qos, raw=True)
         self._subs[topic] = (sub, qos)
+
+    def _on_lost(self, topic: str, info: Any) -> None:
+        n = int(getattr(info, 'total_count_change', 0) or 0) or 1
+        self.lost[topic] = self.lost.get(topic, 0) + n
+        self.get_logger().warning(f'{topic}: the middleware lost {n} message(s) before the recorder took '
+                                  f'them ({self.lost[topic]} so far)', throttle_duration_sec=1.0)
 
     def _publisher_qos(self, topic: str, base: QoSProfile) -> QoSProfile:
         """A profile compatible with every current publisher (reliable and transient-local
@@ -348,6 +374,9 @@ class Recorder(Node):
             self.get_logger().warning(f'drain at shutdown stopped: {err}')
         if not self._prov_written:
             self._writer.write(self._prov_conn, self.get_clock().now().nanoseconds, self._prov_data)
+        tally = json.dumps({'received': self.counts, 'lost': self.lost,
+                            'lost_events_supported': self._lost_supported}, sort_keys=True)
+        self._writer.set_custom_data(COUNTS_KEY, tally)  # metadata.yaml and the MCAP metadata record
         try:
             self._writer.close()
         except Exception as err:  # noqa: BLE001
@@ -357,6 +386,9 @@ class Recorder(Node):
                 json.dumps(self.counts, indent=2, sort_keys=True) + '\n', encoding='utf-8')
         lines = ', '.join(f'{t}: {n}' for t, n in sorted(self.counts.items()))
         self.get_logger().info(f'closed {self.path} ({sum(self.counts.values())} messages; {lines})')
+        if any(self.lost.values()):
+            self.get_logger().error(f'{self.path}: the middleware lost messages before the recorder took '
+                                    f'them: {dict(sorted(self.lost.items()))}')
 
     def destroy_node(self) -> None:
         self.close()
