@@ -17,7 +17,7 @@ from auv_sim.plant import NU, Q, eta_of, plant_dynamics, plant_step
 from auv_sim.plant import initial_state as plant_initial_state
 from auv_sim.plant import specific_force
 from auv_sim.sensors import SensorNoise, depth_from_pressure, imu_reading, pressure_reading
-from auv_sim.thrusters import thruster_step
+from auv_sim.thrusters import thrust_wrench, thruster_step
 from auv_sim.trajectory import Reference
 from auv_sim.vehicle import VehicleParams
 
@@ -130,7 +130,7 @@ def simulate(model: VehicleParams, params: ControllerParams, reference: Referenc
         # plant over [t, t + dt]
         for j in range(cfg.substeps):
             thrust = thruster_step(thrust, res.thrust, th, h, failed)
-            tau_total = alloc.B @ thrust
+            tau_total = thrust_wrench(alloc.B, thrust)
             v_c = None
             if disturbance is not None:
                 R = rotation_from_quat(x[Q])

@@ -11,9 +11,9 @@ import math
 import numpy as np
 from numba import njit, vectorize
 
-from auv_sim.kernels import (JIT, PV_M, coriolis_force_into, damping_diag_into, euler_from_quat_into,
-                             j_dot_into, j_inv_into, j_into, restoring_into, rotation_from_quat_into,
-                             rzyx_into, sgn, tzyx_into, wrap_angle_k)
+from auv_sim.kernels import (JIT, JIT_INLINE, PV_M, coriolis_force_o, damping_k, euler_from_quat_into, j_dot_into,
+                             j_inv_into, j_into, restoring_o, rotation_from_quat_into, rzyx_into, sgn,
+                             tzyx_into, wrap_s)
 
 # controller_type codes and the row of each gain in the (16, 6) gain array G
 CONTROLLER_CODES = {'iagsta': 0, 'agsta': 1, 'gsta': 2, 'pid': 3}
@@ -25,86 +25,124 @@ GAIN_ROWS = ('Lambda', 'mu1', 'mu2', 'k1_init', 'k_min', 'k_max', 'omega', 'vars
 
 # --- GSTA and its gain laws [P eqs. 12-14, 43] (scalar ufuncs: work on arrays and in kernels)
 
-@vectorize(['float64(float64, float64, float64)'], cache=True)
-def phi1_k(s, mu1, mu2):
+@njit(**JIT_INLINE)
+def phi1_s(s, mu1, mu2):
     """phi1 = mu1 |s|^(1/2) sgn(s) + mu2 s  [P eq. 12]."""
     return mu1 * math.sqrt(abs(s)) * sgn(s) + mu2 * s
 
 
 @vectorize(['float64(float64, float64, float64)'], cache=True)
-def phi2_k(s, mu1, mu2):
+def phi1_k(s, mu1, mu2):
+    """`phi1_s` as a numpy ufunc."""
+    return phi1_s(s, mu1, mu2)
+
+
+@njit(**JIT_INLINE)
+def phi2_s(s, mu1, mu2):
     """phi2 = 1/2 mu1^2 sgn(s) + 3/2 mu1 mu2 |s|^(1/2) sgn(s) + mu2^2 s  [P eq. 12]."""
     return 0.5 * mu1 ** 2 * sgn(s) + 1.5 * mu1 * mu2 * math.sqrt(abs(s)) * sgn(s) + mu2 ** 2 * s
 
 
-@vectorize(['float64(float64, float64, float64, float64, float64, float64, float64)'], cache=True)
-def k1_rate_iagsta_k(s, k1, omega, varsigma, mu, k_min, eta_bar):
+@vectorize(['float64(float64, float64, float64)'], cache=True)
+def phi2_k(s, mu1, mu2):
+    """`phi2_s` as a numpy ufunc."""
+    return phi2_s(s, mu1, mu2)
+
+
+@njit(**JIT_INLINE)
+def k1_rate_iagsta_s(s, k1, omega, varsigma, mu, k_min, eta_bar):
     """IAGSTA k1_dot: omega sqrt(varsigma/2) sgn(|s| - mu) if k1 > k_min else eta_bar  [P eq. 13]."""
     return omega * math.sqrt(varsigma / 2.0) * sgn(abs(s) - mu) if k1 > k_min else eta_bar
 
 
-@vectorize(['float64(float64, float64, float64, float64)'], cache=True)
-def k1_rate_agsta_k(s, omega, varsigma, mu):
+@vectorize(['float64(float64, float64, float64, float64, float64, float64, float64)'], cache=True)
+def k1_rate_iagsta_k(s, k1, omega, varsigma, mu, k_min, eta_bar):
+    """`k1_rate_iagsta_s` as a numpy ufunc."""
+    return k1_rate_iagsta_s(s, k1, omega, varsigma, mu, k_min, eta_bar)
+
+
+@njit(**JIT_INLINE)
+def k1_rate_agsta_s(s, omega, varsigma, mu):
     """AGSTA k1_dot: omega sqrt(varsigma/2) while |s| > mu, else 0  [P eq. 43]."""
     return omega * math.sqrt(varsigma / 2.0) if abs(s) > mu else 0.0
 
 
-@vectorize(['float64(float64, float64, float64)'], cache=True)
-def k2_of_k1_k(k1, eps, beta):
+@vectorize(['float64(float64, float64, float64, float64)'], cache=True)
+def k1_rate_agsta_k(s, omega, varsigma, mu):
+    """`k1_rate_agsta_s` as a numpy ufunc."""
+    return k1_rate_agsta_s(s, omega, varsigma, mu)
+
+
+@njit(**JIT_INLINE)
+def k2_of_k1_s(k1, eps, beta):
     """k2 = 2 eps k1 + beta + 4 eps^2  [P eq. 14]."""
     return 2.0 * eps * k1 + beta + 4.0 * eps ** 2
 
 
+@vectorize(['float64(float64, float64, float64)'], cache=True)
+def k2_of_k1_k(k1, eps, beta):
+    """`k2_of_k1_s` as a numpy ufunc."""
+    return k2_of_k1_s(k1, eps, beta)
+
+
+@njit(**JIT_INLINE)
+def gsta_output_s(s, k1, lam, mu1, mu2):
+    """v = -k1 phi1(s) + lambda  [P eq. 12]."""
+    return -k1 * phi1_s(s, mu1, mu2) + lam
+
+
 @vectorize(['float64(float64, float64, float64, float64, float64)'], cache=True)
 def gsta_output_k(s, k1, lam, mu1, mu2):
-    """v = -k1 phi1(s) + lambda  [P eq. 12]."""
-    return -k1 * phi1_k(s, mu1, mu2) + lam
+    """`gsta_output_s` as a numpy ufunc."""
+    return gsta_output_s(s, k1, lam, mu1, mu2)
+
+
+@njit(**JIT_INLINE)
+def lambda_rate_s(s, k2, mu1, mu2):
+    """lambda_dot = -k2 phi2(s)  [P eq. 12]."""
+    return -k2 * phi2_s(s, mu1, mu2)
 
 
 @vectorize(['float64(float64, float64, float64, float64)'], cache=True)
 def lambda_rate_k(s, k2, mu1, mu2):
-    """lambda_dot = -k2 phi2(s)  [P eq. 12]."""
-    return -k2 * phi2_k(s, mu1, mu2)
+    """`lambda_rate_s` as a numpy ufunc."""
+    return lambda_rate_s(s, k2, mu1, mu2)
 
 
 # --- model-based wrench [P eq. 11] and one control step -------------------------------------
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def model_wrench_into(pv, eta, eta_dot, a, out, S, w):
     """tau = M J^-1 (a - J_dot nu) + C(nu) nu + D(nu) nu + g(eta), nu = J^-1 eta_dot  [P eq. 11].
 
     S (3, 6, 6) and w (>= 48) are scratch.
     """
     Ji, Jd, R = S[0], S[1], S[2, :3, :3]
-    M = pv[PV_M:PV_M + 36].reshape((6, 6))
-    nu, y, z = w[0:6], w[6:12], w[12:18]
     j_inv_into(eta, Ji)
-    for i in range(6):
+    for i in range(6):          # nu = J^-1 eta_dot  at w[0:6]
         s = 0.0
         for j in range(6):
             s += Ji[i, j] * eta_dot[j]
-        nu[i] = s
-    j_dot_into(eta, nu, Jd)
-    for i in range(6):          # y = a - J_dot nu
+        w[i] = s
+    j_dot_into(eta, w[0:6], Jd)
+    for i in range(6):          # y = a - J_dot nu  at w[6:12]
         s = 0.0
         for j in range(6):
-            s += Jd[i, j] * nu[j]
-        y[i] = a[i] - s
-    for i in range(6):          # z = J^-1 y
+            s += Jd[i, j] * w[j]
+        w[6 + i] = a[i] - s
+    for i in range(6):          # z = J^-1 y  at w[12:18]
         s = 0.0
         for j in range(6):
-            s += Ji[i, j] * y[j]
-        z[i] = s
-    cf, d, g = w[18:24], w[24:30], w[30:36]
-    coriolis_force_into(M, nu, cf)
-    damping_diag_into(pv, nu, d)
+            s += Ji[i, j] * w[6 + j]
+        w[12 + i] = s
+    coriolis_force_o(pv, w, 0, w, 18)
     rzyx_into(eta[3], eta[4], eta[5], R)
-    restoring_into(pv, R, g)
+    restoring_o(pv, R, w, 30)
     for i in range(6):
         s = 0.0
         for j in range(6):
-            s += M[i, j] * z[j]
-        out[i] = s + cf[i] + d[i] * nu[i] + g[i]
+            s += pv[PV_M + 6 * i + j] * w[12 + j]
+        out[i] = s + w[18 + i] + damping_k(pv, i, w[i]) * w[i] + w[30 + i]
 
 
 @njit(**JIT)
@@ -114,55 +152,54 @@ def control_step_into(G, mask, limit, ctype, pv, eta_d, eta_d_dot, eta_d_ddot, e
     AGSTA [P eq. 43], fixed-gain GSTA or PID; wrench [P eq. 11]), per axis masked.
 
     Writes tau (6,), the next k1, lambda, PID integral, and inner (6, 6) rows
-    [e, sigma, k1, k2, lambda, v]. S (3, 6, 6), w (>= 64) scratch.
+    [e, sigma, k1, k2, lambda, v]. S (3, 6, 6), w (>= 64) scratch; a = w[54:60].
     """
-    e, sig, k1o, k2o, lamo, vo = inner[0], inner[1], inner[2], inner[3], inner[4], inner[5]
-    e_dot, a = w[48:54], w[54:60]
+    E_DOT, A = 48, 54
     for i in range(6):
         if mask[i]:
             ei = eta_d[i] - eta[i]
-            e[i] = wrap_angle_k(ei) if i >= 3 else ei
-            e_dot[i] = eta_d_dot[i] - eta_dot[i]
+            inner[0, i] = wrap_s(ei) if i >= 3 else ei
+            w[E_DOT + i] = eta_d_dot[i] - eta_dot[i]
         else:
-            e[i] = 0.0
-            e_dot[i] = 0.0
-        sig[i] = e_dot[i] + G[G_LAMBDA, i] * e[i]                  # [P eq. 15]
+            inner[0, i] = 0.0
+            w[E_DOT + i] = 0.0
+        inner[1, i] = w[E_DOT + i] + G[G_LAMBDA, i] * inner[0, i]                  # [P eq. 15]
         k1_next[i] = k1[i]
         lam_next[i] = lam[i]
         integral_next[i] = integral[i]
     if ctype == 3:  # PID on eta, mapped by J^T  [P eq. 3]
         Jm = S[0]
         for i in range(6):
+            e = inner[0, i]
             if adapt:
-                integral_next[i] = min(max(integral[i] + dt * e[i], -G[G_I_MAX, i]), G[G_I_MAX, i])
-            te = G[G_KP, i] * e[i] + G[G_KI, i] * integral_next[i] + G[G_KD, i] * e_dot[i]
-            a[i] = te if mask[i] else 0.0
-            k1o[i] = 0.0
-            k2o[i] = 0.0
-            lamo[i] = 0.0
-            vo[i] = 0.0
+                integral_next[i] = min(max(integral[i] + dt * e, -G[G_I_MAX, i]), G[G_I_MAX, i])
+            te = G[G_KP, i] * e + G[G_KI, i] * integral_next[i] + G[G_KD, i] * w[E_DOT + i]
+            w[A + i] = te if mask[i] else 0.0
+            for r in range(2, 6):
+                inner[r, i] = 0.0
         j_into(eta, Jm)
         for i in range(6):
             s = 0.0
             for j in range(6):
-                s += Jm[j, i] * a[j]
+                s += Jm[j, i] * w[A + j]
             tau[i] = s
     else:
         for i in range(6):
-            k2 = k2_of_k1_k(k1[i], G[G_EPS, i], G[G_BETA, i])                        # [P eq. 14]
-            v = gsta_output_k(sig[i], k1[i], lam[i], G[G_MU1, i], G[G_MU2, i])       # [P eq. 12]
-            a[i] = eta_d_ddot[i] + G[G_LAMBDA, i] * e_dot[i] - v if mask[i] else 0.0
-            k1o[i] = k1[i]
-            k2o[i] = k2
-            lamo[i] = lam[i]
-            vo[i] = v
+            sig = inner[1, i]
+            k2 = k2_of_k1_s(k1[i], G[G_EPS, i], G[G_BETA, i])                        # [P eq. 14]
+            v = gsta_output_s(sig, k1[i], lam[i], G[G_MU1, i], G[G_MU2, i])          # [P eq. 12]
+            w[A + i] = eta_d_ddot[i] + G[G_LAMBDA, i] * w[E_DOT + i] - v if mask[i] else 0.0
+            inner[2, i] = k1[i]
+            inner[3, i] = k2
+            inner[4, i] = lam[i]
+            inner[5, i] = v
             if adapt:
-                ln = lam[i] + dt * lambda_rate_k(sig[i], k2, G[G_MU1, i], G[G_MU2, i])
+                ln = lam[i] + dt * lambda_rate_s(sig, k2, G[G_MU1, i], G[G_MU2, i])
                 if ctype == 0:
-                    rate = k1_rate_iagsta_k(sig[i], k1[i], G[G_OMEGA, i], G[G_VARSIGMA, i],
+                    rate = k1_rate_iagsta_s(sig, k1[i], G[G_OMEGA, i], G[G_VARSIGMA, i],
                                             G[G_MU, i], G[G_K_MIN, i], G[G_ETA_BAR, i])  # [P eq. 13]
                 elif ctype == 1:
-                    rate = k1_rate_agsta_k(sig[i], G[G_OMEGA, i], G[G_VARSIGMA, i], G[G_MU, i])  # [P eq. 43]
+                    rate = k1_rate_agsta_s(sig, G[G_OMEGA, i], G[G_VARSIGMA, i], G[G_MU, i])  # [P eq. 43]
                 else:
                     rate = 0.0
                 if mask[i]:
@@ -170,7 +207,7 @@ def control_step_into(G, mask, limit, ctype, pv, eta_d, eta_d_dot, eta_d_ddot, e
                     lam_next[i] = ln
                 else:
                     lam_next[i] = 0.0
-        model_wrench_into(pv, eta, eta_dot, a, tau, S, w)                           # [P eq. 11]
+        model_wrench_into(pv, eta, eta_dot, w[A:A + 6], tau, S, w)                  # [P eq. 11]
     for i in range(6):
         t = tau[i] if mask[i] else 0.0
         tau[i] = min(max(t, -limit[i]), limit[i])
@@ -178,7 +215,7 @@ def control_step_into(G, mask, limit, ctype, pv, eta_d, eta_d_dot, eta_d_ddot, e
 
 # --- estimation ---------------------------------------------------------------------------
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def eta_from_sensors_into(depth, depth_rate, orientation, angular_velocity, eta, eta_dot, T):
     """eta = [0, 0, z, phi, theta, psi] and eta_dot = [0, 0, z_dot, T(Theta) omega]  [P eq. 2]."""
     eta[0] = 0.0
@@ -194,14 +231,14 @@ def eta_from_sensors_into(depth, depth_rate, orientation, angular_velocity, eta,
                           + T[i, 2] * angular_velocity[2])
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def vertical_acceleration_k(orientation, f, gravity, R):
     """NED vertical acceleration z_ddot = (R f)_z + g from the IMU."""
     rotation_from_quat_into(orientation, R)
     return R[2, 0] * f[0] + R[2, 1] * f[1] + R[2, 2] * f[2] + gravity
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def depth_observer_k(z, w, depth, accel_z, dt, bandwidth):
     """Complementary observer step (l1 = 2 w0, l2 = w0^2); returns (z_hat, w_hat)."""
     zp = z + dt * w + 0.5 * dt * dt * accel_z
@@ -210,7 +247,7 @@ def depth_observer_k(z, w, depth, accel_z, dt, bandwidth):
     return zp + dt * 2.0 * bandwidth * r, wp + dt * bandwidth ** 2 * r
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def levant_k(z0, z1, z2, f, dt, L):
     """Explicit-Euler step of Levant's 2nd-order robust exact differentiator."""
     l2, l1, l0 = 2.0, 2.12, 1.1

@@ -18,6 +18,7 @@ import numpy as np
 from numba import njit, vectorize
 
 JIT = dict(cache=True, error_model='numpy')
+JIT_INLINE = dict(JIT, inline='always')  # small helpers of the hot loop: numba IR-level inlining
 
 # --- vehicle vector layout (VehicleParams -> pv) ----------------------------------------
 PV_M, PV_MI, PV_DL, PV_DQ, PV_DS = 0, 36, 72, 78, 84
@@ -44,19 +45,25 @@ def vehicle_vector(p) -> np.ndarray:
 
 # --- kinematics ---------------------------------------------------------------------------
 
-@vectorize(['float64(float64)'], cache=True)
-def wrap_angle_k(a):
+@njit(**JIT_INLINE)
+def wrap_s(a):
     """Wrap an angle to (-pi, pi]."""
     return math.pi - (math.pi - a) % (2.0 * math.pi)
 
 
-@njit(**JIT)
+@vectorize(['float64(float64)'], cache=True)
+def wrap_angle_k(a):
+    """`wrap_s` as a numpy ufunc."""
+    return wrap_s(a)
+
+
+@njit(**JIT_INLINE)
 def sgn(s):
     """sgn(s) in {-1, 0, 1} (numpy's sign)."""
     return 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def rzyx_into(phi, theta, psi, R):
     """Rotation body -> NED for zyx Euler angles [P eq. 2]."""
     cf, sf = math.cos(phi), math.sin(phi)
@@ -73,7 +80,7 @@ def rzyx_into(phi, theta, psi, R):
     R[2, 2] = ct * cf
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def tzyx_into(phi, theta, T):
     """Euler-rate map Theta_dot = T(Theta) omega (caller checks cos(theta) != 0)."""
     ct = math.cos(theta)
@@ -89,7 +96,7 @@ def tzyx_into(phi, theta, T):
     T[2, 2] = cf / ct
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def j_into(eta, out):
     """Kinematic map J(eta) = diag(R, T)  [P eq. 2]."""
     out[:, :] = 0.0
@@ -97,7 +104,7 @@ def j_into(eta, out):
     tzyx_into(eta[3], eta[4], out[3:, 3:])
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def j_inv_into(eta, out):
     """J(eta)^-1: R^T and the closed-form T^-1."""
     phi, theta = eta[3], eta[4]
@@ -117,7 +124,7 @@ def j_inv_into(eta, out):
     out[5, 5] = ct * cf
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def j_dot_into(eta, nu, out):
     """dJ/dt along eta_dot = J(eta) nu: R S(omega) and dT/dphi phi_dot + dT/dtheta theta_dot."""
     phi, theta = eta[3], eta[4]
@@ -145,7 +152,7 @@ def j_dot_into(eta, nu, out):
     out[5, 5] = -sf / ct * phi_dot + cf * st / ct2 * theta_dot
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def quat_from_euler_into(phi, theta, psi, out):
     """Unit quaternion [w x y z] of zyx Euler angles."""
     cf, sf = math.cos(phi / 2), math.sin(phi / 2)
@@ -157,7 +164,7 @@ def quat_from_euler_into(phi, theta, psi, out):
     out[3] = cf * ct * sp - sf * st * cp
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def euler_from_quat_into(q, out):
     """Zyx Euler angles [phi theta psi] of a unit quaternion [w x y z]."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -166,7 +173,7 @@ def euler_from_quat_into(q, out):
     out[2] = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def rotation_from_quat_into(q, R):
     """Rotation matrix body -> NED of a unit quaternion [w x y z]."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -181,7 +188,7 @@ def rotation_from_quat_into(q, R):
     R[2, 2] = 1 - 2 * (x * x + y * y)
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def quat_multiply_into(a, b, out):
     """Hamilton product a (x) b of quaternions [w x y z]."""
     w0, x0, y0, z0 = a[0], a[1], a[2], a[3]
@@ -192,7 +199,7 @@ def quat_multiply_into(a, b, out):
     out[3] = w0 * z1 + x0 * y1 - y0 * x1 + z0 * w1
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def quat_rate_into(q, omega, out):
     """q_dot = 1/2 q (x) [0, omega] for body rates omega  [P eq. 2], angular part."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -205,7 +212,7 @@ def quat_rate_into(q, omega, out):
 
 # --- dynamics [P eq. 1] -------------------------------------------------------------------
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def _ms_nu(M, nu, i):
     """Row i of Ms nu with Ms = (M + M^T) / 2."""
     s = 0.0
@@ -214,7 +221,7 @@ def _ms_nu(M, nu, i):
     return s
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def coriolis_into(M, nu, C):
     """C(nu) derived from M  [Fossen 2011 eq. 6.43]: [[0, -S(a)], [-S(a), -S(b)]], [a; b] = Ms nu."""
     a0, a1, a2 = _ms_nu(M, nu, 0), _ms_nu(M, nu, 1), _ms_nu(M, nu, 2)
@@ -229,117 +236,164 @@ def coriolis_into(M, nu, C):
         C[off_r + 2, off_c + 1] = -x0
 
 
-@njit(**JIT)
-def coriolis_force_into(M, nu, out):
-    """C(nu) nu = [-a x omega; -a x v - b x omega]  [Fossen 2011 eq. 6.43] without forming C."""
-    a0, a1, a2 = _ms_nu(M, nu, 0), _ms_nu(M, nu, 1), _ms_nu(M, nu, 2)
-    b0, b1, b2 = _ms_nu(M, nu, 3), _ms_nu(M, nu, 4), _ms_nu(M, nu, 5)
-    u, v, w, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
-    out[0] = -(a1 * r - a2 * q)
-    out[1] = -(a2 * p - a0 * r)
-    out[2] = -(a0 * q - a1 * p)
-    out[3] = -(a1 * w - a2 * v) - (b1 * r - b2 * q)
-    out[4] = -(a2 * u - a0 * w) - (b2 * p - b0 * r)
-    out[5] = -(a0 * v - a1 * u) - (b0 * q - b1 * p)
+# The hot kernels below address sub-vectors as (array, offset) pairs instead of slices:
+# a numba array view costs about as much as the arithmetic of a whole kernel.
+
+@njit(**JIT_INLINE)
+def coriolis_force_o(pv, v, i, out, o):
+    """C(nu) nu = [-a x omega; -a x v - b x omega], [a; b] = Ms nu  [Fossen 2011 eq. 6.43],
+    for nu = v[i:i+6] and M from pv, into out[o:o+6] (C itself is `coriolis_into`)."""
+    ab0 = ab1 = ab2 = ab3 = ab4 = ab5 = 0.0
+    for j in range(6):
+        vj = v[i + j]
+        ab0 += 0.5 * (pv[PV_M + j] + pv[PV_M + 6 * j]) * vj
+        ab1 += 0.5 * (pv[PV_M + 6 + j] + pv[PV_M + 6 * j + 1]) * vj
+        ab2 += 0.5 * (pv[PV_M + 12 + j] + pv[PV_M + 6 * j + 2]) * vj
+        ab3 += 0.5 * (pv[PV_M + 18 + j] + pv[PV_M + 6 * j + 3]) * vj
+        ab4 += 0.5 * (pv[PV_M + 24 + j] + pv[PV_M + 6 * j + 4]) * vj
+        ab5 += 0.5 * (pv[PV_M + 30 + j] + pv[PV_M + 6 * j + 5]) * vj
+    u, vv, w, p, q, r = v[i], v[i + 1], v[i + 2], v[i + 3], v[i + 4], v[i + 5]
+    out[o] = -(ab1 * r - ab2 * q)
+    out[o + 1] = -(ab2 * p - ab0 * r)
+    out[o + 2] = -(ab0 * q - ab1 * p)
+    out[o + 3] = -(ab1 * w - ab2 * vv) - (ab4 * r - ab5 * q)
+    out[o + 4] = -(ab2 * u - ab0 * w) - (ab5 * p - ab3 * r)
+    out[o + 5] = -(ab0 * vv - ab1 * u) - (ab3 * q - ab4 * p)
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
+def damping_k(pv, i, nu_i):
+    """Diagonal entry i of D(nu) = damping scale * (D_L + D_NL |nu|)."""
+    return pv[PV_DS + i] * (pv[PV_DL + i] + pv[PV_DQ + i] * abs(nu_i))
+
+
+@njit(**JIT_INLINE)
 def damping_diag_into(pv, nu, d):
-    """diag of D(nu) = damping scale * (D_L + D_NL |nu|)."""
+    """diag of D(nu)."""
     for i in range(6):
-        d[i] = pv[PV_DS + i] * (pv[PV_DL + i] + pv[PV_DQ + i] * abs(nu[i]))
+        d[i] = damping_k(pv, i, nu[i])
 
 
-@njit(**JIT)
-def restoring_into(pv, R, g):
+@njit(**JIT_INLINE)
+def restoring_o(pv, R, out, o):
     """g(eta) for rotation R body -> NED: weight W at r_g, buoyancy B at r_b  [P eq. 1]."""
     W, B = pv[PV_W], pv[PV_B]
     fg0, fg1, fg2 = R[2, 0] * W, R[2, 1] * W, R[2, 2] * W      # R^T (W e_z)
     fb0, fb1, fb2 = -R[2, 0] * B, -R[2, 1] * B, -R[2, 2] * B   # -R^T (B e_z)
     gx, gy, gz = pv[PV_RG], pv[PV_RG + 1], pv[PV_RG + 2]
     bx, by, bz = pv[PV_RB], pv[PV_RB + 1], pv[PV_RB + 2]
-    g[0] = -(fg0 + fb0)
-    g[1] = -(fg1 + fb1)
-    g[2] = -(fg2 + fb2)
-    g[3] = -((gy * fg2 - gz * fg1) + (by * fb2 - bz * fb1))
-    g[4] = -((gz * fg0 - gx * fg2) + (bz * fb0 - bx * fb2))
-    g[5] = -((gx * fg1 - gy * fg0) + (bx * fb1 - by * fb0))
+    out[o] = -(fg0 + fb0)
+    out[o + 1] = -(fg1 + fb1)
+    out[o + 2] = -(fg2 + fb2)
+    out[o + 3] = -((gy * fg2 - gz * fg1) + (by * fb2 - bz * fb1))
+    out[o + 4] = -((gz * fg0 - gx * fg2) + (bz * fb0 - bx * fb2))
+    out[o + 5] = -((gx * fg1 - gy * fg0) + (bx * fb1 - by * fb0))
 
 
-@njit(**JIT)
-def nu_dot_into(pv, R, nu, tau, v_c, v_c_dot, out, w):
+@njit(**JIT_INLINE)
+def restoring_into(pv, R, g):
+    """g(eta) into g (6,)."""
+    restoring_o(pv, R, g, 0)
+
+
+@njit(**JIT_INLINE)
+def nu_dot_o(pv, R, x, i, tau, v_c, v_c_dot, out, o, w):
     """Body acceleration from M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r + g = tau  [P eq. 1],
-    nu_r = nu - nu_c for the NED current v_c (zeros: no current); w is scratch (>= 24)."""
-    M = pv[PV_M:PV_M + 36].reshape((6, 6))
-    nr = w[0:6]
-    # nu_c = [R^T v_c; 0]
-    c0 = R[0, 0] * v_c[0] + R[1, 0] * v_c[1] + R[2, 0] * v_c[2]
+    nu = x[i:i+6], nu_r = nu - nu_c for the NED current v_c (zeros: none), into out[o:o+6];
+    w is scratch (>= 24)."""
+    c0 = R[0, 0] * v_c[0] + R[1, 0] * v_c[1] + R[2, 0] * v_c[2]   # nu_c = [R^T v_c; 0]
     c1 = R[0, 1] * v_c[0] + R[1, 1] * v_c[1] + R[2, 1] * v_c[2]
     c2 = R[0, 2] * v_c[0] + R[1, 2] * v_c[1] + R[2, 2] * v_c[2]
-    nr[0] = nu[0] - c0
-    nr[1] = nu[1] - c1
-    nr[2] = nu[2] - c2
-    nr[3] = nu[3]
-    nr[4] = nu[4]
-    nr[5] = nu[5]
-    cf, d, g, rhs = w[6:12], w[12:18], w[18:24], w[0:6]
-    coriolis_force_into(M, nr, cf)
-    damping_diag_into(pv, nr, d)
-    restoring_into(pv, R, g)
-    for i in range(6):
-        d[i] = tau[i] - cf[i] - d[i] * nr[i] - g[i]
-    for i in range(6):  # M^-1 rhs (rhs in d)
+    for k in range(6):
+        w[k] = x[i + k]
+    w[0] -= c0
+    w[1] -= c1
+    w[2] -= c2
+    coriolis_force_o(pv, w, 0, w, 6)
+    restoring_o(pv, R, w, 12)
+    for k in range(6):
+        w[18 + k] = tau[k] - w[6 + k] - damping_k(pv, k, w[k]) * w[k] - w[12 + k]
+    for k in range(6):  # M^-1 rhs
         s = 0.0
         for j in range(6):
-            s += pv[PV_MI + 6 * i + j] * d[j]
-        out[i] = s
+            s += pv[PV_MI + 6 * k + j] * w[18 + j]
+        out[o + k] = s
     # nu_c_dot = [-omega x nu_c + R^T v_c_dot; 0]
-    p, q, r = nu[3], nu[4], nu[5]
-    out[0] += -(q * c2 - r * c1) + R[0, 0] * v_c_dot[0] + R[1, 0] * v_c_dot[1] + R[2, 0] * v_c_dot[2]
-    out[1] += -(r * c0 - p * c2) + R[0, 1] * v_c_dot[0] + R[1, 1] * v_c_dot[1] + R[2, 1] * v_c_dot[2]
-    out[2] += -(p * c1 - q * c0) + R[0, 2] * v_c_dot[0] + R[1, 2] * v_c_dot[1] + R[2, 2] * v_c_dot[2]
-    _ = rhs
+    p, q, r = x[i + 3], x[i + 4], x[i + 5]
+    out[o] += -(q * c2 - r * c1) + R[0, 0] * v_c_dot[0] + R[1, 0] * v_c_dot[1] + R[2, 0] * v_c_dot[2]
+    out[o + 1] += -(r * c0 - p * c2) + R[0, 1] * v_c_dot[0] + R[1, 1] * v_c_dot[1] + R[2, 1] * v_c_dot[2]
+    out[o + 2] += -(p * c1 - q * c0) + R[0, 2] * v_c_dot[0] + R[1, 2] * v_c_dot[1] + R[2, 2] * v_c_dot[2]
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
+def nu_dot_into(pv, R, nu, tau, v_c, v_c_dot, out, w):
+    """nu_dot (6,) of `nu_dot_o`."""
+    nu_dot_o(pv, R, nu, 0, tau, v_c, v_c_dot, out, 0, w)
+
+
+@njit(**JIT_INLINE)
+def quat_to_R_o(x, i, R):
+    """R of the normalised quaternion x[i:i+4]."""
+    n = math.sqrt(x[i] * x[i] + x[i + 1] * x[i + 1] + x[i + 2] * x[i + 2] + x[i + 3] * x[i + 3])
+    w, a, b, c = x[i] / n, x[i + 1] / n, x[i + 2] / n, x[i + 3] / n
+    R[0, 0] = 1 - 2 * (b * b + c * c)
+    R[0, 1] = 2 * (a * b - c * w)
+    R[0, 2] = 2 * (a * c + b * w)
+    R[1, 0] = 2 * (a * b + c * w)
+    R[1, 1] = 1 - 2 * (a * a + c * c)
+    R[1, 2] = 2 * (b * c - a * w)
+    R[2, 0] = 2 * (a * c - b * w)
+    R[2, 1] = 2 * (b * c + a * w)
+    R[2, 2] = 1 - 2 * (a * a + b * b)
+
+
+@njit(**JIT_INLINE)
+def plant_dynamics_o(x, i, pv, tau, v_c, v_c_dot, out, o, R, w):
+    """x_dot of the plant state x[i:i+13] = [p, q, nu]  [P eqs. 1-2] into out[o:o+13]."""
+    quat_to_R_o(x, i + 3, R)
+    u, v, ww = x[i + 7], x[i + 8], x[i + 9]
+    for k in range(3):                           # [P eq. 2], linear part: p_dot = R v
+        out[o + k] = R[k, 0] * u + R[k, 1] * v + R[k, 2] * ww
+    qw, qx, qy, qz = x[i + 3], x[i + 4], x[i + 5], x[i + 6]
+    p, q, r = x[i + 10], x[i + 11], x[i + 12]     # [P eq. 2], angular part: q_dot = 1/2 q (x) [0, omega]
+    out[o + 3] = 0.5 * (-qx * p - qy * q - qz * r)
+    out[o + 4] = 0.5 * (qw * p + qy * r - qz * q)
+    out[o + 5] = 0.5 * (qw * q + qz * p - qx * r)
+    out[o + 6] = 0.5 * (qw * r + qx * q - qy * p)
+    nu_dot_o(pv, R, x, i + 7, tau, v_c, v_c_dot, out, o + 7, w)  # [P eq. 1]
+
+
+@njit(**JIT_INLINE)
 def plant_dynamics_into(x, pv, tau, v_c, v_c_dot, out, R, w):
-    """x_dot of the plant state x = [p, q, nu] (13,)  [P eqs. 1-2]; R (3,3) and w (>= 28) scratch."""
-    qn = w[24:28]
-    n = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6])
-    for i in range(4):
-        qn[i] = x[3 + i] / n
-    rotation_from_quat_into(qn, R)
-    for i in range(3):                           # [P eq. 2], linear part: p_dot = R v
-        out[i] = R[i, 0] * x[7] + R[i, 1] * x[8] + R[i, 2] * x[9]
-    quat_rate_into(x[3:7], x[10:13], out[3:7])   # [P eq. 2], angular part as quaternion
-    nu_dot_into(pv, R, x[7:13], tau, v_c, v_c_dot, out[7:13], w)  # [P eq. 1]
+    """x_dot (13,) of `plant_dynamics_o`; R (3,3) and w (>= 28) scratch."""
+    plant_dynamics_o(x, 0, pv, tau, v_c, v_c_dot, out, 0, R, w)
 
 
 @njit(**JIT)
 def plant_step_into(x, pv, tau, h, v_c, v_c_dot, out, K, R, w):
     """One classical RK4 step of the plant (wrench and current held); quaternion renormalised.
 
-    K (5, 13) and R (3, 3), w (>= 28) are scratch; out may not alias x.
+    K (>= 65 floats, any shape) and R (3, 3), w (>= 28) are scratch; out may not alias x.
     """
-    k1, k2, k3, k4, xt = K[0], K[1], K[2], K[3], K[4]
-    plant_dynamics_into(x, pv, tau, v_c, v_c_dot, k1, R, w)
+    k = K.reshape(-1)  # stages at 0, 13, 26, 39; trial state at 52
+    plant_dynamics_o(x, 0, pv, tau, v_c, v_c_dot, k, 0, R, w)
     for i in range(13):
-        xt[i] = x[i] + 0.5 * h * k1[i]
-    plant_dynamics_into(xt, pv, tau, v_c, v_c_dot, k2, R, w)
+        k[52 + i] = x[i] + 0.5 * h * k[i]
+    plant_dynamics_o(k, 52, pv, tau, v_c, v_c_dot, k, 13, R, w)
     for i in range(13):
-        xt[i] = x[i] + 0.5 * h * k2[i]
-    plant_dynamics_into(xt, pv, tau, v_c, v_c_dot, k3, R, w)
+        k[52 + i] = x[i] + 0.5 * h * k[13 + i]
+    plant_dynamics_o(k, 52, pv, tau, v_c, v_c_dot, k, 26, R, w)
     for i in range(13):
-        xt[i] = x[i] + h * k3[i]
-    plant_dynamics_into(xt, pv, tau, v_c, v_c_dot, k4, R, w)
+        k[52 + i] = x[i] + h * k[26 + i]
+    plant_dynamics_o(k, 52, pv, tau, v_c, v_c_dot, k, 39, R, w)
     for i in range(13):
-        out[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        out[i] = x[i] + (h / 6.0) * (k[i] + 2.0 * k[13 + i] + 2.0 * k[26 + i] + k[39 + i])
     n = math.sqrt(out[3] * out[3] + out[4] * out[4] + out[5] * out[5] + out[6] * out[6])
     for i in range(3, 7):
         out[i] /= n
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def specific_force_into(pv, x, x_dot, out, R):
     """Accelerometer at the body origin: a_body - R^T g, a_body = nu_dot[:3] + omega x v."""
     rotation_from_quat_into(x[3:7], R)
@@ -352,7 +406,7 @@ def specific_force_into(pv, x, x_dot, out, R):
 
 # --- thrusters and sensors ----------------------------------------------------------------
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def thruster_step_into(thrust, command, f_min, f_max, time_constant, dt, failed, out):
     """Exact first-order lag towards the saturated command over dt; failed thrusters give 0."""
     for i in range(thrust.shape[0]):
@@ -361,7 +415,17 @@ def thruster_step_into(thrust, command, f_min, f_max, time_constant, dt, failed,
         out[i] = 0.0 if failed[i] else thrust[i] + a * (target - thrust[i])
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
+def thrust_wrench_into(B, u, out):
+    """Body wrench tau = B u of thrusts u."""
+    for i in range(6):
+        s = 0.0
+        for j in range(u.shape[0]):
+            s += B[i, j] * u[j]
+        out[i] = s
+
+
+@njit(**JIT_INLINE)
 def imu_into(x, f_specific, sd_att, sd_gyro, sd_accel, n, q_out, omega_out, acc_out, w):
     """IMU sample: attitude (x) noise quaternion, rates and specific force plus white noise.
 
@@ -378,13 +442,13 @@ def imu_into(x, f_specific, sd_att, sd_gyro, sd_accel, n, q_out, omega_out, acc_
         acc_out[i] = f_specific[i] + sd_accel * n[6 + i]
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def pressure_k(z, rho, gravity, sd, n):
     """Absolute pressure p_atm + rho g z + sd n (Pa)."""
     return 101325.0 + rho * gravity * z + (sd * n if sd > 0 else 0.0)
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def depth_from_pressure_k(pressure, rho, gravity):
     """Depth z (m, down) from absolute pressure."""
     return (pressure - 101325.0) / (rho * gravity)
@@ -392,7 +456,7 @@ def depth_from_pressure_k(pressure, rho, gravity):
 
 # --- disturbances -------------------------------------------------------------------------
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def ou_step_k(x, mean, mu, sigma, dt, noise):
     """Exact step of x_dot = -mu (x - mean) + w, w white of intensity sigma (Ornstein-Uhlenbeck)."""
     if mu == 0.0:
@@ -401,7 +465,7 @@ def ou_step_k(x, mean, mu, sigma, dt, noise):
     return mean + (x - mean) * decay + sigma * math.sqrt((1.0 - decay * decay) / (2.0 * mu)) * noise
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def push_shape_k(t, start, duration, ramp_fraction):
     """Raised-cosine-edged pulse envelope in [0, 1] at time t."""
     u = (t - start) / duration
@@ -411,7 +475,7 @@ def push_shape_k(t, start, duration, ramp_fraction):
     return 1.0 if edge >= 1.0 else 0.5 * (1.0 - math.cos(math.pi * edge))
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def push_wrench_add(pushes, t, R, out):
     """Add the body wrench of pushes (rows [start, duration, ramp, world?, X Y Z K M N]) at t."""
     for k in range(pushes.shape[0]):
@@ -428,7 +492,7 @@ def push_wrench_add(pushes, t, R, out):
                 out[i] += s * w[i]
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def wave_wrench_add(waves, t, R, depth, out):
     """Add the first-order wave force: waves = [amplitude, surge_amplitude, direction, gravity,
     T_1, phase_1, T_2, phase_2, ...]; each component decays as exp(-k_j z)."""

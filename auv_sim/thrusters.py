@@ -24,4 +24,6 @@ def thruster_step(thrust: np.ndarray, command: np.ndarray, th: Thrusters, dt: fl
 
 def thrust_wrench(B: np.ndarray, thrust: np.ndarray) -> np.ndarray:
     """Body wrench tau = B u of thrusts u."""
-    return B @ thrust
+    out = np.empty(6)
+    K.thrust_wrench_into(np.ascontiguousarray(B, dtype=float), np.ascontiguousarray(thrust, dtype=float), out)
+    return out

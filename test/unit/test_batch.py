@@ -1,0 +1,84 @@
+"""Batch core = single-vehicle core on the same inputs (same seeds, params, disturbances)."""
+import numpy as np
+import pytest
+
+from auv_control.allocation import Allocator
+from auv_control.batch import BatchCase, simulate_batch
+from auv_control.closed_loop import LoopConfig, simulate
+from auv_control.kernels import allocate_into
+from auv_control.params import params_from_flat
+from auv_sim.scenario import load_scenario
+from auv_sim.vehicle import load_vehicle
+
+FIELDS = ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'lam', 'tau', 'unmet',
+          'thrust_cmd', 'thrust')
+
+
+def _cases(name, controllers, duration):
+    sc = load_scenario(name)
+    v = load_vehicle(sc.vehicle)
+    cfg = LoopConfig(duration=duration, seed=sc.seed, initial_eta=tuple(sc.initial_eta),
+                     failed_thrusters=sc.failed_thrusters)
+    cases = []
+    for i, ct in enumerate(controllers):
+        plant = v.with_changes(buoyancy_offset=0.5 * i, damping_scale=np.full(6, 1.0 + 0.1 * i))
+        cases.append(BatchCase(model=v, plant=plant, params=params_from_flat({**sc.controller, 'controller_type': ct}),
+                               seed=sc.seed + i, disturbance=sc.disturbance()))
+    return sc, cfg, cases
+
+
+@pytest.mark.parametrize('name', ['nominal', 'current', 'pushes', 'parametric', 'thruster_failure'])
+def test_batch_equals_single_vehicle_path(name):
+    controllers = ('iagsta', 'agsta', 'gsta', 'pid') if name == 'nominal' else ('iagsta', 'pid')
+    sc, cfg, cases = _cases(name, controllers, duration=16.0 if name == 'pushes' else 8.0)
+    batch = simulate_batch(cases, sc.reference(), cfg, chunk=97)
+    for i, c in enumerate(cases):
+        one = simulate(c.model, c.params, sc.reference(),
+                       LoopConfig(**{**cfg.__dict__, 'seed': c.seed}), plant=c.plant,
+                       disturbance=load_scenario(name).disturbance())
+        got = batch.result(i)
+        for f in FIELDS:
+            np.testing.assert_allclose(getattr(got, f), getattr(one, f), rtol=0, atol=1e-9, err_msg=f'{name} {i} {f}')
+
+
+def sc_duration(name):
+    return load_scenario(name).duration
+
+
+def test_levant_estimator_and_one_vehicle():
+    sc, cfg, cases = _cases('nominal', ('iagsta',), duration=5.0)
+    cfg = LoopConfig(**{**cfg.__dict__, 'depth_rate': 'levant'})
+    batch = simulate_batch(cases, sc.reference(), cfg)
+    c = cases[0]
+    one = simulate(c.model, c.params, sc.reference(), LoopConfig(**{**cfg.__dict__, 'seed': c.seed}),
+                   plant=c.plant, disturbance=sc.disturbance())
+    np.testing.assert_allclose(batch.result(0).eta, one.eta, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(batch.result(0).tau, one.tau, rtol=0, atol=1e-9)
+
+
+def test_unrecorded_batch_keeps_final_state_only():
+    sc, cfg, cases = _cases('nominal', ('iagsta', 'pid'), duration=2.0)
+    rec = simulate_batch(cases, sc.reference(), cfg)
+    bare = simulate_batch(cases, sc.reference(), cfg, record=False)
+    assert bare.logs == {} and np.array_equal(bare.x, rec.x) and not bare.status.any()
+
+
+@pytest.mark.parametrize('vehicle', ['leonard', 'bluerov2_heavy'])
+def test_kernel_allocation_matches_allocator(vehicle):
+    # BVLS + least-norm are exact active-set methods: equal to rounding (~1e-11 N on 100 N
+    # thrusts over 1e3 random wrenches); 1e-8 N leaves margin for other BLAS builds.
+    th = load_vehicle(vehicle).thrusters
+    A = Allocator(th.positions, th.directions, th.f_min, th.f_max)
+    rng = np.random.default_rng(3)
+    n_sat = 0
+    for failed in ((), (1,), (0, 2)):
+        plan = A._plan(A._failed_key(list(failed))) if failed else A._plan0
+        N = plan.N if plan.N is not None else np.zeros((len(plan.active), 0))
+        for _ in range(400):
+            tau = rng.normal(0, 1, 6) * np.array([60, 60, 60, 10, 10, 10]) * rng.choice([0.3, 1.0, 3.0])
+            ref = A.allocate(tau, failed=list(failed))
+            u = np.empty(A.n)
+            allocate_into(plan.P, plan.WB, A._w, A._lo, A._hi, plan.active, np.ascontiguousarray(N), tau, u, 1e-9)
+            np.testing.assert_allclose(u, ref.thrust, rtol=0, atol=1e-8)
+            n_sat += bool(ref.saturated.any())
+    assert n_sat > 100  # the bounded path was exercised
