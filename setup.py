@@ -47,6 +47,7 @@ setup(
             'analyze = auv_control.cli.analyze:main',
             'paper = auv_control.cli.paper:main',
             'closed_loop = auv_control.cli.closed_loop:main',
+            'campaign = auv_control.cli.campaign:main',
         ],
     },
 )

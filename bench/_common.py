@@ -1,0 +1,41 @@
+"""Shared helpers of the bench scripts: timing statistics, one summary line per figure, --json."""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import numpy as np
+
+
+def machine() -> str:
+    """Short description of this machine."""
+    return f'{os.cpu_count()} cpus, {platform.processor() or platform.machine()}, python {platform.python_version()}'
+
+
+def parser(doc: str) -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(description=doc)
+    ap.add_argument('--json', default='', help='also write the figures to this JSON file')
+    return ap
+
+
+def per_call_us(f, n: int, repeat: int = 50) -> np.ndarray:
+    """Microseconds per call of f over `repeat` batches of n calls."""
+    out = np.empty(repeat)
+    for i in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            f()
+        out[i] = (time.perf_counter() - t0) / n * 1e6
+    return out
+
+
+def report(figures: dict, path: str) -> None:
+    """Print one line per figure; write JSON when asked."""
+    for name, fig in figures.items():
+        print(f'{name}: ' + ', '.join(f'{k} {v:.4g}' if isinstance(v, float) else f'{k} {v}' for k, v in fig.items()))
+    if path:
+        with open(path, 'w') as fh:
+            json.dump({'machine': machine(), 'figures': figures}, fh, indent=2)

@@ -1,0 +1,65 @@
+"""Batch core throughput: closed-loop vehicle-steps per second for N = 1, 100, 10,000 vehicles
+(plant RK4 x 2 substeps + sensors + depth observer + IAGSTA + constrained allocation + thruster
+lag per step), each N in a fresh process so its peak RSS is its own.
+
+Usage: .venv/bin/python bench/batch.py [--n 1 100 10000] [--steps 2000] [--threads 2] [--json out.json]
+"""
+from __future__ import annotations
+
+import json
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import parser, report  # noqa: E402
+
+
+def one(n: int, steps: int, threads: int) -> dict:
+    from auv_control.batch import BatchCase, simulate_batch
+    from auv_control.closed_loop import LoopConfig
+    from auv_control.params import params_from_flat
+    from auv_sim.scenario import load_scenario
+    from auv_sim.vehicle import load_vehicle
+    sc = load_scenario('nominal')
+    v = load_vehicle(sc.vehicle)
+    p = params_from_flat({})
+    cases = [BatchCase(model=v, params=p, seed=i) for i in range(n)]
+    simulate_batch(cases[:2], sc.reference(), LoopConfig(duration=0.05), record=False, threads=threads)  # JIT
+    cfg = LoopConfig(duration=steps * 0.01)
+    t0 = time.perf_counter()
+    simulate_batch(cases, sc.reference(), cfg, record=False, threads=threads)
+    wall = time.perf_counter() - t0
+    return {'vehicle_steps_per_s': n * steps / wall, 'us_per_vehicle_step': wall / (n * steps) * 1e6,
+            'wall_s': wall, 'steps': steps, 'threads': threads,
+            'peak_rss_MB': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def main() -> None:
+    ap = parser(__doc__)
+    ap.add_argument('--n', type=int, nargs='+', default=[1, 100, 10000])
+    ap.add_argument('--steps', type=int, default=0, help='control steps per run (default: 6000 for N < 1000, else 500)')
+    ap.add_argument('--threads', type=int, default=2)
+    ap.add_argument('--child', type=int, default=0, help=argparse_hidden())
+    args = ap.parse_args()
+    if args.child:
+        print(json.dumps(one(args.child, args.steps, args.threads)))
+        return
+    figs = {}
+    for n in args.n:
+        steps = args.steps or (6000 if n < 1000 else 500)
+        out = subprocess.run([sys.executable, __file__, '--child', str(n), '--steps', str(steps), '--threads',
+                              str(args.threads)], check=True, capture_output=True, text=True).stdout
+        figs[f'batch N={n}'] = json.loads(out.strip().splitlines()[-1])
+    report(figs, args.json)
+
+
+def argparse_hidden() -> str:
+    import argparse
+    return argparse.SUPPRESS
+
+
+if __name__ == '__main__':
+    main()
