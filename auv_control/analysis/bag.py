@@ -37,7 +37,7 @@ from auv_control.errors import BagError
 from auv_control.reference_window import ReferenceWindows
 from auv_sim.kinematics import euler_from_quat
 
-__all__ = ['TOPICS', 'Run', 'Series', 'Window', 'read_run', 'sample_reference']
+__all__ = ['TOPICS', 'BagMessage', 'Run', 'Series', 'Window', 'read_messages', 'read_run', 'sample_reference']
 
 Vec: TypeAlias = NDArray[np.float64]
 Mat: TypeAlias = NDArray[np.float64]
@@ -167,6 +167,7 @@ class _Raw:
     """Messages of one file: topic -> list of (log_time, msgtype, data)."""
 
     messages: dict[str, list[tuple[int, str, bytes]]] = field(default_factory=dict)
+    order: list[tuple[int, str, str, bytes]] = field(default_factory=list)  # file order
     truncated: bool = False
     error: str = ''
     size: int = 0
@@ -193,7 +194,9 @@ def _read_mcap(path: Path) -> _Raw:
                     channels[rec.id] = (rec.topic, schemas.get(rec.schema_id, ''))
                 elif isinstance(rec, Message) and rec.channel_id in channels:
                     topic, msgtype = channels[rec.channel_id]
-                    raw.messages.setdefault(topic, []).append((rec.log_time, msgtype, bytes(rec.data)))
+                    data = bytes(rec.data)
+                    raw.messages.setdefault(topic, []).append((rec.log_time, msgtype, data))
+                    raw.order.append((rec.log_time, topic, msgtype, data))
                 elif isinstance(rec, Footer):
                     complete = True
         except Exception as err:  # noqa: BLE001 - any broken record ends the readable part
@@ -231,6 +234,34 @@ def _mcap_files(bag: Path, warnings: list[str]) -> list[Path]:
         msg = f'{bag}: no .mcap file in the bag directory'
         raise BagError(msg)
     return files
+
+
+@dataclass(frozen=True)
+class BagMessage:
+    """One recorded message, undecoded: log time (ns), topic, 'pkg/msg/Type', CDR bytes."""
+
+    log_time: int
+    topic: str
+    msgtype: str
+    data: bytes
+
+
+def read_messages(bag_dir: str | Path) -> tuple[list[BagMessage], list[str]]:
+    """Every readable message of a bag, sorted by log time (stable: ties keep file order),
+    and the warnings (missing metadata.yaml, a truncated file). Raises BagError like read_run."""
+    bag = Path(bag_dir)
+    warnings: list[str] = []
+    rows: list[BagMessage] = []
+    for path in _mcap_files(bag, warnings):
+        raw = _read_mcap(path)
+        rows += [BagMessage(*r) for r in raw.order]
+        if raw.truncated:
+            warnings.append(f'{path.name} is truncated ({raw.error or "no footer"}): '
+                            f'{len(raw.order)} messages readable')
+    if not rows:
+        raise BagError(f'{bag}: the bag holds no messages')
+    rows.sort(key=lambda m: m.log_time)
+    return rows, warnings
 
 
 def _find_topic(present: Iterable[str], rel: str, warnings: list[str]) -> str | None:
