@@ -1,7 +1,7 @@
-"""Make the repository importable when pytest runs from a plain checkout."""
-import sys
-from pathlib import Path
+"""Session set-up: numba kernels compiled and cached before any test starts node processes
+(a no-op when `./dev test` has already run the warm-up)."""
 
-ROOT = Path(__file__).resolve().parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+
+def pytest_sessionstart(session):
+    from auv_control.warmup import warm
+    warm(batch=True)
