@@ -54,9 +54,9 @@ class AxisGains:
     k_min: float = spec(0.2, 'IAGSTA lower gain bound k_min [P eq. 13]', lo=0.0, hi=1000.0)
     k_max: float = spec(50.0, 'Upper clamp on k1 (anti-windup; ours, not the paper); >= k_min',
                         lo=1e-6, hi=1000.0)
-    omega: float = spec(1.0, 'Adaptation rate omega [P eq. 13]', lo=0.0, hi=100.0)
+    omega: float = spec(2.0, 'Adaptation rate omega [P eq. 13]', lo=0.0, hi=100.0)
     varsigma: float = spec(0.5, 'Adaptation constant varsigma [P eq. 13]', lo=0.0, hi=100.0)
-    mu: float = spec(0.02, 'Sliding boundary mu on |sigma| [P eq. 13] (axis unit/s)', lo=0.0, hi=10.0)
+    mu: float = spec(0.01, 'Sliding boundary mu on |sigma| [P eq. 13] (axis unit/s)', lo=0.0, hi=10.0)
     eta_bar: float = spec(0.5, 'k1 rate below k_min, eta_bar [P eq. 13] (1/s)', lo=0.0, hi=100.0)
     eps: float = spec(0.5, 'epsilon of k2 = 2 eps k1 + beta + 4 eps^2 [P eq. 14] (> 0)', lo=1e-6, hi=100.0)
     beta: float = spec(0.5, 'beta of k2 = 2 eps k1 + beta + 4 eps^2 [P eq. 14] (> 0)', lo=1e-6, hi=1000.0)
