@@ -17,8 +17,13 @@ import numpy as np
 
 from auv_control.analysis import plots
 from auv_control.analysis.bag import read_run
+from auv_control.analysis.metrics import GAIN_TAIL_FRACTION
 from auv_control.analysis.report import analyze_run, csv_text, figures, json_text, markdown, paper_tables
 
+#: Gain-claim criteria: a line is fitted to k1 over the last GAIN_TAIL of the run; IAGSTA's
+#: sign-switching law wanders in a band (it never stops), so "settled" is a drift below
+#: SETTLED_DRIFT of max k1, and AGSTA (monotone) "keeps growing" above GROWING_DRIFT.
+GAIN_TAIL, SETTLED_DRIFT, GROWING_DRIFT = GAIN_TAIL_FRACTION, 0.05, 0.01
 RUNS = [(s, c) for s in ('nominal', 'parametric', 'pushes') for c in ('iagsta', 'agsta')]
 PAPER = {  # Tables I and IV of the paper (real pool, Leonard): (IAGSTA, AGSTA)
     ('nominal', 'rmse', 'z'): (0.0005, 0.0013), ('nominal', 'rmse', 'psi'): (0.3629, 0.2077),
@@ -28,13 +33,16 @@ PAPER = {  # Tables I and IV of the paper (real pool, Leonard): (IAGSTA, AGSTA)
 }
 
 
-def _run_one(job: tuple[int, str, str], out: Path, duration: float | None) -> tuple[str, str, int, float]:
+def _run_one(job: tuple[int, str, str], out: Path, duration: float | None,
+             compose: bool = False) -> tuple[str, str, int, float]:
     i, scenario, controller = job
     bag = out / 'bags' / f'{scenario}_{controller}'
     args = ['--scenario', scenario, '--controller', controller, '--record', str(bag),
             '--log-dir', str(out / 'logs' / f'{scenario}_{controller}')]
     if duration is not None:
         args += ['--duration', str(duration)]
+    if compose:
+        args.append('--compose')
     base = int(os.environ.get('ROS_DOMAIN_ID', '0'))
     t0 = time.monotonic()
     env = dict(os.environ, ROS_DOMAIN_ID=str((base + 1 + i) % 100),
@@ -64,15 +72,23 @@ def claims(results) -> list[str]:
 
     for sc in ('nominal', 'parametric'):
         gi, ga = [gain(sc, 'IAGSTA', ax) for ax in ('z', 'psi')], [gain(sc, 'AGSTA', ax) for ax in ('z', 'psi')]
-        if all(gi) and all(ga):
-            settled = not any(g.growing for g in gi)
-            growing = all(g.final > g.start for g in ga)
+        r = by.get((sc, 'IAGSTA'))
+        if all(gi) and all(ga) and r is not None:
+            span = GAIN_TAIL * r.duration
+
+            def drift(g):  # rise of the line fitted over the tail, relative to max |k1|
+                return g.tail_slope * span / max(abs(g.max), 1e-12)
+
+            settled = all(abs(drift(g)) < SETTLED_DRIFT for g in gi)
+            growing = all(drift(g) > GROWING_DRIFT for g in ga)
             lines.append(f'* {sc}: IAGSTA gains settle, AGSTA gains keep growing: '
                          f'**{"reproduced" if settled and growing else "not reproduced"}** '
-                         f'(k1 depth/yaw IAGSTA start->final {gi[0].start:.2f}->{gi[0].final:.2f} / '
-                         f'{gi[1].start:.2f}->{gi[1].final:.2f}, still growing: {[g.growing for g in gi]}; '
-                         f'AGSTA {ga[0].start:.2f}->{ga[0].final:.2f} / {ga[1].start:.2f}->{ga[1].final:.2f}, '
-                         f'still growing: {[g.growing for g in ga]})')
+                         f'(k1 depth/yaw start->final IAGSTA {gi[0].start:.2f}->{gi[0].final:.2f} / '
+                         f'{gi[1].start:.2f}->{gi[1].final:.2f}, AGSTA {ga[0].start:.2f}->{ga[0].final:.2f} / '
+                         f'{ga[1].start:.2f}->{ga[1].final:.2f}; drift over the last {span:.0f} s, share of max k1: '
+                         f'IAGSTA {drift(gi[0]):+.1%} / {drift(gi[1]):+.1%}, AGSTA {drift(ga[0]):+.1%} / '
+                         f'{drift(ga[1]):+.1%}; settled means |drift| < {SETTLED_DRIFT:.0%}, '
+                         f'growing means drift > {GROWING_DRIFT:.0%})')
         for axis, label in (('z', 'depth'), ('psi', 'yaw')):
             ii, ia = metric(sc, 'IAGSTA', axis, 'int'), metric(sc, 'AGSTA', axis, 'int')
             if ii is not None and ia is not None:
@@ -89,6 +105,24 @@ def claims(results) -> list[str]:
             lines.append(f'* {sc}: yaw tracking slightly better with AGSTA (RMSE): '
                          f'**{"reproduced" if ra < ri else "not reproduced"}** ({ri:.4f} vs {ra:.4f} deg; '
                          f'paper {PAPER[(sc, "rmse", "psi")][0]} vs {PAPER[(sc, "rmse", "psi")][1]})')
+    return lines
+
+
+def beside_paper(results) -> list[str]:
+    """Our RMSE and INT beside the paper's Tables I and IV (pool numbers, not expected to match)."""
+    by = {(r.scenario, r.controller): r for r in results}
+    lines = ['| scenario | metric | axis | ours IAGSTA | ours AGSTA | paper IAGSTA | paper AGSTA |',
+             '|---|---|---|---|---|---|---|']
+    units = {('rmse', 'z'): 'm', ('rmse', 'psi'): 'deg', ('int', 'z'): 'N', ('int', 'psi'): 'N m'}
+    for (sc, name, axis), (pi, pa) in PAPER.items():
+        ours = []
+        for ctrl in ('IAGSTA', 'AGSTA'):
+            r = by.get((sc, ctrl))
+            a = _axis(r, axis) if r else None
+            v = getattr(a.metrics, name) if a and a.metrics else None
+            ours.append('N.C.' if v is None else (f'{v:.4f}' if name == 'rmse' else f'{v:.0f}'))
+        lines.append(f'| {sc} | {name.upper()} ({units[(name, axis)]}) | {"depth" if axis == "z" else "yaw"} | '
+                     f'{ours[0]} | {ours[1]} | {pi} | {pa} |')
     return lines
 
 
@@ -122,7 +156,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--out', type=Path, default=Path('out/paper'))
     ap.add_argument('--duration', type=float, default=None, help='override every scenario\'s duration (s)')
     ap.add_argument('--jobs', type=int, default=2, help='runs in parallel (each on its own ROS domain)')
+    ap.add_argument('--compose', action='store_true',
+                    help='the nodes of each run composed in one process (default: one process per node)')
+    ap.add_argument('--report-only', action='store_true', help='re-analyse the bags already in --out')
     args = ap.parse_args(argv)
+    if args.report_only:
+        return write_report(args.out, [], None, None)
     if (args.out / 'bags').exists():
         print(f'paper: {args.out / "bags"} exists; choose another --out', file=sys.stderr)
         return 2
@@ -131,36 +170,48 @@ def main(argv: list[str] | None = None) -> int:
     print(f'paper: {len(jobs)} runs on the node suite, {args.jobs} at a time', file=sys.stderr)
     failed = []
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        for n, (sc, ctrl, code, wall) in enumerate(pool.map(lambda j: _run_one(j, args.out, args.duration), jobs), 1):
+        for n, (sc, ctrl, code, wall) in enumerate(pool.map(lambda j: _run_one(j, args.out, args.duration, args.compose), jobs), 1):
             print(f'paper: [{n}/{len(jobs)}] {sc} {ctrl}: {"ok" if code == 0 else f"exit {code}"} ({wall:.1f} s)',
                   file=sys.stderr)
             if code != 0:
                 failed.append((sc, ctrl, code))
+    return write_report(args.out, failed, time.monotonic() - t_start, args.compose)
+
+
+def write_report(out: Path, failed: list, run_wall: float | None, compose: bool | None) -> int:
+    """Analyse the bags in out/bags and write the tables, figures and report.md."""
+    t_start = time.monotonic() - (run_wall or 0.0)
     bad = {(f[0], f[1]) for f in failed}
-    runs = [read_run(args.out / 'bags' / f'{s}_{c}') for s, c in RUNS if (s, c) not in bad]
+    runs = [read_run(out / 'bags' / f'{s}_{c}') for s, c in RUNS
+            if (s, c) not in bad and (out / 'bags' / f'{s}_{c}').exists()]
     results = [analyze_run(r) for r in runs]
     tables = paper_tables(results)
     for name, fig in figures(runs, results).items():
-        plots.save(fig, args.out / 'figures' / (name if name.endswith('.png') else f'{name}.png'))
+        plots.save(fig, out / 'figures' / (name if name.endswith('.png') else f'{name}.png'))
     for t in tables:
-        (args.out / f'table_{t.key}.csv').write_text(csv_text(t))
-    (args.out / 'results.json').write_text(json_text(results, tables))
+        (out / f'table_{t.key}.csv').write_text(csv_text(t))
+    (out / 'results.json').write_text(json_text(results, tables))
     wall = time.monotonic() - t_start
     report = ['# The paper\'s comparison on the auv_control node suite', '',
               f'{len(runs)} runs (scenarios nominal, parametric, pushes x IAGSTA, AGSTA) in lockstep on the full '
-              f'node suite (simulator, trajectory, disturbance, controller, allocator, recorder as separate '
-              f'processes), each recorded to an MCAP bag in `bags/`. Vehicle: `leonard` (an estimate: its '
-              f'coefficients are not published). Wall time of the whole job: {wall:.0f} s.', '',
+              f'node suite (simulator, trajectory, disturbance, controller, allocator, recorder'
+              + {True: ' composed in one process per run', False: ' as separate processes', None: ''}[compose]
+              + '), each recorded to an MCAP bag in `bags/`. Vehicle: `leonard` (an estimate: its '
+              f'coefficients are not published). ' + (f'Wall time of the whole job: {wall:.0f} s.' if run_wall is not None
+                                                       else 'Report re-made from the bags (--report-only).'), '',
               '## The paper\'s claims', '', *claims(results), *push_claim(runs), '',
               'The pool numbers of the paper (Tables I-IV) are not expected from a simulation; the orderings are.',
-              '', markdown(tables, results), '', '## Figures', '']
-    for png in sorted((args.out / 'figures').rglob('*.png')):
-        rel = png.relative_to(args.out).as_posix()
+              '', '## Beside the paper (Tables I and IV)', '',
+              'Our INT sums |tau| over the 100 Hz control samples; the paper does not give its rate, so compare '
+              'the IAGSTA/AGSTA ratio, not the values.', '', *beside_paper(results), '',
+              markdown(tables, results), '', '## Figures', '']
+    for png in sorted((out / 'figures').rglob('*.png')):
+        rel = png.relative_to(out).as_posix()
         report.append(f'![{png.stem}]({rel})')
     if failed:
         report += ['', f'Failed runs: {failed}']
-    (args.out / 'report.md').write_text('\n'.join(report) + '\n')
-    print(f'paper: report in {args.out / "report.md"} ({wall:.0f} s)', file=sys.stderr)
+    (out / 'report.md').write_text('\n'.join(report) + '\n')
+    print(f'paper: report in {out / "report.md"} ({wall:.0f} s)', file=sys.stderr)
     return 1 if failed else 0
 
 
