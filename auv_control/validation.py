@@ -105,6 +105,7 @@ class Supervisor:
     timeout: float
     last_stamp: dict[str, int] = field(default_factory=dict)      # ns, ROS clock
     last_arrival: dict[str, float] = field(default_factory=dict)  # s, steady clock
+    accepted: dict[str, int] = field(default_factory=dict)        # ns, last accepted stamp per sensor
     active: bool = False
     since: float = 0.0          # steady time of the last transition
     entries: int = 0
@@ -116,7 +117,7 @@ class Supervisor:
 
     def order(self, key: str, t_ns: int) -> str:
         """'new', 'duplicate' (same stamp again: the lockstep handshake) or 'old'."""
-        last = self.last_stamp.get(key)
+        last = self.accepted.get(key)
         if last is None or t_ns > last:
             return 'new'
         return 'duplicate' if t_ns == last else 'old'
@@ -127,6 +128,7 @@ class Supervisor:
             for k in SENSORS:
                 self.last_stamp[k], self.last_arrival[k] = t_ns, steady
         self.last_stamp[key] = max(t_ns, self.last_stamp[key])
+        self.accepted[key] = max(t_ns, self.accepted.get(key, t_ns))
         self.last_arrival[key] = steady
 
     def alive(self, key: str, steady: float) -> None:
@@ -138,6 +140,10 @@ class Supervisor:
         """Per sensor (age on the ROS clock, age on the steady clock), s."""
         return {k: ((now_ns - self.last_stamp[k]) * 1e-9, steady - self.last_arrival[k])
                 for k in SENSORS if k in self.last_stamp}
+
+    def stale_on_ros_clock(self, now_ns: int) -> tuple[str, ...]:
+        """Sensors whose last accepted stamp is older than the timeout at ROS time now_ns."""
+        return tuple(k for k, (ros, _) in self.ages(now_ns, 0.0).items() if ros > self.timeout)
 
     def update(self, now_ns: int, steady: float, hold_steady: bool = False) -> str | None:
         """Re-evaluate; returns 'enter', 'leave' or None."""

@@ -68,6 +68,7 @@ def test_the_same_stamp_again_is_a_duplicate_and_an_older_one_is_old():
     assert s.order('imu', 10) == 'duplicate'
     assert s.order('imu', 9) == 'old'
     assert s.order('imu', 11) == 'new'
+    assert s.order('pressure', 10) == 'new'  # arming does not make the other sensor's stamp a duplicate
 
 
 def test_nothing_is_stale_before_the_first_sample():
@@ -96,6 +97,8 @@ def test_sensors_stopping_entirely_is_caught_on_the_steady_clock_though_the_ros_
     assert s.update(now_ns=5_000_000_000, steady=100.6, hold_steady=True) is None  # node is the one waiting
     assert s.update(now_ns=5_000_000_000, steady=100.6) == 'enter'
     assert set(s.stale) == {'pressure', 'imu'}
+    assert s.stale_on_ros_clock(5_000_000_000) == ()
+    assert s.stale_on_ros_clock(5_600_000_000) == ('pressure', 'imu')
 
 
 def test_duplicates_keep_a_source_alive_on_the_steady_clock_only():
