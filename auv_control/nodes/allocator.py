@@ -1,19 +1,34 @@
-"""Thrust allocator node: controller/wrench -> thrusters/command (+ allocator/unmet)."""
+"""Thrust allocator node: controller/wrench -> thrusters/command (+ allocator/unmet).
+
+Reliability: a non-finite wrench is rejected (counted); every command passes a final guard
+(finite, within [f_min, f_max], exactly 0 for failed thrusters); once a wrench has been
+received, no wrench for `wrench_timeout` s (steady clock) commands all thrusters to 0, at up
+to 20 Hz, stamped with the node's ROS time and only when that is newer than the last command
+(in lockstep a waiting plant has frozen the clock: a stall is not answered twice, a dead
+controller's next step gets the zero), until wrenches return. `failed_thrusters`
+can be set at run time. Status on `diagnostics` at 1 Hz.
+"""
 from __future__ import annotations
 
 import sys
+import time
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from auv_control.allocation import Allocator
 from auv_control.errors import ConfigError
-from auv_control.nodes.common import QOS_DATA, run_node, stamp_to_ns
+from auv_control.nodes.common import QOS_DATA, declare_read_only, run_node, stamp_to_ns
 from auv_control.nodes.convert import joint_state, wrench_stamped, wrench_to_array
+from auv_control.validation import guard_thrust
 from auv_sim.vehicle import load_vehicle
+
+TICK = 0.05  # s, steady clock
 
 
 class AllocatorNode(Node):
@@ -31,10 +46,18 @@ class AllocatorNode(Node):
             description='Wrench-component weights used when the wrench is infeasible (6 finite values > 0)')).value)
         self.alloc = Allocator(self.th.positions, self.th.directions, self.th.f_min, self.th.f_max, weights=w)
         self.add_on_set_parameters_callback(self._on_set)
-        self.rejected = 0
+        self.timeout = declare_read_only(self, 'wrench_timeout', 0.5, 'No wrench for this long (s, steady '
+                                         'clock) -> all thrusters 0', lo=0.01, hi=60.0)
+        self.rejected = self.guarded = self.timeouts = 0
+        self.last_wrench_wall: float | None = None
+        self.last_stamp = -1  # ns of the newest command published
+        self.timed_out = False
+        self.ticks = 0
+        self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', 10)
         self.pub_cmd = self.create_publisher(JointState, 'thrusters/command', QOS_DATA)
         self.pub_unmet = self.create_publisher(WrenchStamped, 'allocator/unmet', QOS_DATA)
         self.create_subscription(WrenchStamped, 'controller/wrench', self._on_wrench, QOS_DATA)
+        self.create_timer(TICK, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _check_failed(self, ids: list[int]) -> tuple[int, ...]:
         ids = [i for i in ids if i != -1]
@@ -66,10 +89,52 @@ class AllocatorNode(Node):
             self.get_logger().warn(f'non-finite wrench rejected ({self.rejected} so far)',
                                    throttle_duration_sec=1.0)
             return
-        res = self.alloc.allocate(tau, failed=self.failed)
+        self.last_wrench_wall = time.monotonic()
+        if self.timed_out:
+            self.timed_out = False
+            self.get_logger().info('wrenches again: thrust commands resumed')
+        try:
+            res = self.alloc.allocate(tau, failed=self.failed)
+            u, unmet = res.thrust, res.unmet
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
+            self.get_logger().error(f'allocation failed ({err}): zero thrust', throttle_duration_sec=1.0)
+            u, unmet = np.full(self.th.n, np.nan), tau
+        u, ok = guard_thrust(u, self.th.f_min, self.th.f_max, self.failed)
+        if not ok:
+            self.guarded += 1
+            self.get_logger().error(f'thrust command guarded ({self.guarded} so far)', throttle_duration_sec=1.0)
         t_ns = stamp_to_ns(msg.header.stamp)
-        self.pub_cmd.publish(joint_state(self.th.names, t_ns, effort=res.thrust))
-        self.pub_unmet.publish(wrench_stamped(res.unmet, t_ns))
+        self.last_stamp = max(self.last_stamp, t_ns)
+        self.pub_cmd.publish(joint_state(self.th.names, t_ns, effort=u))
+        self.pub_unmet.publish(wrench_stamped(unmet, t_ns))
+
+    def _on_timer(self) -> None:
+        if self.last_wrench_wall is not None and time.monotonic() - self.last_wrench_wall > self.timeout:
+            if not self.timed_out:
+                self.timed_out = True
+                self.timeouts += 1
+                self.get_logger().error(f'no wrench for {self.timeout:g} s: all thrusters commanded 0')
+            now = self.get_clock().now().nanoseconds
+            if now > self.last_stamp:  # never a second answer to a stamp (a lockstep plant waits, it is not dead)
+                self.last_stamp = now
+                self.pub_cmd.publish(joint_state(self.th.names, now, effort=np.zeros(self.th.n)))
+        self.ticks += 1
+        if self.ticks % 20 == 0:
+            self._diagnostics()
+
+    def _diagnostics(self) -> None:
+        if self.timed_out:
+            level, text = DiagnosticStatus.ERROR, 'no wrench: thrusters at 0'
+        elif self.rejected or self.guarded:
+            level, text = DiagnosticStatus.WARN, 'wrenches rejected or commands guarded'
+        else:
+            level, text = DiagnosticStatus.OK, 'ok'
+        kv = {'timed_out': str(self.timed_out).lower(), 'timeouts': self.timeouts, 'rejected': self.rejected,
+              'guarded': self.guarded, 'failed_thrusters': list(self.failed)}
+        d = DiagnosticArray(status=[DiagnosticStatus(level=level, name='thrust_allocator', message=text,
+                                                     values=[KeyValue(key=k, value=str(v)) for k, v in kv.items()])])
+        d.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diag.publish(d)
 
 
 def main(args=None) -> int:
