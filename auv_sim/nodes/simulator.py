@@ -4,6 +4,14 @@ Lockstep (default): publish the sensors for t_k, wait for the thrust command sta
 (and the disturbance stamped t_k when `lockstep_disturbance`), integrate one period, repeat.
 A wall-clock watchdog steps anyway after `watchdog_timeout` and counts it.
 Real time: integrate on a wall timer with the latest command.
+
+Reliability: a thrust command of the wrong size, non-finite, or beyond a thruster limit by
+more than 1 % is rejected and counted (`rejected_commands` on `diagnostics`); it is not
+applied: the last accepted command stays in effect (in lockstep the step keeps waiting for a
+valid command, the watchdog then steps with the last accepted one). If the plant state
+becomes non-finite the node logs the cause (step, time, wrench, disturbance, the first
+non-finite state components) and stops with exit code 1; bringup exits with that code.
+`failed_thrusters` (run time) makes thrusters produce no thrust: a physical fault.
 """
 from __future__ import annotations
 
@@ -24,6 +32,7 @@ from auv_control.errors import ConfigError
 from auv_control.nodes.common import QOS_DATA, declare_read_only, ns_to_stamp, run_node, stamp_to_ns
 from auv_control.nodes.convert import (BODY_FRAME, WORLD_FRAME, array_to_quat_msg, joint_state, to_vector3,
                                        vec3, wrench_to_array)
+from auv_control.validation import check_command
 from auv_sim.kinematics import rotation_from_quat
 from auv_sim.plant import NU, P, Q, initial_state, plant_dynamics, plant_step, specific_force
 from auv_sim.scenario import load_scenario
@@ -76,6 +85,8 @@ class SimulatorNode(Node):
             raise ConfigError(f'{self.scenario.path}: failed_thrusters {list(self.scenario.failed_thrusters)} '
                               f'outside 0..{th.n - 1} of {self.nominal.name}')
         self.failed[list(self.scenario.failed_thrusters)] = True
+        dp('failed_thrusters', list(self.scenario.failed_thrusters) or [-1], ParameterDescriptor(
+            description=f'Thrusters that produce no thrust (0..{th.n - 1}; [-1] = none; default: the scenario\'s)'))
         self.plant = self._plant_with({})
         self.add_on_set_parameters_callback(self._on_set)
 
@@ -119,7 +130,22 @@ class SimulatorNode(Node):
         return self.nominal.with_changes(buoyancy_offset=float(vals['buoyancy_offset']), damping_scale=scale,
                                          added_mass_scale=float(vals['added_mass_scale']))
 
+    def _failed_mask(self, ids) -> np.ndarray:
+        n = self.nominal.thrusters.n
+        ids = [int(i) for i in ids if i != -1]
+        if any(not 0 <= i < n for i in ids):
+            raise ConfigError(f'failed_thrusters={ids} must be in 0..{n - 1} (or [-1])')
+        mask = np.zeros(n, dtype=bool)
+        mask[ids] = True
+        return mask
+
     def _on_set(self, params) -> SetParametersResult:
+        for p in params:
+            if p.name == 'failed_thrusters':
+                try:
+                    failed = self._failed_mask(list(p.value))
+                except (ConfigError, TypeError, ValueError) as err:
+                    return SetParametersResult(successful=False, reason=str(err))
         changes = {p.name: p.value for p in params if p.name in PLANT_PARAMS}
         if changes:
             try:
@@ -127,15 +153,20 @@ class SimulatorNode(Node):
             except (ConfigError, TypeError, ValueError) as err:
                 return SetParametersResult(successful=False, reason=str(err))
             self.get_logger().info(f'plant changed at t={self.k * self.period:.2f} s: {changes}')
+        if any(p.name == 'failed_thrusters' for p in params):
+            self.failed = failed
+            self.get_logger().warn(f'thrusters {np.flatnonzero(failed).tolist()} failed at t={self.k * self.period:.2f} s')
         return SetParametersResult(successful=True)
 
     # --- inputs ----------------------------------------------------------------------
     def _on_command(self, msg: JointState) -> None:
         u = np.asarray(msg.effort, dtype=float)
         th = self.nominal.thrusters
-        if u.shape != (th.n,) or not np.all(np.isfinite(u)) or np.any(np.abs(u) > 10 * np.maximum(th.f_max, -th.f_min)):
+        why = check_command(u, th.f_min, th.f_max)
+        if why is not None:
             self.rejected += 1
-            self.get_logger().warn(f'thrust command rejected ({self.rejected}): {list(u)}', throttle_duration_sec=1.0)
+            self.get_logger().warn(f'thrust command rejected ({why}, {self.rejected} so far): {list(u)}; '
+                                   'the last accepted command stays', throttle_duration_sec=1.0)
             return
         self.commands += 1
         if self.mode == 'realtime':
@@ -190,14 +221,23 @@ class SimulatorNode(Node):
         th = self.nominal.thrusters
         h = self.period / self.substeps
         x = self.x
-        for _ in range(self.substeps):
-            self.thrust = thruster_step(self.thrust, self.cmd, th, h, self.failed)
-            self.tau_total = self.B @ self.thrust + self.dist
-            x = plant_step(x, self.plant, self.tau_total, h, self.current)
-        if not np.all(np.isfinite(x)):
-            self.get_logger().error(f'plant state diverged at t={self.k * self.period:.2f} s '
-                                    f'(tau={list(self.tau_total)}): stopping')
+        try:
+            with np.errstate(all='ignore'):
+                for _ in range(self.substeps):
+                    self.thrust = thruster_step(self.thrust, self.cmd, th, h, self.failed)
+                    self.tau_total = self.B @ self.thrust + self.dist
+                    x = plant_step(x, self.plant, self.tau_total, h, self.current)
+            error = '' if np.all(np.isfinite(x)) else 'non-finite state'
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError) as err:
+            error = f'{type(err).__name__}: {err}'
+        if error:
+            bad = np.flatnonzero(~np.isfinite(np.asarray(x, dtype=float))).tolist()
+            self.get_logger().error(
+                f'plant state diverged at step {self.k} (t={self.k * self.period:.2f} s): {error} '
+                f'(non-finite state components {bad[:6]}; thrust wrench {list(self.B @ self.thrust)}, '
+                f'disturbance {list(self.dist)}); stopping with exit code 1')
             self.exit_code, self.done = 1, True
+            self._report()
             return
         self.x = x
         self.k += 1
@@ -251,9 +291,12 @@ class SimulatorNode(Node):
             self._report()
 
     def _report(self) -> None:
-        st = DiagnosticStatus(name='simulator', hardware_id=self.nominal.name,
-                              level=DiagnosticStatus.WARN if self.watchdog_fired else DiagnosticStatus.OK,
-                              message='watchdog fired' if self.watchdog_fired else 'ok')
+        level, text = DiagnosticStatus.OK, 'ok'
+        if self.watchdog_fired or self.rejected:
+            level, text = DiagnosticStatus.WARN, 'watchdog fired or commands rejected'
+        if self.exit_code:
+            level, text = DiagnosticStatus.ERROR, 'plant state diverged: stopped'
+        st = DiagnosticStatus(name='simulator', hardware_id=self.nominal.name, level=level, message=text)
         st.values = [KeyValue(key='t', value=f'{self.k * self.period:.3f}'),
                      KeyValue(key='watchdog_fired', value=str(self.watchdog_fired)),
                      KeyValue(key='rejected_commands', value=str(self.rejected))]
