@@ -1,15 +1,18 @@
 """Batch core: N closed loops at once (own plant, model, gains, seed, disturbances each).
 
-Every vehicle runs `closed_loop_step_k` below, which calls the same kernels
+Every vehicle runs `run_vehicle_k` below, which calls the same kernels
 (`auv_sim.kernels`, `auv_control.kernels`) as the single-vehicle path
 (`auv_control.closed_loop.simulate` through the public core functions), in the same order:
 plant RK4 with substeps, sensors, depth observer (or Levant), IAGSTA / AGSTA / GSTA / PID,
 constrained allocation, thruster lag, pushes, waves and the Gauss-Markov current. There is
 no second copy of the maths; N = 1 uses the same kernel.
 
-Random numbers come from the same numpy generators in the same order as `simulate`
-(sensor noise from ``default_rng(seed)``, the current from the schedule's own generator),
-drawn per chunk of steps in Python, so a batch row equals the single-vehicle run.
+Sensor noise is drawn inside the kernel from the counter-based stream of the case's seed
+(`auv_sim.kernels.normals_into`, the stream `simulate` draws through `NoiseStream`): draw
+i of step k is number k * n_draw + i of the stream, on any thread and chunk. The current's
+Gauss-Markov noise comes from the schedule's own numpy generator in the same order as
+`simulate`, drawn per chunk in Python for the vehicles that have a current. So a batch row
+equals the single-vehicle run.
 """
 from __future__ import annotations
 
@@ -29,10 +32,10 @@ from auv_control.kernels import (CONTROLLER_CODES, GAIN_ROWS, allocate_into, con
 from auv_control.params import ControllerParams
 from auv_sim.disturbance import DisturbanceSchedule, pack_pushes
 from auv_sim.kinematics import GIMBAL_TOL
-from auv_sim.kernels import (JIT, PV_G, PV_RHO, depth_from_pressure_k,
-                             euler_from_quat_into, imu_into, ou_step_k, plant_dynamics_into,
-                             plant_step_into, pressure_k, push_wrench_add, rotation_from_quat_into,
-                             specific_force_into, thrust_wrench_into, thruster_step_into, wave_wrench_add)
+from auv_sim.kernels import (JIT, PV_G, PV_RHO, depth_from_pressure_k, euler_from_quat_into,
+                             imu_into, normals_into, ou_step_k, plant_dynamics_into, plant_step_into,
+                             pressure_k, push_wrench_add, rotation_from_quat_into, specific_force_into,
+                             stream_key_k, thrust_wrench_into, thruster_step_into, wave_wrench_add)
 from auv_sim.plant import initial_state as plant_initial_state
 from auv_sim.trajectory import Reference
 from auv_sim.vehicle import VehicleParams
@@ -42,16 +45,16 @@ __all__ = ['BatchCase', 'BatchResult', 'simulate_batch']
 GIMBAL_TOL_K = GIMBAL_TOL
 SAT_TOL_K = SAT_TOL
 Scratch = namedtuple('Scratch', ['w', 'R', 'K', 'SS', 'inner', 'xd', 'fsp', 'q', 'om', 'acc', 'eta', 'eta_dot',
-                                 'tau', 'cmd', 'xn', 'k1n', 'lamn', 'intn', 'tt', 'vc', 'zero3', 'dw'])
+                                 'tau', 'cmd', 'xn', 'k1n', 'lamn', 'intn', 'tt', 'vc', 'zero3', 'dw', 'nz', 'nb'])
 
 
 @njit(**JIT)
 def make_scratch(n):
-    """Per-vehicle scratch arrays of `closed_loop_step_k` (allocated once per chunk)."""
+    """Per-vehicle scratch arrays of `run_vehicle_k` (allocated once per chunk)."""
     return Scratch(np.empty(64), np.empty((3, 3)), np.empty((5, 13)), np.empty((3, 6, 6)), np.empty((6, 6)),
                    np.empty(13), np.empty(3), np.empty(4), np.empty(3), np.empty(3), np.empty(6), np.empty(6),
                    np.empty(6), np.empty(n), np.empty(13), np.empty(6), np.empty(6), np.empty(6), np.empty(n),
-                   np.zeros(3), np.zeros(3), np.empty(6))
+                   np.zeros(3), np.zeros(3), np.empty(6), np.zeros(10), np.empty(10))
 
 # log columns of one step: 11 blocks of 6 (LoopResult order) then thrust_cmd, thrust (n each)
 LOG6 = ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'lam', 'tau', 'unmet')
@@ -90,122 +93,121 @@ class BatchResult:
 
 
 @njit(**JIT)
-def closed_loop_step_k(k, t, dt, substeps, x, thrust, tau_total, k1, lam, integ, st, pv_plant, pv_model,
-                       G, mask, limit, ctype, sd, nz, ref, cur, cnz, pushes, waves, has_dist, depth_mode,
-                       L, bandwidth, P, WB, wA, lo, hi, active, Nn, Bm, f_min, f_max, tc, failed,
-                       log, do_log, S):
-    """One control period of one vehicle (the loop of `closed_loop.simulate`), in place."""
+def run_vehicle_k(k0, k1_, dt, substeps, x, thrust, tau_total, k1, lam, integ, st, pv_plant, pv_model,
+                  G, mask, limit, ctype, sd, key, cols, REF, cur, cnz, pushes, waves, has_dist, depth_mode,
+                  L, bandwidth, P, WB, wA, lo, hi, active, Nn, Bm, f_min, f_max, tc, failed, log, do_log):
+    """Control periods k0..k1_-1 of one vehicle (the loop of `closed_loop.simulate`), in place.
+
+    Sensor noise: draws k * n_draw .. of stream `key` into the columns `cols` of a row of 10;
+    REF (K, 3, 6) the reference, cnz (K * substeps, 2) the current's noise of the chunk.
+    """
+    S = make_scratch(thrust.shape[0])
     n = thrust.shape[0]
     w, R3, K5, SS, inner = S.w, S.R, S.K, S.SS, S.inner
     xd, fsp, q, om, acc = S.xd, S.fsp, S.q, S.om, S.acc
     eta, eta_dot, tau, cmd, xn, k1n, lamn, intn, tt, vc, zero3 = (S.eta, S.eta_dot, S.tau, S.cmd, S.xn,
                                                                   S.k1n, S.lamn, S.intn, S.tt, S.vc, S.zero3)
-    # sensors at t (specific force from the dynamics of the wrench acting now, no current)
-    plant_dynamics_into(x, pv_plant, tau_total, zero3, zero3, xd, R3, w)
-    specific_force_into(pv_plant, x, xd, fsp, R3)
-    imu_into(x, fsp, sd[1], sd[2], sd[3], nz, q, om, acc, w)
-    pr = pressure_k(x[2], pv_plant[PV_RHO], pv_plant[PV_G], sd[0], nz[9])
-    depth = depth_from_pressure_k(pr, pv_model[PV_RHO], pv_model[PV_G])
-    if depth_mode == 1:
-        if st[S_INIT] == 0.0:
-            st[S_L0], st[S_L1], st[S_L2] = depth, 0.0, 0.0
-        else:
-            st[S_L0], st[S_L1], st[S_L2] = levant_k(st[S_L0], st[S_L1], st[S_L2], depth, dt, L)
-        z_hat, w_hat = st[S_L0], st[S_L1]
-    else:
-        a_z = vertical_acceleration_k(q, acc, pv_model[PV_G], R3)
-        if st[S_INIT] == 0.0:
-            st[S_Z], st[S_W] = depth, 0.0
-        else:
-            st[S_Z], st[S_W] = depth_observer_k(st[S_Z], st[S_W], depth, a_z, dt, bandwidth)
-        z_hat, w_hat = st[S_Z], st[S_W]
-    st[S_INIT] = 1.0
-    euler_from_quat_into(q, eta[3:6])
-    if abs(math.cos(eta[4])) < GIMBAL_TOL_K:
-        st[S_FAIL] = 1.0
-        return
-    eta_from_sensors_into(z_hat, w_hat, q, om, eta, eta_dot, R3)
-    control_step_into(G, mask, limit, ctype, pv_model, ref[0], ref[1], ref[2], eta, eta_dot,
-                      k1, lam, integ, dt, True, tau, k1n, lamn, intn, inner, SS, w)
-    allocate_into(P, WB, wA, lo, hi, active, Nn, tau, cmd, SAT_TOL_K)
-    if do_log:
-        row = log[k]
-        for i in range(3):
-            row[i] = x[i]
-        euler_from_quat_into(x[3:7], row[3:6])
-        for i in range(6):
-            row[6 + i] = x[7 + i]
-            row[12 + i] = ref[0, i]
-            row[18 + i] = eta[i]
-            row[24 + i] = eta_dot[i]
-            row[30 + i] = inner[1, i]
-            row[36 + i] = inner[2, i]
-            row[42 + i] = inner[3, i]
-            row[48 + i] = inner[4, i]
-            row[54 + i] = tau[i]
-            s = 0.0
-            for j in range(n):
-                s += Bm[i, j] * cmd[j]
-            row[60 + i] = tau[i] - s
-        for j in range(n):
-            row[66 + j] = cmd[j]
-            row[66 + n + j] = thrust[j]
-    for i in range(6):
-        k1[i] = k1n[i]
-        lam[i] = lamn[i]
-        integ[i] = intn[i]
-    # plant over [t, t + dt]
-    h = dt / substeps
-    for j in range(substeps):
-        thruster_step_into(thrust, cmd, f_min, f_max, tc, h, failed, tt)
-        thrust[:] = tt[:n]
-        thrust_wrench_into(Bm, thrust, tau_total)
-        vc[:] = 0.0
-        if has_dist:
-            rotation_from_quat_into(x[3:7], R3)
-            dw = S.dw
-            dw[:] = 0.0
-            push_wrench_add(pushes, t + j * h, R3, dw)
-            wave_wrench_add(waves, t + j * h, R3, x[2], dw)
-            for i in range(6):
-                tau_total[i] = tau_total[i] + dw[i]
-            if cur[0] >= 0.0:  # Gauss-Markov current  (Fossen 2011, section 8.3)
-                v = ou_step_k(st[S_CV], cur[0], cur[2], cur[3], h, cnz[j, 0])
-                st[S_CV] = min(max(v, cur[4]), cur[5])
-                st[S_CB] = ou_step_k(st[S_CB], cur[1], cur[6], cur[7], h, cnz[j, 1])
-                vc[0] = st[S_CV] * math.cos(st[S_CB])
-                vc[1] = st[S_CV] * math.sin(st[S_CB])
-                vc[2] = cur[8]
-        plant_step_into(x, pv_plant, tau_total, h, vc, zero3, xn, K5, R3, w)
-        x[:] = xn
-
-
-
-
-@njit(**JIT)
-def run_vehicle_k(k0, k1_, dt, substeps, x, th, tt, k1, lam, integ, st, pvp, pvm, G, mask, lim, ct, sd, nz, REF,
-                  cur, cnz, pushes, waves, hasd, depth_mode, L, bandwidth, P, WB, wA, lo, hi, active, Nn, Bm,
-                  f_min, f_max, tc, failed, log, do_log):
-    """Steps k0..k1_-1 of one vehicle; nz (K, 10), cnz (K*substeps, 2)."""
-    S = make_scratch(th.shape[0])
+    nz = S.nz
+    nd = cols.shape[0]
+    nb = S.nb[:nd]
     for k in range(k0, k1_):
         if st[S_FAIL] != 0.0:
             break
         c = k - k0
-        closed_loop_step_k(k, k * dt, dt, substeps, x, th, tt, k1, lam, integ, st, pvp, pvm, G, mask, lim, ct,
-                           sd, nz[c], REF[c], cur, cnz[c * substeps:(c + 1) * substeps], pushes, waves, hasd,
-                           depth_mode, L, bandwidth, P, WB, wA, lo, hi, active, Nn, Bm, f_min, f_max, tc, failed,
-                           log, do_log, S)
+        t = k * dt
+        ref = REF[c]
+        normals_into(key, k * nd, nb)
+        for i in range(nd):
+            nz[cols[i]] = nb[i]
+        # sensors at t (specific force from the dynamics of the wrench acting now, no current)
+        plant_dynamics_into(x, pv_plant, tau_total, zero3, zero3, xd, R3, w)
+        specific_force_into(pv_plant, x, xd, fsp, R3)
+        imu_into(x, fsp, sd[1], sd[2], sd[3], nz, q, om, acc, w)
+        pr = pressure_k(x[2], pv_plant[PV_RHO], pv_plant[PV_G], sd[0], nz[9])
+        depth = depth_from_pressure_k(pr, pv_model[PV_RHO], pv_model[PV_G])
+        if depth_mode == 1:
+            if st[S_INIT] == 0.0:
+                st[S_L0], st[S_L1], st[S_L2] = depth, 0.0, 0.0
+            else:
+                st[S_L0], st[S_L1], st[S_L2] = levant_k(st[S_L0], st[S_L1], st[S_L2], depth, dt, L)
+            z_hat, w_hat = st[S_L0], st[S_L1]
+        else:
+            a_z = vertical_acceleration_k(q, acc, pv_model[PV_G], R3)
+            if st[S_INIT] == 0.0:
+                st[S_Z], st[S_W] = depth, 0.0
+            else:
+                st[S_Z], st[S_W] = depth_observer_k(st[S_Z], st[S_W], depth, a_z, dt, bandwidth)
+            z_hat, w_hat = st[S_Z], st[S_W]
+        st[S_INIT] = 1.0
+        euler_from_quat_into(q, eta[3:6])
+        if abs(math.cos(eta[4])) < GIMBAL_TOL_K:
+            st[S_FAIL] = 1.0
+            break
+        eta_from_sensors_into(z_hat, w_hat, q, om, eta, eta_dot, R3)
+        control_step_into(G, mask, limit, ctype, pv_model, ref[0], ref[1], ref[2], eta, eta_dot,
+                          k1, lam, integ, dt, True, tau, k1n, lamn, intn, inner, SS, w)
+        allocate_into(P, WB, wA, lo, hi, active, Nn, tau, cmd, SAT_TOL_K)
+        if do_log:
+            row = log[k]
+            for i in range(3):
+                row[i] = x[i]
+            euler_from_quat_into(x[3:7], row[3:6])
+            for i in range(6):
+                row[6 + i] = x[7 + i]
+                row[12 + i] = ref[0, i]
+                row[18 + i] = eta[i]
+                row[24 + i] = eta_dot[i]
+                row[30 + i] = inner[1, i]
+                row[36 + i] = inner[2, i]
+                row[42 + i] = inner[3, i]
+                row[48 + i] = inner[4, i]
+                row[54 + i] = tau[i]
+                s = 0.0
+                for j in range(n):
+                    s += Bm[i, j] * cmd[j]
+                row[60 + i] = tau[i] - s
+            for j in range(n):
+                row[66 + j] = cmd[j]
+                row[66 + n + j] = thrust[j]
+        for i in range(6):
+            k1[i] = k1n[i]
+            lam[i] = lamn[i]
+            integ[i] = intn[i]
+        # plant over [t, t + dt]
+        h = dt / substeps
+        for j in range(substeps):
+            thruster_step_into(thrust, cmd, f_min, f_max, tc, h, failed, tt)
+            thrust[:] = tt[:n]
+            thrust_wrench_into(Bm, thrust, tau_total)
+            vc[:] = 0.0
+            if has_dist:
+                rotation_from_quat_into(x[3:7], R3)
+                dw = S.dw
+                dw[:] = 0.0
+                push_wrench_add(pushes, t + j * h, R3, dw)
+                wave_wrench_add(waves, t + j * h, R3, x[2], dw)
+                for i in range(6):
+                    tau_total[i] = tau_total[i] + dw[i]
+                if cur[0] >= 0.0:  # Gauss-Markov current  (Fossen 2011, section 8.3)
+                    v = ou_step_k(st[S_CV], cur[0], cur[2], cur[3], h, cnz[c * substeps + j, 0])
+                    st[S_CV] = min(max(v, cur[4]), cur[5])
+                    st[S_CB] = ou_step_k(st[S_CB], cur[1], cur[6], cur[7], h, cnz[c * substeps + j, 1])
+                    vc[0] = st[S_CV] * math.cos(st[S_CB])
+                    vc[1] = st[S_CV] * math.sin(st[S_CB])
+                    vc[2] = cur[8]
+            plant_step_into(x, pv_plant, tau_total, h, vc, zero3, xn, K5, R3, w)
+            x[:] = xn
 
 
 @njit(cache=True, error_model='numpy', parallel=True)
-def run_chunk_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, mask, LIM, CT, SD, NZ, REF,
-                CUR, CNZ, PUSH, NPUSH, WAVES, NWAVES, HASD, depth_mode, L, bandwidth, P, WB, wA, lo, hi,
+def run_chunk_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, mask, LIM, CT, SD, KEY, COLS,
+                REF, CUR, CNZ, CIDX, PUSH, NPUSH, WAVES, NWAVES, HASD, depth_mode, L, bandwidth, P, WB, wA, lo, hi,
                 active, Nn, Bm, f_min, f_max, tc, failed, LOG, do_log):
-    """Steps k0..k1_-1 of every vehicle (prange over vehicles); NZ (N, K, 10), CNZ (N, K*substeps, 2)."""
+    """Steps k0..k1_-1 of every vehicle (prange over vehicles); KEY (N,) noise stream keys,
+    CNZ (M, K*substeps, 2) the current's noise of the vehicles with one (row CIDX[v])."""
     for v in prange(X.shape[0]):
         run_vehicle_k(k0, k1_, dt, substeps, X[v], TH[v], TT[v], K1[v], LAM[v], INT[v], ST[v], PVP[v], PVM[v],
-                      G[v], mask, LIM[v], CT[v], SD[v], NZ[v], REF, CUR[v], CNZ[v], PUSH[v, :NPUSH[v]],
+                      G[v], mask, LIM[v], CT[v], SD[v], KEY[v], COLS, REF, CUR[v], CNZ[CIDX[v]], PUSH[v, :NPUSH[v]],
                       WAVES[v, :NWAVES[v]], HASD[v], depth_mode, L, bandwidth, P, WB, wA, lo, hi, active, Nn,
                       Bm, f_min, f_max, tc, failed, LOG[v], do_log)
 
@@ -225,8 +227,18 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
     final state is kept (memory O(N)); logs are (N, steps, ...) otherwise.
     """
     import numba
-    if threads is not None:
-        numba.set_num_threads(threads)
+    before = numba.get_num_threads()
+    # no more threads than vehicles: an idle worker of the prange spins and, on a busy
+    # machine, takes CPU from the one that works (N = 1 ran 7x slower with 2 threads)
+    numba.set_num_threads(max(1, min(before if threads is None else threads, len(cases))))
+    try:
+        return _simulate_batch(cases, reference, cfg, record, chunk)
+    finally:
+        numba.set_num_threads(before)
+
+
+def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopConfig, record: bool,
+                    chunk: int) -> BatchResult:
     N = len(cases)
     plants = [c.plant or c.model for c in cases]
     th = plants[0].thrusters
@@ -256,8 +268,8 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
     PVM = np.array([c.model.pv for c in cases])
     sdv = cfg.noise
     SD = np.tile([sdv.pressure, sdv.attitude, sdv.gyro, sdv.accel], (N, 1)).astype(float)
-    rngs = [np.random.default_rng(c.seed) for c in cases]
-    n_draw, cols = _noise_counts(sdv)
+    KEY = np.array([stream_key_k(int(c.seed)) for c in cases], dtype=np.uint64)
+    COLS = np.array(_noise_counts(sdv)[1], dtype=np.int64)
 
     dists = [c.disturbance for c in cases]
     HASD = np.array([d is not None for d in dists])
@@ -278,6 +290,9 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
                       cm.direction_mu, cm.direction_sigma, cm.vertical]
             ST[i, S_CV], ST[i, S_CB] = cm.speed, cm.direction
             cur_rngs[i] = cm.rng
+    with_current = [i for i in range(N) if cur_rngs[i] is not None]
+    CIDX = np.zeros(N, dtype=np.int64)
+    CIDX[with_current] = np.arange(len(with_current))
     # chunk boundaries: every step at which a parametric change falls due starts a chunk
     bounds = set(range(0, n_steps, chunk))
     for d in dists:
@@ -300,15 +315,12 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
                     plants[i] = plants[i].with_changes(**change)
                     PVP[i] = plants[i].pv
         K = b - a
-        NZ = np.zeros((N, K, 10))
-        CNZ = np.zeros((N, K * cfg.substeps, 2))
-        for i in range(N):
+        CNZ = np.zeros((max(1, len(with_current)), K * cfg.substeps if with_current else 1, 2))
+        for m, i in enumerate(with_current):
             if ST[i, S_FAIL] == 0.0:
-                NZ[i][:, cols] = rngs[i].standard_normal((K, n_draw))
-                if cur_rngs[i] is not None:
-                    CNZ[i] = cur_rngs[i].standard_normal((K * cfg.substeps, 2))
+                CNZ[m] = cur_rngs[i].standard_normal((K * cfg.substeps, 2))
         run_chunk_k(a, b, cfg.dt, cfg.substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, mask, LIM, CT, SD,
-                    NZ, np.ascontiguousarray(R_all[a:b]), CUR, CNZ, PUSH, NPUSH, WAVES, NWAVES, HASD, depth_mode,
+                    KEY, COLS, np.ascontiguousarray(R_all[a:b]), CUR, CNZ, CIDX, PUSH, NPUSH, WAVES, NWAVES, HASD, depth_mode,
                     cfg.depth_rate_L, cfg.observer_bandwidth, plan.P, plan.WB, alloc._w, alloc._lo, alloc._hi,
                     plan.active, np.ascontiguousarray(Nn), alloc.B, np.asarray(th.f_min, float),
                     np.asarray(th.f_max, float), np.asarray(th.time_constant, float), failed, LOG, record)

@@ -16,7 +16,7 @@ from auv_sim.kinematics import rotation_from_quat
 from auv_sim.plant import NU, Q, eta_of, plant_dynamics, plant_step
 from auv_sim.plant import initial_state as plant_initial_state
 from auv_sim.plant import specific_force
-from auv_sim.sensors import SensorNoise, depth_from_pressure, imu_reading, pressure_reading
+from auv_sim.sensors import NoiseStream, SensorNoise, depth_from_pressure, imu_reading, pressure_reading
 from auv_sim.thrusters import thrust_wrench, thruster_step
 from auv_sim.trajectory import Reference
 from auv_sim.vehicle import VehicleParams
@@ -74,7 +74,7 @@ def simulate(model: VehicleParams, params: ControllerParams, reference: Referenc
     alloc = Allocator(th.positions, th.directions, th.f_min, th.f_max)
     failed = np.zeros(th.n, dtype=bool)
     failed[list(cfg.failed_thrusters)] = True
-    rng = np.random.default_rng(cfg.seed)
+    rng = NoiseStream(cfg.seed)  # the stream the batch core draws in its kernel
     n_steps = int(round(cfg.duration / cfg.dt))
     h = cfg.dt / cfg.substeps
 

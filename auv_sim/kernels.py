@@ -442,6 +442,64 @@ def imu_into(x, f_specific, sd_att, sd_gyro, sd_accel, n, q_out, omega_out, acc_
         acc_out[i] = f_specific[i] + sd_accel * n[6 + i]
 
 
+# Sensor noise: counter-based standard normals. Draw i of the stream with key `key` is a pure
+# function of (key, i): splitmix64 outputs 2j+1 and 2j+2 of the state `key` give two uniforms,
+# Box-Muller turns them into draws 2j (cosine half) and 2j+1 (sine half). No state but a
+# counter, so a vehicle of the batch core and the single-vehicle loop draw the same numbers
+# whatever the threads and chunks (Steele, Lea, Flood 2014, "Fast splittable PRNGs").
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+_TWO_M53 = 2.0 ** -53
+
+
+@njit(**JIT_INLINE)
+def mix64_k(z):
+    """splitmix64 finaliser of a uint64."""
+    z = (z ^ (z >> np.uint64(30))) * _MIX1
+    z = (z ^ (z >> np.uint64(27))) * _MIX2
+    return z ^ (z >> np.uint64(31))
+
+
+@njit(**JIT)
+def stream_key_k(seed):
+    """Stream key (uint64) of an integer seed >= 0."""
+    return mix64_k(np.uint64(seed) * _GOLDEN + _MIX2)
+
+
+@njit(**JIT_INLINE)
+def normal_pair_k(key, j):
+    """Draws 2j and 2j+1 of stream `key` (standard normals)."""
+    c = np.uint64(j) * np.uint64(2)
+    h1 = mix64_k(key + (c + np.uint64(1)) * _GOLDEN)
+    h2 = mix64_k(key + (c + np.uint64(2)) * _GOLDEN)
+    u1 = (np.float64(h1 >> np.uint64(11)) + 1.0) * _TWO_M53  # (0, 1]
+    u2 = np.float64(h2 >> np.uint64(11)) * _TWO_M53
+    r = math.sqrt(-2.0 * math.log(u1))
+    a = 2.0 * math.pi * u2
+    return r * math.cos(a), r * math.sin(a)
+
+
+@njit(**JIT_INLINE)
+def normals_into(key, start, out):
+    """out[j] = draw start + j of stream `key` (start >= 0)."""
+    n = out.shape[0]
+    j = 0
+    i = start
+    while j < n:
+        c, s = normal_pair_k(key, i >> 1)
+        if i & 1:
+            out[j] = s
+            j += 1
+            i += 1
+        else:
+            out[j] = c
+            if j + 1 < n:
+                out[j + 1] = s
+            j += 2
+            i += 2
+
+
 @njit(**JIT_INLINE)
 def pressure_k(z, rho, gravity, sd, n):
     """Absolute pressure p_atm + rho g z + sd n (Pa)."""

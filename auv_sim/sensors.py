@@ -21,6 +21,22 @@ class SensorNoise:
     accel: float = 0.02           # m/s^2
 
 
+class NoiseStream:
+    """Counter-based standard normals (`kernels.normals_into`) behind the one method of
+    ``np.random.Generator`` the sensor functions use; the batch core draws the same stream
+    inside its kernel (draw i of seed s is the same number on either path)."""
+
+    def __init__(self, seed: int) -> None:
+        self.key = np.uint64(K.stream_key_k(int(seed)))
+        self.count = 0  # draws so far
+
+    def standard_normal(self, size: int | None = None):
+        out = np.empty(1 if size is None else int(size))
+        K.normals_into(self.key, self.count, out)
+        self.count += out.shape[0]
+        return float(out[0]) if size is None else out
+
+
 def pressure_reading(z: float, rho: float, gravity: float, noise: float, rng: np.random.Generator) -> float:
     """Absolute pressure p_atm + rho g z (+ noise), Pa."""
     return K.pressure_k(float(z), float(rho), float(gravity), float(noise),

@@ -42,6 +42,14 @@ def _min_jerk(tau: float) -> Sample:
             60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2))
 
 
+def _min_jerk_v(tau: Vec) -> tuple[Vec, Vec, Vec]:
+    """`_min_jerk` on an array of tau."""
+    t2 = tau * tau
+    return (t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2),
+            30.0 * t2 * (1.0 - 2.0 * tau + t2),
+            60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2))
+
+
 def _finite_seq(name: str, values: Sequence[float], *, min_len: int = 1) -> tuple[float, ...]:
     try:
         out = tuple(float(v) for v in values)
@@ -88,6 +96,10 @@ class Constant:
     def sample(self, t: float) -> Sample:
         return (self.value, 0.0, 0.0)
 
+    def sample_many(self, ts: Vec) -> tuple[Vec, Vec, Vec]:
+        """`sample` at each of the times ts, as three arrays."""
+        return np.full(ts.shape, self.value), np.zeros(ts.shape), np.zeros(ts.shape)
+
 
 @dataclass(frozen=True)
 class Waypoints:
@@ -116,6 +128,18 @@ class Waypoints:
         h, dv = ts[i + 1] - ts[i], vs[i + 1] - vs[i]
         s, ds, dds = _min_jerk((t - ts[i]) / h)
         return (vs[i] + dv * s, dv * ds / h, dv * dds / (h * h))
+
+    def sample_many(self, t: Vec) -> tuple[Vec, Vec, Vec]:
+        """`sample` at each of the times t (vectorised, the same arithmetic), as three arrays."""
+        ts, vs = np.asarray(self.times), np.asarray(self.values)
+        pos, vel, acc = np.where(t <= ts[0], vs[0], vs[-1]), np.zeros(t.shape), np.zeros(t.shape)
+        mid = (t > ts[0]) & (t < ts[-1])
+        tm = t[mid]
+        i = np.searchsorted(ts, tm, side='right') - 1
+        h, dv = ts[i + 1] - ts[i], vs[i + 1] - vs[i]
+        s, ds, dds = _min_jerk_v((tm - ts[i]) / h)
+        pos[mid], vel[mid], acc[mid] = vs[i] + dv * s, dv * ds / h, dv * dds / (h * h)
+        return pos, vel, acc
 
 
 @dataclass(frozen=True)
@@ -157,6 +181,28 @@ class Sinusoid:
         dr, ddr = dr / ramp, ddr / (ramp * ramp)
         return (hold + a * g * r, a * (dg * r + g * dr), a * (ddg * r + 2.0 * dg * dr + g * ddr))
 
+    def sample_many(self, t: Vec) -> tuple[Vec, Vec, Vec]:
+        """`sample` at each of the times t (vectorised, the same arithmetic), as three arrays."""
+        a, w = self.amplitude, 2.0 * math.pi / self.period
+        hold = self.offset + a * math.sin(self.phase)
+        pos, vel, acc = np.full(t.shape, hold), np.zeros(t.shape), np.zeros(t.shape)
+        on = (t - self.start) > 0.0
+        tau = t[on] - self.start
+        arg = w * tau + self.phase
+        g, dg, ddg = np.sin(arg) - math.sin(self.phase), w * np.cos(arg), -w * w * np.sin(arg)
+        p, v, c = hold + a * g, a * dg, a * ddg
+        ramp = self.ramp or 0.0
+        up = tau < ramp
+        if up.any():
+            r, dr, ddr = _min_jerk_v(tau[up] / ramp)
+            dr, ddr = dr / ramp, ddr / (ramp * ramp)
+            gu, dgu, ddgu = g[up], dg[up], ddg[up]
+            p[up] = hold + a * gu * r
+            v[up] = a * (dgu * r + gu * dr)
+            c[up] = a * (ddgu * r + 2.0 * dgu * dr + gu * ddr)
+        pos[on], vel[on], acc[on] = p, v, c
+        return pos, vel, acc
+
 
 @dataclass(frozen=True)
 class Spline:
@@ -186,6 +232,15 @@ class Spline:
             return (self.values[-1], 0.0, 0.0)
         cs = self._cs
         return (float(cs(t)), float(cs(t, 1)), float(cs(t, 2)))
+
+    def sample_many(self, t: Vec) -> tuple[Vec, Vec, Vec]:
+        """`sample` at each of the times t, as three arrays."""
+        pos = np.where(t <= self.times[0], self.values[0], self.values[-1])
+        vel, acc = np.zeros(t.shape), np.zeros(t.shape)
+        mid = (t > self.times[0]) & (t < self.times[-1])
+        tm = t[mid]
+        pos[mid], vel[mid], acc[mid] = self._cs(tm), self._cs(tm, 1), self._cs(tm, 2)
+        return pos, vel, acc
 
 
 def profile_from_csv(path: str | Path, column: str, *, bc: str = 'clamped', scale: float = 1.0) -> Spline:
@@ -251,7 +306,11 @@ class Reference:
         out = np.zeros((3, ts.size, 6))
         out[0] = self.hold
         for axis, prof in self.profiles.items():
-            out[:, :, axis] = np.array([prof.sample(float(t)) for t in ts]).reshape(-1, 3).T
+            many = getattr(prof, 'sample_many', None)  # the built-in profiles vectorise
+            if many is not None:
+                out[0, :, axis], out[1, :, axis], out[2, :, axis] = many(ts)
+            else:
+                out[:, :, axis] = np.array([prof.sample(float(t)) for t in ts]).reshape(-1, 3).T
         return out[0], out[1], out[2]
 
 

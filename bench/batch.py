@@ -2,6 +2,9 @@
 (plant RK4 x 2 substeps + sensors + depth observer + IAGSTA + constrained allocation + thruster
 lag per step), each N in a fresh process so its peak RSS is its own.
 
+`cpu_us_per_vehicle_step` is the process CPU time (all threads) per vehicle-step: on a shared
+machine the wall figures move with the load of others, the CPU figure much less.
+
 Usage: .venv/bin/python bench/batch.py [--n 1 100 10000] [--steps 2000] [--threads 2] [--json out.json]
 """
 from __future__ import annotations
@@ -29,11 +32,11 @@ def one(n: int, steps: int, threads: int) -> dict:
     cases = [BatchCase(model=v, params=p, seed=i) for i in range(n)]
     simulate_batch(cases[:2], sc.reference(), LoopConfig(duration=0.05), record=False, threads=threads)  # JIT
     cfg = LoopConfig(duration=steps * 0.01)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     simulate_batch(cases, sc.reference(), cfg, record=False, threads=threads)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     return {'vehicle_steps_per_s': n * steps / wall, 'us_per_vehicle_step': wall / (n * steps) * 1e6,
-            'wall_s': wall, 'steps': steps, 'threads': threads,
+            'cpu_us_per_vehicle_step': cpu / (n * steps) * 1e6, 'wall_s': wall, 'steps': steps, 'threads': threads,
             'peak_rss_MB': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
