@@ -11,7 +11,7 @@ applied: the last accepted command stays in effect (in lockstep the step keeps w
 valid command, the watchdog then steps with the last accepted one). If the plant state
 becomes non-finite the node logs the cause (step, time, wrench, disturbance, the first
 non-finite state components) and stops with exit code 1; bringup exits with that code.
-`failed_thrusters` (run time) makes thrusters produce no thrust: a physical fault.
+`fail_thruster` (run time) makes one more thruster produce no thrust: a physical fault.
 """
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu, JointState
@@ -85,8 +85,11 @@ class SimulatorNode(Node):
             raise ConfigError(f'{self.scenario.path}: failed_thrusters {list(self.scenario.failed_thrusters)} '
                               f'outside 0..{th.n - 1} of {self.nominal.name}')
         self.failed[list(self.scenario.failed_thrusters)] = True
-        dp('failed_thrusters', list(self.scenario.failed_thrusters) or [-1], ParameterDescriptor(
-            description=f'Thrusters that produce no thrust (0..{th.n - 1}; [-1] = none; default: the scenario\'s)'))
+        self.scenario_failed = self.failed.copy()
+        dp('fail_thruster', -1, ParameterDescriptor(
+            description=f'Run-time fault: this thruster (0..{th.n - 1}) stops producing thrust, in addition to the '
+                        'scenario\'s failed_thrusters; -1: none',
+            integer_range=[IntegerRange(from_value=-1, to_value=th.n - 1)]))
         self.plant = self._plant_with({})
         self.add_on_set_parameters_callback(self._on_set)
 
@@ -130,22 +133,13 @@ class SimulatorNode(Node):
         return self.nominal.with_changes(buoyancy_offset=float(vals['buoyancy_offset']), damping_scale=scale,
                                          added_mass_scale=float(vals['added_mass_scale']))
 
-    def _failed_mask(self, ids) -> np.ndarray:
-        n = self.nominal.thrusters.n
-        ids = [int(i) for i in ids if i != -1]
-        if any(not 0 <= i < n for i in ids):
-            raise ConfigError(f'failed_thrusters={ids} must be in 0..{n - 1} (or [-1])')
-        mask = np.zeros(n, dtype=bool)
-        mask[ids] = True
-        return mask
-
     def _on_set(self, params) -> SetParametersResult:
+        failed = None
         for p in params:
-            if p.name == 'failed_thrusters':
-                try:
-                    failed = self._failed_mask(list(p.value))
-                except (ConfigError, TypeError, ValueError) as err:
-                    return SetParametersResult(successful=False, reason=str(err))
+            if p.name == 'fail_thruster':
+                failed = self.scenario_failed.copy()
+                if p.value >= 0:
+                    failed[p.value] = True  # the IntegerRange keeps it in 0..n-1
         changes = {p.name: p.value for p in params if p.name in PLANT_PARAMS}
         if changes:
             try:
@@ -153,7 +147,7 @@ class SimulatorNode(Node):
             except (ConfigError, TypeError, ValueError) as err:
                 return SetParametersResult(successful=False, reason=str(err))
             self.get_logger().info(f'plant changed at t={self.k * self.period:.2f} s: {changes}')
-        if any(p.name == 'failed_thrusters' for p in params):
+        if failed is not None:
             self.failed = failed
             self.get_logger().warn(f'thrusters {np.flatnonzero(failed).tolist()} failed at t={self.k * self.period:.2f} s')
         return SetParametersResult(successful=True)
