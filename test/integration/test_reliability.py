@@ -418,13 +418,13 @@ def test_a_sensor_dropout_enters_the_failsafe_within_the_timeout_and_fresh_data_
 def test_a_thruster_failing_at_run_time_is_carried_by_the_others_within_limits(tmp_path):
     from rclpy.parameter import Parameter
     use_domain(83)
-    lis = Listener(TOPICS, name='fault_injector')
+    lis = Listener({**TOPICS, 'thrusters/state': JointState}, name='fault_injector')
     failed = 3
     proc = start_bringup('--scenario', 'nominal', '--duration', '40.0', '--wait-for', 'fault_injector',
                          domain_id=83, log_dir=tmp_path)
     try:
         lis.wait_for('controller/wrench', 500, timeout=60)
-        res_sim = _set(lis.node, '/simulator', [Parameter('failed_thrusters', value=[failed])])
+        res_sim = _set(lis.node, '/simulator', [Parameter('fail_thruster', value=failed)])
         res_alloc = _set(lis.node, '/thrust_allocator', [Parameter('failed_thrusters', value=[failed])])
         t_fail = stamp_to_ns(lis.get('controller/wrench')[-1].header.stamp) * 1e-9
         bad = _set(lis.node, '/thrust_allocator', [Parameter('failed_thrusters', value=[99])])
@@ -441,6 +441,8 @@ def test_a_thruster_failing_at_run_time_is_carried_by_the_others_within_limits(t
     assert not _unsafe_commands(cmds)
     after = [m for m in cmds if stamp_to_ns(m.header.stamp) * 1e-9 > t_fail + 0.05]
     assert len(after) > 1000 and all(m.effort[failed] == 0.0 for m in after)
+    actual = [m for m in lis.get('thrusters/state') if stamp_to_ns(m.header.stamp) * 1e-9 > t_fail + 0.05]
+    assert actual and all(m.effort[failed] == 0.0 for m in actual)  # the simulator's thruster is dead too
     u = np.array([m.effort for m in after])
     t, e = errors(lis)
     m_after = t >= t_fail + 5.0
@@ -494,3 +496,27 @@ def test_the_simulator_rejects_bad_commands_and_stops_with_an_error_when_the_pla
     assert rejected >= 90
     assert code == 1 and 'diverged' in log and 'exit code 1' in log
     assert finite and len(odom) >= n_odom
+
+
+def test_the_thruster_failure_scenario_tracks_with_one_thruster_excluded(tmp_path):
+    use_domain(85)
+    lis = Listener(TOPICS, name='scenario_watcher')
+    proc = start_bringup('--scenario', 'thruster_failure', '--duration', '30.0', '--wait-for', 'scenario_watcher',
+                         domain_id=85, log_dir=tmp_path)
+    try:
+        proc.wait(timeout=180)
+        time.sleep(0.5)
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            proc.wait(timeout=30)
+        lis.close()
+    assert proc.returncode == 0
+    cmds = lis.get('thrusters/command')
+    assert len(cmds) > 2500 and not _unsafe_commands(cmds) and all(m.effort[3] == 0.0 for m in cmds)
+    t, e = errors(lis)
+    m = t >= 10.0
+    z_rmse, psi_rmse = rmse(e[m, 2]), np.rad2deg(rmse(e[m, 5]))
+    _report('thruster_failure scenario (v_fwd failed from the start), t = 10 .. 30 s', [
+        ('depth RMSE', f'{z_rmse:.4f} m'), ('yaw RMSE', f'{psi_rmse:.3f} deg')])
+    assert z_rmse < 0.05 and psi_rmse < 5.0
