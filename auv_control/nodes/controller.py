@@ -102,7 +102,8 @@ class ControllerNode(Node):
         self.sup = Supervisor(dro('sensor_timeout', 1.0, 'Pressure/IMU older than this (s; ROS clock, or no '
                                   'data on the steady clock) -> failsafe', 0.01, 60.0))
         self.failsafe_mode = declare_read_only(self, 'failsafe_mode', 'zero',
-                                               'Failsafe wrench: zero | hold (nominal buoyancy compensation)')
+                                               'Failsafe wrench: zero | hold (nominal buoyancy compensation)',
+                                               choices=FAILSAFE_MODES)
         if self.failsafe_mode not in FAILSAFE_MODES:
             raise ConfigError(f'failsafe_mode={self.failsafe_mode!r} must be one of {FAILSAFE_MODES}')
         self.counts = dict.fromkeys((*REASONS, 'duplicate', 'unpaired', 'wrench_guarded'), 0)

@@ -86,10 +86,12 @@ class SimulatorNode(Node):
                               f'outside 0..{th.n - 1} of {self.nominal.name}')
         self.failed[list(self.scenario.failed_thrusters)] = True
         self.scenario_failed = self.failed.copy()
-        dp('fail_thruster', -1, ParameterDescriptor(
+        fail = dp('fail_thruster', -1, ParameterDescriptor(
             description=f'Run-time fault: this thruster (0..{th.n - 1}) stops producing thrust, in addition to the '
                         'scenario\'s failed_thrusters; -1: none',
-            integer_range=[IntegerRange(from_value=-1, to_value=th.n - 1)]))
+            integer_range=[IntegerRange(from_value=-1, to_value=th.n - 1)])).value
+        if fail >= 0:
+            self.failed[fail] = True
         self.plant = self._plant_with({})
         self.add_on_set_parameters_callback(self._on_set)
 
