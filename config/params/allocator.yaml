@@ -2,6 +2,7 @@
 /**/thrust_allocator:
   ros__parameters:
     vehicle: leonard
+    wrench_timeout: 0.5
     failed_thrusters:
     - -1
     weights:

@@ -21,6 +21,14 @@
     observer_bandwidth: 2.0
     levant_L: 5.0
     period: 0.01
+    # reliability: plausible samples and the stale-sensor failsafe
+    depth_min: -2.0
+    depth_max: 100.0
+    quat_tolerance: 0.01
+    max_angular_rate: 20.0
+    max_specific_force: 200.0
+    sensor_timeout: 1.0
+    failsafe_mode: zero
     z:
       Lambda: 1.0
       mu1: 1.0

@@ -19,3 +19,4 @@
     - 1.0
     - 1.0
     added_mass_scale: 1.0
+    fail_thruster: -1
