@@ -35,7 +35,7 @@ from auv_sim.kinematics import GIMBAL_TOL
 from auv_sim.kernels import (JIT, PV_G, PV_RHO, depth_from_pressure_k, euler_from_quat_into,
                              imu_into, normals_into, ou_step_k, plant_dynamics_into, plant_step_into,
                              pressure_k, push_wrench_add, rotation_from_quat_into, specific_force_into,
-                             stream_key_k, thrust_wrench_into, thruster_step_into, wave_wrench_add)
+                             lag_gain_k, stream_key_k, thrust_wrench_into, thruster_lag_into, wave_wrench_add)
 from auv_sim.plant import initial_state as plant_initial_state
 from auv_sim.trajectory import Reference
 from auv_sim.vehicle import VehicleParams
@@ -110,6 +110,10 @@ def run_vehicle_k(k0, k1_, dt, substeps, x, thrust, tau_total, k1, lam, integ, s
     nz = S.nz
     nd = cols.shape[0]
     nb = S.nb[:nd]
+    h = dt / substeps
+    gain = np.empty(n)  # thruster lag over h
+    for i in range(n):
+        gain[i] = lag_gain_k(tc[i], h)
     for k in range(k0, k1_):
         if st[S_FAIL] != 0.0:
             break
@@ -174,9 +178,8 @@ def run_vehicle_k(k0, k1_, dt, substeps, x, thrust, tau_total, k1, lam, integ, s
             lam[i] = lamn[i]
             integ[i] = intn[i]
         # plant over [t, t + dt]
-        h = dt / substeps
         for j in range(substeps):
-            thruster_step_into(thrust, cmd, f_min, f_max, tc, h, failed, tt)
+            thruster_lag_into(thrust, cmd, f_min, f_max, gain, failed, tt)
             thrust[:] = tt[:n]
             thrust_wrench_into(Bm, thrust, tau_total)
             vc[:] = 0.0

@@ -407,12 +407,25 @@ def specific_force_into(pv, x, x_dot, out, R):
 # --- thrusters and sensors ----------------------------------------------------------------
 
 @njit(**JIT_INLINE)
+def lag_gain_k(time_constant, dt):
+    """Gain 1 - exp(-dt / T) of the exact first-order lag over dt."""
+    return 1.0 - math.exp(-dt / time_constant)
+
+
+@njit(**JIT_INLINE)
+def thruster_lag_into(thrust, command, f_min, f_max, gain, failed, out):
+    """`thruster_step_into` with the gains lag_gain_k(time_constant, dt) given (gain may be out)."""
+    for i in range(thrust.shape[0]):
+        target = min(max(command[i], f_min[i]), f_max[i])
+        out[i] = 0.0 if failed[i] else thrust[i] + gain[i] * (target - thrust[i])
+
+
+@njit(**JIT_INLINE)
 def thruster_step_into(thrust, command, f_min, f_max, time_constant, dt, failed, out):
     """Exact first-order lag towards the saturated command over dt; failed thrusters give 0."""
     for i in range(thrust.shape[0]):
-        target = min(max(command[i], f_min[i]), f_max[i])
-        a = 1.0 - math.exp(-dt / time_constant[i])
-        out[i] = 0.0 if failed[i] else thrust[i] + a * (target - thrust[i])
+        out[i] = lag_gain_k(time_constant[i], dt)
+    thruster_lag_into(thrust, command, f_min, f_max, out, failed, out)
 
 
 @njit(**JIT_INLINE)
