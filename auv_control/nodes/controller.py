@@ -279,7 +279,8 @@ class ControllerNode(Node):
         else:  # never reached with validated inputs; keep the last good state
             self.counts['wrench_guarded'] += 1
             self.get_logger().error(f'control step gave a non-finite or out-of-limit result at t={t_ns * 1e-9:.3f} '
-                                    f's ({self.counts["wrench_guarded"]} so far): sent the failsafe wrench',
+                                    f's ({self.counts["wrench_guarded"]} so far): state kept, wrench guarded '
+                                    '(clipped; the failsafe wrench if non-finite)',
                                     throttle_duration_sec=1.0)
         self.last_ns = t_ns
         self.last_wrench = wrench_stamped(tau, t_ns)

@@ -215,7 +215,7 @@ def test_killing_the_controller_zeroes_the_thrusters_and_a_restart_resumes_track
     """Real time: with the controller dead a lockstep plant would stop, a real vehicle does not."""
     use_domain(81)
     lis = Listener(TOPICS, name='killer')
-    plan = _plan('--scenario', 'nominal', '--mode', 'realtime', '--duration', '32.0', '--wait-for', 'killer')
+    plan = _plan('--scenario', 'nominal', '--mode', 'realtime', '--duration', '36.0', '--wait-for', 'killer')
     procs: dict[str, subprocess.Popen] = {}
     logs = {e: open(tmp_path / f'{e}.log', 'w') for e in ('trajectory', 'controller', 'controller2', 'allocator',
                                                           'simulator')}
@@ -257,22 +257,24 @@ def test_killing_the_controller_zeroes_the_thrusters_and_a_restart_resumes_track
     k1 = {n: v for n, v in zip(k1_before.name, k1_before.position)}
     after = [m for m in lis.get('controller/internals') if stamp_to_ns(m.header.stamp) * 1e-9 > t_restart]
     k1_after = dict(zip(after[0].name, after[0].position))
+    first = [ln for ln in (tmp_path / 'controller2.log').read_text().splitlines() if 'first control step' in ln]
+    t_first = float(first[0].split('at t=')[1].split(' s')[0])
     t, e = errors(lis)
-    recovery = _depth_recovery(t, e[:, 2], t_restart, 0.05)
-    dip = float(np.max(np.abs(e[(t >= t_zero_sim) & (t <= t_restart + 2.0), 2])))
-    late = t >= t_restart + 10.0
+    recovery = _depth_recovery(t, e[:, 2], t_first, 0.05)
+    dip = float(np.max(np.abs(e[(t >= t_zero_sim) & (t <= t_first + 2.0), 2])))
+    late = t >= t_first + 8.0
     _report('controller kill (real time)', [
         ('kill -> first all-zero thrusters/command (wall)', f'{zero_at - t_kill:.3f} s',
          '(allocator wrench_timeout 0.5 s)'),
         ('restart -> first wrench from the new controller (wall, incl. process start)', f'{first_wrench:.2f} s'),
-        ('restart -> depth |e| < 0.05 m for good', f'{recovery:.2f} s sim'),
+        ('restart (sim t) / first control step of the new controller (sim t)', f'{t_restart:.2f} / {t_first:.2f} s'),
+        ('first control step -> depth |e| < 0.05 m for good', f'{recovery:.2f} s sim'),
         ('largest depth error while dead / restarting', f'{dip:.3f} m'),
         ('k1.z before the kill / first received after the restart (k1_init = 1.0; the first few '
          'messages of a new publisher are lost to discovery)',
          f'{k1["k1.z"]:.4f} / {k1_after["k1.z"]:.4f}'),
-        ('depth RMSE from restart + 10 s', f'{rmse(e[late, 2]):.4f} m')])
+        ('depth RMSE from first control step + 8 s', f'{rmse(e[late, 2]):.4f} m')])
     assert zero_at - t_kill < 5.0
-    first = [ln for ln in (tmp_path / 'controller2.log').read_text().splitlines() if 'first control step' in ln]
     print(f'  restarted controller: {first[0].split("]: ")[-1]}')
     assert 'k1: z 1, psi 1 (k1_init)' in first[0]
     assert recovery < 15.0 and rmse(e[late, 2]) < 0.05
