@@ -3,12 +3,24 @@
 ``cache=True`` keeps compiled kernels next to their sources, so only the first process after
 a fresh checkout (or a kernel edit) pays the compile time. ``./dev`` and the test session run
 this first, so node processes started in parallel by tests and the paper job load cached
-kernels instead of compiling them concurrently at start-up.
+kernels instead of compiling them concurrently at start-up (a node compiling for 10-30 s
+misses the discovery deadlines of the tests).
+
+Three passes: the headless loop over every scenario and controller; every public core
+function on node-like inputs; and, with ``--suite``, one short composed suite run per
+scenario over DDS (a private domain, localhost only), which takes the nodes' own code paths
+with their own argument types. A stamp (a hash of the package sources) in the venv skips the
+whole warm-up when nothing changed since the last one.
 """
 from __future__ import annotations
 
+import hashlib
+import os
+import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -44,9 +56,94 @@ def warm(batch: bool = False) -> float:
     return time.monotonic() - t0
 
 
+def warm_api() -> None:
+    """Every public core function once, on the argument types the nodes pass."""
+    from auv_control import gsta
+    from auv_control.estimation import (DepthObserverState, depth_observer_step, differentiator_init,
+                                        eta_from_sensors, levant_step, vertical_acceleration)
+    from auv_control.law import model_wrench
+    from auv_sim import kinematics as k
+    from auv_sim import model as m
+    from auv_sim.plant import initial_state, plant_dynamics, plant_step, specific_force
+    from auv_sim.sensors import SensorNoise, depth_from_pressure, imu_reading, pressure_reading
+    from auv_sim.thrusters import thrust_wrench, thruster_step
+    from auv_sim.vehicle import load_vehicle
+    eta = np.array([0.1, -0.2, 0.5, 0.05, -0.03, 0.7])
+    nu = np.array([0.1, 0.0, 0.05, 0.01, 0.02, 0.03])
+    rng = np.random.default_rng(0)
+    for name in ('leonard', 'bluerov2_heavy'):
+        v = load_vehicle(name)
+        R = k.Rzyx(float(eta[3]), float(eta[4]), float(eta[5]))
+        q = k.quat_from_euler(float(eta[3]), float(eta[4]), float(eta[5]))
+        k.wrap_angle(3.5), k.wrap_angle(eta), k.skew(nu[:3]), k.Tzyx(0.1, 0.2), k.J(eta), k.J_inv(eta)
+        k.J_dot(eta, nu), k.euler_from_quat(q), k.rotation_from_quat(q), k.quat_multiply(q, q), k.quat_rate(q, nu[3:])
+        m.coriolis(v.M, nu), m.damping(v, nu), m.restoring_R(v, R), m.restoring(v, eta), m.kinetic_energy(v, nu)
+        m.nu_dot(v, R, nu, np.zeros(6)), m.nu_dot(v, R, nu, np.zeros(6), np.array([0.1, 0.0, 0.0]), np.zeros(3))
+        x = initial_state(eta, nu)
+        plant_step(x, v, np.zeros(6), 0.005), plant_step(x, v, np.zeros(6), 0.005, np.array([0.1, 0.0, 0.0]))
+        f = specific_force(v, x, plant_dynamics(0.0, x, v, np.zeros(6)))
+        imu = imu_reading(x, f, SensorNoise(), rng)
+        p = pressure_reading(0.5, v.rho, v.gravity, 20.0, rng)
+        depth_from_pressure(p, v.rho, v.gravity), depth_from_pressure(float(p), v.rho, v.gravity)
+        th = v.thrusters
+        u = thruster_step(np.zeros(th.n), np.ones(th.n), th, 0.005, np.zeros(th.n, dtype=bool))
+        thrust_wrench(Allocator(th.positions, th.directions, th.f_min, th.f_max).B, u)
+        model_wrench(v, eta, nu, np.zeros(6))
+        a_z = vertical_acceleration(imu.orientation, imu.linear_acceleration, v.gravity)
+        o = depth_observer_step(DepthObserverState(), 0.5, a_z, 0.01, 2.0)
+        d = levant_step(differentiator_init(), 0.5, 0.01, 5.0)
+        eta_from_sensors(o.z, o.w, imu.orientation, imu.angular_velocity), eta_from_sensors(d.z[0], d.z[1], q, nu[3:])
+    s, one = np.array([0.1, -0.2]), np.ones(2)
+    for args in ((0.1, 1.0, 1.0), (s, one, one)):
+        gsta.phi1(*args), gsta.phi2(*args)
+    gsta.k1_rate_iagsta(s, one, 2.0, 0.5, 0.01, 0.2, 0.5), gsta.k1_rate_agsta(s, 2.0, 0.5, 0.01)
+    gsta.k2_of_k1(one, 0.5, 0.5), gsta.gsta_output(s, one, s, 1.0, 1.0), gsta.lambda_rate(s, one, 1.0, 1.0)
+
+
+SUITE_RUNS = (('nominal', 'iagsta'), ('pushes', 'agsta'), ('current', 'gsta'), ('parametric', 'pid'),
+              ('thruster_failure', 'iagsta'))
+SUITE_DOMAIN = 29
+
+
+def warm_suite() -> None:
+    """One short composed, recorded suite run per scenario (the nodes' own code paths)."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(SUITE_DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    with tempfile.TemporaryDirectory(prefix='auv_warmup_') as tmp:
+        for scenario, controller in SUITE_RUNS:
+            cmd = [sys.executable, '-m', 'auv_control.cli.bringup', '--compose', '--scenario', scenario,
+                   '--controller', controller, '--duration', '0.3', '--record', f'{tmp}/{scenario}']
+            res = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+            if res.returncode != 0:
+                print(f'warmup: suite run {scenario}/{controller} exited {res.returncode}: '
+                      f'{res.stderr.strip().splitlines()[-1:]}', file=sys.stderr)
+
+
+def _stamp_file() -> Path:
+    return Path(sys.prefix) / '.auv_control-warmup'
+
+
+def _sources_hash() -> str:
+    h = hashlib.sha1()
+    for pkg in ('auv_sim', 'auv_control'):
+        root = Path(__file__).resolve().parents[1] / pkg
+        for f in sorted(root.rglob('*.py')):
+            h.update(f.as_posix().encode() + f.read_bytes())
+    return h.hexdigest()
+
+
 def main() -> int:
-    seconds = warm(batch='--batch' in sys.argv)
-    print(f'warmup: numba kernels ready ({seconds:.1f} s)', file=sys.stderr)
+    suite = '--suite' in sys.argv
+    key = _sources_hash() + (' suite' if suite else '')
+    stamp = _stamp_file()
+    if stamp.is_file() and stamp.read_text() == key and '--force' not in sys.argv:
+        return 0
+    t0 = time.monotonic()
+    warm(batch='--batch' in sys.argv)
+    warm_api()
+    if suite:
+        warm_suite()
+    stamp.write_text(key)
+    print(f'warmup: numba kernels ready ({time.monotonic() - t0:.1f} s)', file=sys.stderr)
     return 0
 
 
