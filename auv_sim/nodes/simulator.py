@@ -40,6 +40,8 @@ from auv_sim.sensors import SensorNoise, imu_reading, pressure_reading
 from auv_sim.thrusters import thruster_step
 from auv_sim.vehicle import load_vehicle
 
+MATCH_TIMEOUT = 10.0  # wall s the start waits for subscribers seen in the graph to match
+START_SETTLE = 1.0    # wall s the graph must stay unchanged before step 0
 PLANT_PARAMS = ('buoyancy_offset', 'damping_scale', 'added_mass_scale')
 
 
@@ -106,6 +108,9 @@ class SimulatorNode(Node):
         self.period_ns = int(round(self.period * 1e9))
         self.have_cmd = self.have_dist = False
         self.started = False
+        self.match_since: float | None = None
+        self.graph_seen: tuple = ()
+        self.graph_since = 0.0
         self.commands = self.watchdog_fired = self.rejected = 0
         self.last_pub_wall = time.monotonic()
         self.wall_start = time.monotonic()
@@ -192,7 +197,7 @@ class SimulatorNode(Node):
             return
         if not self.started:
             names = {n for n, _ in self.get_node_names_and_namespaces()}
-            if all(n in names for n in self.wait_for):
+            if all(n in names for n in self.wait_for) and self._outputs_matched():
                 self.started = True
                 self.wall_start = time.monotonic()
                 self._publish_step()
@@ -208,6 +213,28 @@ class SimulatorNode(Node):
             self.get_logger().warn(f'lockstep watchdog fired at t={self.k * self.period:.2f} s '
                                    f'({self.watchdog_fired} so far): stepping with the last command')
             self._advance()
+
+    def _outputs_matched(self) -> bool:
+        """Start condition after the awaited nodes are present: every subscriber the graph
+        shows for the simulator's data topics has matched, and the graph (every endpoint of
+        every topic) has not changed for START_SETTLE wall s, so that the other nodes have
+        matched each other too (the recorder sees the controller); gives up after
+        MATCH_TIMEOUT wall s."""
+        now = time.monotonic()
+        if self.match_since is None:
+            self.match_since = now
+        pubs = (self.pub_clock, self.pub_pressure, self.pub_imu, self.pub_odom, self.pub_thrust)
+        graph = tuple(sorted((t, self.count_publishers(t), self.count_subscribers(t))
+                             for t, _ in self.get_topic_names_and_types()))
+        if graph != self.graph_seen:
+            self.graph_seen, self.graph_since = graph, now
+        matched = all(p.get_subscription_count() >= self.count_subscribers(p.topic_name) for p in pubs)
+        if matched and now - self.graph_since >= START_SETTLE:
+            return True
+        if now - self.match_since > MATCH_TIMEOUT:
+            self.get_logger().warn(f'starting although the graph did not settle within {MATCH_TIMEOUT} s')
+            return True
+        return False
 
     def _try_advance(self) -> None:
         if self.have_cmd and (self.have_dist or not self.lockstep_disturbance):

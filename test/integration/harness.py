@@ -42,26 +42,43 @@ def start_bringup(*args: str, domain_id: int, log_dir: Path) -> subprocess.Popen
 
 
 class Listener:
-    """A test-side node spinning in a thread that stores every message of the given topics."""
+    """A test-side node spinning in a thread that stores every message of the given topics.
 
-    def __init__(self, topics: dict[str, type], name: str = 'test_listener') -> None:
+    Its subscriptions live on node ``<name>_sub``; the node ``name`` (what a test passes to
+    ``--wait-for``) appears only once every subscription has matched a publisher (or after
+    ``ready_timeout``), so a simulator waiting for it starts after discovery, not before.
+    """
+
+    def __init__(self, topics: dict[str, type], name: str = 'test_listener', ready_timeout: float = 60.0) -> None:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
 
         from auv_control.nodes.common import QOS_DATA, QOS_LATCHED
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
-        self.node = rclpy.create_node(name, context=self.context)
+        self.node = rclpy.create_node(f'{name}_sub', context=self.context)
+        self.name = name
+        self.ready_node = None
+        self.ready_deadline = time.monotonic() + ready_timeout
         self.msgs: dict[str, list] = defaultdict(list)
         self.lock = threading.Lock()
+        self.subs = []
         for topic, mtype in topics.items():
             qos = QOS_LATCHED if topic == 'reference' else QOS_DATA
-            self.node.create_subscription(mtype, topic, self._cb(topic), qos)
+            self.subs.append(self.node.create_subscription(mtype, topic, self._cb(topic), qos))
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self._spin, daemon=True)
         self.running = True
         self.thread.start()
+
+    def _check_ready(self) -> None:
+        import rclpy
+        if self.ready_node is not None:
+            return
+        if all(s.get_publisher_count() > 0 for s in self.subs) or time.monotonic() > self.ready_deadline:
+            self.ready_node = rclpy.create_node(self.name, context=self.context)
+            self.executor.add_node(self.ready_node)
 
     def _cb(self, topic):
         def store(msg):
@@ -71,6 +88,7 @@ class Listener:
 
     def _spin(self):
         while self.running and self.context.ok():
+            self._check_ready()
             self.executor.spin_once(timeout_sec=0.05)
 
     def get(self, topic: str) -> list:
@@ -90,5 +108,7 @@ class Listener:
         self.running = False
         self.thread.join(timeout=2)
         self.executor.shutdown()
+        if self.ready_node is not None:
+            self.ready_node.destroy_node()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
