@@ -28,6 +28,7 @@ from auv_control.allocation import Allocator
 from auv_control.closed_loop import LoopConfig, simulate
 from auv_control.params import CONTROLLER_TYPES, params_from_flat
 from auv_sim.scenario import load_scenario
+from auv_sim.vehicle import load_vehicle
 
 
 def warm(batch: bool = False) -> float:
@@ -36,7 +37,6 @@ def warm(batch: bool = False) -> float:
     t0 = time.monotonic()
     for name in ('nominal', 'pushes', 'current', 'parametric', 'thruster_failure'):
         sc = load_scenario(name)
-        from auv_sim.vehicle import load_vehicle
         v = load_vehicle(sc.vehicle)
         for ctype in CONTROLLER_TYPES:
             for rate in ('observer', 'levant') if name == 'nominal' else ('observer',):
@@ -67,7 +67,6 @@ def warm_api() -> None:
     from auv_sim.plant import initial_state, plant_dynamics, plant_step, specific_force
     from auv_sim.sensors import SensorNoise, depth_from_pressure, imu_reading, pressure_reading
     from auv_sim.thrusters import thrust_wrench, thruster_step
-    from auv_sim.vehicle import load_vehicle
     eta = np.array([0.1, -0.2, 0.5, 0.05, -0.03, 0.7])
     nu = np.array([0.1, 0.0, 0.05, 0.01, 0.02, 0.03])
     rng = np.random.default_rng(0)

@@ -174,9 +174,8 @@ def euler_from_quat_into(q, out):
 
 
 @njit(**JIT_INLINE)
-def rotation_from_quat_into(q, R):
-    """Rotation matrix body -> NED of a unit quaternion [w x y z]."""
-    w, x, y, z = q[0], q[1], q[2], q[3]
+def rotation_from_wxyz_into(w, x, y, z, R):
+    """Rotation matrix body -> NED of the unit quaternion w + xi + yj + zk."""
     R[0, 0] = 1 - 2 * (y * y + z * z)
     R[0, 1] = 2 * (x * y - z * w)
     R[0, 2] = 2 * (x * z + y * w)
@@ -186,6 +185,12 @@ def rotation_from_quat_into(q, R):
     R[2, 0] = 2 * (x * z - y * w)
     R[2, 1] = 2 * (y * z + x * w)
     R[2, 2] = 1 - 2 * (x * x + y * y)
+
+
+@njit(**JIT_INLINE)
+def rotation_from_quat_into(q, R):
+    """Rotation matrix body -> NED of a unit quaternion [w x y z]."""
+    rotation_from_wxyz_into(q[0], q[1], q[2], q[3], R)
 
 
 @njit(**JIT_INLINE)
@@ -335,16 +340,7 @@ def nu_dot_into(pv, R, nu, tau, v_c, v_c_dot, out, w):
 def quat_to_R_o(x, i, R):
     """R of the normalised quaternion x[i:i+4]."""
     n = math.sqrt(x[i] * x[i] + x[i + 1] * x[i + 1] + x[i + 2] * x[i + 2] + x[i + 3] * x[i + 3])
-    w, a, b, c = x[i] / n, x[i + 1] / n, x[i + 2] / n, x[i + 3] / n
-    R[0, 0] = 1 - 2 * (b * b + c * c)
-    R[0, 1] = 2 * (a * b - c * w)
-    R[0, 2] = 2 * (a * c + b * w)
-    R[1, 0] = 2 * (a * b + c * w)
-    R[1, 1] = 1 - 2 * (a * a + c * c)
-    R[1, 2] = 2 * (b * c - a * w)
-    R[2, 0] = 2 * (a * c - b * w)
-    R[2, 1] = 2 * (b * c + a * w)
-    R[2, 2] = 1 - 2 * (a * a + b * b)
+    rotation_from_wxyz_into(x[i] / n, x[i + 1] / n, x[i + 2] / n, x[i + 3] / n, R)
 
 
 @njit(**JIT_INLINE)

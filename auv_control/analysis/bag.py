@@ -37,7 +37,7 @@ from auv_control.errors import BagError
 from auv_control.reference_window import ReferenceWindows
 from auv_sim.kinematics import euler_from_quat
 
-__all__ = ['TOPICS', 'BagMessage', 'Run', 'Series', 'Window', 'read_messages', 'read_run', 'sample_reference']
+__all__ = ['TOPICS', 'BagMessage', 'Run', 'Series', 'Window', 'provenance_of', 'read_messages', 'read_run', 'sample_reference']
 
 Vec: TypeAlias = NDArray[np.float64]
 Mat: TypeAlias = NDArray[np.float64]
@@ -431,6 +431,12 @@ def _provenance(bag: Path, raw_topic: list[tuple[int, str, bytes]] | None,
         warnings.append(f'provenance in {source} is not a JSON object: ignored')
     warnings.append('no provenance in the bag: scenario and controller named after the bag')
     return {}
+
+
+def provenance_of(bag_dir: str | Path, messages: list[BagMessage], warnings: list[str]) -> dict[str, Any]:
+    """The provenance of a bag read with :func:`read_messages` (same sources as read_run)."""
+    rows = [(m.log_time, m.msgtype, m.data) for m in messages if m.topic == PROVENANCE_TOPIC]
+    return _provenance(Path(bag_dir), rows or None, warnings)
 
 
 def _name(prov: Mapping[str, Any], keys: tuple[str, ...]) -> str | None:

@@ -19,18 +19,18 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import yaml
 
 from auv_control.analysis.metrics import iae, int_criterion, ise, rmse
 from auv_control.errors import ConfigError
+from auv_control.paths import load_config_file
 
 METRIC_AXES = {'z': 2, 'psi': 5}
 KEYS = {'name', 'duration', 'scenarios', 'seeds', 'controllers', 'perturbations', 'objective'}
 
 
 def load_campaign(path: str | Path) -> dict[str, Any]:
-    """Read and check a campaign file."""
-    cfg = yaml.safe_load(Path(path).read_text())
+    """Read and check a campaign file (a path, or a name in config/campaigns)."""
+    cfg, path = load_config_file(path, 'campaigns', 'campaign')
     if not isinstance(cfg, Mapping):
         raise ConfigError(f'{path}: a campaign must be a mapping')
     unknown = set(cfg) - KEYS

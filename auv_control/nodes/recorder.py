@@ -54,7 +54,8 @@ from rosbags.typesys import Stores, get_typestore
 from auv_control.errors import BagError, ConfigError
 from auv_control.nodes.common import declare_read_only, QOS_DATA, QOS_LATCHED, run_node
 
-__all__ = ['CONTRACT_TOPICS', 'PROVENANCE_TOPIC', 'Recorder', 'flush_chunk', 'main', 'provenance_arg']
+__all__ = ['CONTRACT_TOPICS', 'PROVENANCE_TOPIC', 'Recorder', 'flush_chunk', 'main', 'message_class',
+           'provenance_arg']
 
 #: docs/interfaces.md (relative names resolve in the node's namespace) plus the ROS topics.
 CONTRACT_TOPICS: dict[str, str] = {
@@ -105,7 +106,7 @@ def _bag_qos(p: QoSProfile) -> Qos:
                QosLiveliness.AUTOMATIC, zero, False)
 
 
-def _message_class(msgtype: str) -> type:
+def message_class(msgtype: str) -> type:
     """'pkg/msg/Type' -> the rclpy message class."""
     pkg, _, name = msgtype.split('/')
     return getattr(importlib.import_module(f'{pkg}.msg'), name)
@@ -271,7 +272,7 @@ class Recorder(Node):
                                           'ROS 2 Jazzy typestore (no schema for the bag)')
             return
         try:
-            cls = _message_class(msgtype)
+            cls = message_class(msgtype)
         except (ImportError, AttributeError, ValueError):
             if topic not in self._skipped:
                 self._skipped.add(topic)
