@@ -80,16 +80,16 @@ def realtime_latency(duration: float, domain: int) -> dict:
     from rclpy.node import Node
     from sensor_msgs.msg import Imu, JointState
 
-    from auv_control.nodes.common import QOS_DATA, stamp_to_ns
+    from auv_control.nodes.common import QOS_DATA_IN, stamp_to_ns
 
     rclpy.init()
     node = Node(LISTENER)
     sample_t: dict[int, float] = {}
     cmd_t: dict[int, float] = {}
     node.create_subscription(Imu, 'sensors/imu', lambda m: sample_t.setdefault(stamp_to_ns(m.header.stamp),
-                                                                              time.perf_counter()), QOS_DATA)
+                                                                              time.perf_counter()), QOS_DATA_IN)
     node.create_subscription(JointState, 'thrusters/command',
-                             lambda m: cmd_t.setdefault(stamp_to_ns(m.header.stamp), time.perf_counter()), QOS_DATA)
+                             lambda m: cmd_t.setdefault(stamp_to_ns(m.header.stamp), time.perf_counter()), QOS_DATA_IN)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     stop = threading.Event()

@@ -23,7 +23,7 @@ from sensor_msgs.msg import JointState
 
 from auv_control.allocation import Allocator
 from auv_control.errors import ConfigError
-from auv_control.nodes.common import QOS_DATA, declare_read_only, run_node, stamp_to_ns
+from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, declare_read_only, run_node, stamp_to_ns
 from auv_control.nodes.convert import joint_state, wrench_stamped, wrench_to_array
 from auv_control.validation import guard_thrust
 from auv_sim.vehicle import load_vehicle
@@ -56,7 +56,7 @@ class AllocatorNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', 10)
         self.pub_cmd = self.create_publisher(JointState, 'thrusters/command', QOS_DATA)
         self.pub_unmet = self.create_publisher(WrenchStamped, 'allocator/unmet', QOS_DATA)
-        self.create_subscription(WrenchStamped, 'controller/wrench', self._on_wrench, QOS_DATA)
+        self.create_subscription(WrenchStamped, 'controller/wrench', self._on_wrench, QOS_DATA_IN)
         self.create_timer(TICK, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _check_failed(self, ids: list[int]) -> tuple[int, ...]:

@@ -15,8 +15,13 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from auv_control.errors import ConfigError
 from auv_control.paths import config_dir, yaml_error_line  # noqa: F401 (config_dir re-exported)
 
-# Lockstep data: reliable, deep enough that nothing is dropped at lockstep rates.
-QOS_DATA = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+# Data publishers: reliable, and transient-local with 10 s of history at 100 Hz, so a recorder
+# whose subscription matches a publisher late still gets the start of the run.
+QOS_DATA = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Data subscriptions of the nodes: live samples only (a restarted controller must not get old
+# sensors), deep enough that nothing is dropped at lockstep rates.
+QOS_DATA_IN = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
 # Latched: the last sample is delivered to late joiners (reference windows).
 QOS_LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)

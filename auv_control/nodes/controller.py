@@ -30,7 +30,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from auv_control.estimation import (DepthObserverState, depth_observer_step, differentiator_init,
                                     eta_from_sensors, levant_step, vertical_acceleration)
 from auv_control.law import GainTable, control_step, initial_state
-from auv_control.nodes.common import QOS_DATA, QOS_LATCHED, declare_read_only, run_node, stamp_to_ns
+from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_LATCHED, declare_read_only, run_node, stamp_to_ns
 from auv_control.nodes.convert import (joint_state, quat_msg_to_array, vec3, window_to_arrays,
                                        wrench_stamped)
 from auv_control.nodes.params_bridge import declare_controller_params, merge_params
@@ -83,8 +83,8 @@ class ControllerNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', 10)
         self.pub_wrench = self.create_publisher(WrenchStamped, 'controller/wrench', QOS_DATA)
         self.pub_internals = self.create_publisher(JointState, 'controller/internals', QOS_DATA)
-        self.create_subscription(FluidPressure, 'sensors/pressure', self._on_pressure, QOS_DATA)
-        self.create_subscription(Imu, 'sensors/imu', self._on_imu, QOS_DATA)
+        self.create_subscription(FluidPressure, 'sensors/pressure', self._on_pressure, QOS_DATA_IN)
+        self.create_subscription(Imu, 'sensors/imu', self._on_imu, QOS_DATA_IN)
         self.create_subscription(MultiDOFJointTrajectory, 'reference', self._on_reference, QOS_LATCHED)
         self.create_timer(WATCHDOG_PERIOD, self._on_watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'{self.params.controller_type} on axes {list(self.params.axes)}, '

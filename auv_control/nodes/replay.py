@@ -9,8 +9,8 @@ bytes, unchanged), at its original timing: message i goes out at wall time
 ``start + (log_time_i - log_time_0) / rate``; ``--rate 0`` publishes as fast as possible.
 The bag's ``/clock`` goes out with the rest, so nodes with ``use_sim_time`` follow the bag's
 sim time. ``/rosout`` and ``/parameter_events`` are left out unless named in ``--topics``.
-``reference`` and the provenance topic are published transient-local (latched), the rest
-reliable with a deep history.
+``reference`` and the provenance topic are published as latched (depth 1), the rest with the
+suite's data QoS (reliable, transient-local, 1000 deep).
 
 ``--through-controller`` is an open-loop re-evaluation: the recorded sensors, reference
 windows, ground truth and clock are fed, one control step at a time, into a controller (the
@@ -24,7 +24,6 @@ gains on the same data (tracking errors are the recorded ones: the plant does no
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -35,12 +34,11 @@ from typing import Any
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from auv_control.analysis.bag import PROVENANCE_TOPIC, BagMessage, read_messages
+from auv_control.analysis.bag import PROVENANCE_TOPIC, BagMessage, provenance_of, read_messages
 from auv_control.errors import BagError, ConfigError
-from auv_control.nodes.common import QOS_LATCHED, stamp_to_ns
-from auv_control.nodes.recorder import _message_class  # noqa: PLC2701 - one msgtype lookup
+from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_LATCHED, stamp_to_ns
+from auv_control.nodes.recorder import message_class
 from auv_control.params import CONTROLLER_TYPES
 
 PROG = 'replay'
@@ -48,7 +46,6 @@ SKIPPED_BY_DEFAULT = ('/rosout', '/parameter_events')
 LATCHED_NAMES = ('reference', PROVENANCE_TOPIC.rsplit('/', 1)[-1])
 #: What the controller sees, plus what the analysis needs from the source run.
 CONTROLLER_INPUTS = ('sensors/pressure', 'sensors/imu', 'reference', 'odometry/ground_truth')
-QOS_REPLAY = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
 
 
 def _matches(topic: str, names: list[str]) -> bool:
@@ -83,8 +80,8 @@ def output_name(topic: str, remaps: dict[str, str], prefix: str) -> str:
     return topic
 
 
-def _qos(topic: str) -> QoSProfile:
-    return QOS_LATCHED if topic.rsplit('/', 1)[-1] in LATCHED_NAMES else QOS_REPLAY
+def _qos(topic: str):
+    return QOS_LATCHED if topic.rsplit('/', 1)[-1] in LATCHED_NAMES else QOS_DATA  # as the suite offers
 
 
 class Player(Node):
@@ -97,7 +94,7 @@ class Player(Node):
             if topic in self.pubs:
                 continue
             try:
-                cls = _message_class(msgtype)
+                cls = message_class(msgtype)
             except (ImportError, AttributeError, ValueError):
                 self.get_logger().warning(f'not replaying {topic}: cannot import {msgtype}')
                 continue
@@ -242,9 +239,9 @@ def through_controller(args: argparse.Namespace, messages: list[BagMessage], sou
         from geometry_msgs.msg import WrenchStamped
         from sensor_msgs.msg import JointState
         player.create_subscription(WrenchStamped, f'{ns}/controller/wrench',
-                                   lambda m: answered['wrench'].add(stamp_to_ns(m.header.stamp)), QOS_REPLAY)
+                                   lambda m: answered['wrench'].add(stamp_to_ns(m.header.stamp)), QOS_DATA_IN)
         player.create_subscription(JointState, f'{ns}/thrusters/command',
-                                   lambda m: answered['thrust'].add(stamp_to_ns(m.header.stamp)), QOS_REPLAY)
+                                   lambda m: answered['thrust'].add(stamp_to_ns(m.header.stamp)), QOS_DATA_IN)
         executor = SingleThreadedExecutor()
         for n in nodes:
             executor.add_node(n)
@@ -315,16 +312,6 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _provenance(messages: list[BagMessage], bag: str) -> dict[str, Any]:
-    from rosbags.typesys import Stores, get_typestore
-    ts = get_typestore(Stores.ROS2_JAZZY)
-    for m in messages:
-        if m.topic == PROVENANCE_TOPIC:
-            return json.loads(ts.deserialize_cdr(m.data, m.msgtype).data)
-    f = Path(bag) / 'provenance.json'
-    return json.loads(f.read_text(encoding='utf-8')) if f.is_file() else {}
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point ``replay``; exit 0 on success, 1 when steps went unanswered, 2 on bad input."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -338,12 +325,12 @@ def main(argv: list[str] | None = None) -> int:
         if args.through_controller:
             if not args.out:
                 raise ConfigError('--through-controller needs --out NEW_BAG')
-            return through_controller(args, messages, _provenance(messages, args.bag))
+            return through_controller(args, messages, provenance_of(args.bag, messages, []))
         chosen = select(messages, args.topics, args.exclude)
         if not chosen:
             raise ConfigError(f'no messages of {args.topics or "any topic"} in {args.bag}')
         return _play_main(args, chosen)
-    except (BagError, ConfigError, json.JSONDecodeError) as err:
+    except (BagError, ConfigError) as err:
         print(f'{PROG}: {err}', file=sys.stderr)
         return 2
 

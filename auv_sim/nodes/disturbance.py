@@ -25,7 +25,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.task import Future
 
-from auv_control.nodes.common import NS, QOS_DATA, ns_to_stamp, run_node, stamp_to_ns
+from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, ns_to_stamp, run_node, stamp_to_ns
 from auv_control.nodes.convert import WORLD_FRAME, quat_msg_to_array, to_vector3, wrench_stamped
 from auv_sim.kinematics import rotation_from_quat
 from auv_sim.scenario import load_scenario
@@ -70,7 +70,7 @@ class DisturbanceInjector(Node):
         self._pub_current = self.create_publisher(Vector3Stamped, 'disturbance/current', QOS_DATA)
         # A steady-clock timer: with use_sim_time a lockstep sim clock stands still while we wait.
         self._retry = self.create_timer(RETRY_PERIOD, self._pump, clock=self._steady, autostart=False)
-        self._sub = self.create_subscription(Odometry, 'odometry/ground_truth', self._on_odom, QOS_DATA)
+        self._sub = self.create_subscription(Odometry, 'odometry/ground_truth', self._on_odom, QOS_DATA_IN)
         s = self._schedule
         self.get_logger().info(
             f"scenario '{self._scenario.name}': {len(s.pushes)} push(es), "

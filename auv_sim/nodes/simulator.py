@@ -29,7 +29,7 @@ from sensor_msgs.msg import FluidPressure, Imu, JointState
 
 from auv_control.allocation import allocation_matrix
 from auv_control.errors import ConfigError
-from auv_control.nodes.common import QOS_DATA, declare_read_only, ns_to_stamp, run_node, stamp_to_ns
+from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, declare_read_only, ns_to_stamp, run_node, stamp_to_ns
 from auv_control.nodes.convert import (BODY_FRAME, WORLD_FRAME, array_to_quat_msg, joint_state, to_vector3,
                                        vec3, wrench_to_array)
 from auv_control.validation import check_command
@@ -123,9 +123,9 @@ class SimulatorNode(Node):
         self.pub_odom = self.create_publisher(Odometry, 'odometry/ground_truth', QOS_DATA)
         self.pub_thrust = self.create_publisher(JointState, 'thrusters/state', QOS_DATA)
         self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', 10)
-        self.create_subscription(JointState, 'thrusters/command', self._on_command, QOS_DATA)
-        self.create_subscription(WrenchStamped, 'disturbance/wrench', self._on_disturbance, QOS_DATA)
-        self.create_subscription(Vector3Stamped, 'disturbance/current', self._on_current, QOS_DATA)
+        self.create_subscription(JointState, 'thrusters/command', self._on_command, QOS_DATA_IN)
+        self.create_subscription(WrenchStamped, 'disturbance/wrench', self._on_disturbance, QOS_DATA_IN)
+        self.create_subscription(Vector3Stamped, 'disturbance/current', self._on_current, QOS_DATA_IN)
         tick = self.period if self.mode == 'realtime' else 0.05
         self.create_timer(tick, self._on_timer)
         self.get_logger().info(f'{self.mode} simulation of {self.nominal.name}, scenario '

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -41,6 +42,13 @@ def start_bringup(*args: str, domain_id: int, log_dir: Path) -> subprocess.Popen
                             stderr=subprocess.PIPE, text=True)
 
 
+def stop_bringup(proc: subprocess.Popen, timeout: float = 30.0) -> None:
+    """SIGINT a bringup that is still running and wait for it (its children stop with it)."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=timeout)
+
+
 class Listener:
     """A test-side node spinning in a thread that stores every message of the given topics.
 
@@ -53,7 +61,7 @@ class Listener:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
 
-        from auv_control.nodes.common import QOS_DATA, QOS_LATCHED
+        from auv_control.nodes.common import QOS_DATA_IN, QOS_LATCHED
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node(f'{name}_sub', context=self.context)
@@ -64,7 +72,7 @@ class Listener:
         self.lock = threading.Lock()
         self.subs = []
         for topic, mtype in topics.items():
-            qos = QOS_LATCHED if topic == 'reference' else QOS_DATA
+            qos = QOS_LATCHED if topic == 'reference' else QOS_DATA_IN
             self.subs.append(self.node.create_subscription(mtype, topic, self._cb(topic), qos))
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)

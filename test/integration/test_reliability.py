@@ -20,7 +20,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu, JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from harness import ROOT, Listener, ros_env, start_bringup, use_domain
+from harness import ROOT, Listener, ros_env, start_bringup, stop_bringup, use_domain
 from test_suite import _set, errors
 from auv_control.analysis.metrics import rmse
 from auv_control.nodes.common import QOS_DATA, QOS_LATCHED, ns_to_stamp, stamp_to_ns
@@ -148,9 +148,7 @@ def test_malformed_sensor_flood_never_reaches_the_thrusters_and_tracking_recover
         proc.wait(timeout=180)
         time.sleep(0.5)
     finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-            proc.wait(timeout=30)
+        stop_bringup(proc)
         lis.close()
     assert proc.returncode == 0, proc.stderr.read()
     cmds, wrenches = lis.get('thrusters/command'), lis.get('controller/wrench')
@@ -433,9 +431,7 @@ def test_a_thruster_failing_at_run_time_is_carried_by_the_others_within_limits(t
         proc.wait(timeout=180)
         time.sleep(0.5)
     finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-            proc.wait(timeout=30)
+        stop_bringup(proc)
         lis.close()
     assert proc.returncode == 0
     assert res_sim[0].successful and res_alloc[0].successful and not bad[0].successful
@@ -484,9 +480,7 @@ def test_the_simulator_rejects_bad_commands_and_stops_with_an_error_when_the_pla
         t_exit = time.monotonic() - t_sent
         time.sleep(0.3)
     finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-            proc.wait(timeout=30)
+        stop_bringup(proc)
         lis.close()
     log = (tmp_path / 'simulator.log').read_text()
     odom = lis.get('odometry/ground_truth')
@@ -509,9 +503,7 @@ def test_the_thruster_failure_scenario_tracks_with_one_thruster_excluded(tmp_pat
         proc.wait(timeout=180)
         time.sleep(0.5)
     finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-            proc.wait(timeout=30)
+        stop_bringup(proc)
         lis.close()
     assert proc.returncode == 0
     cmds = lis.get('thrusters/command')

@@ -32,7 +32,7 @@ from rclpy.task import Future  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
 
-from auv_control.nodes.common import QOS_DATA, ns_to_stamp, stamp_to_ns  # noqa: E402
+from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, ns_to_stamp, stamp_to_ns  # noqa: E402
 from auv_sim.kinematics import euler_from_quat, quat_from_euler, rotation_from_quat, wrap_angle  # noqa: E402
 from auv_sim.scenario import load_scenario  # noqa: E402
 
@@ -226,9 +226,9 @@ class DisturbanceProbe:
         self.currents: list[Vector3Stamped] = []
         self.events: list[tuple[str, object]] = []
         self.odom = node.create_publisher(Odometry, 'odometry/ground_truth', QOS_DATA)
-        self.sub_w = node.create_subscription(WrenchStamped, 'disturbance/wrench', self._on_wrench, QOS_DATA)
+        self.sub_w = node.create_subscription(WrenchStamped, 'disturbance/wrench', self._on_wrench, QOS_DATA_IN)
         self.sub_c = node.create_subscription(Vector3Stamped, 'disturbance/current', self.currents.append,
-                                              QOS_DATA)
+                                              QOS_DATA_IN)
         spin_until(ex, lambda: self.odom.get_subscription_count() >= 1 and self.sub_w.get_publisher_count() >= 1
                    and self.sub_c.get_publisher_count() >= 1, what='discovery of disturbance_injector')
 
