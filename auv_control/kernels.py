@@ -1,8 +1,9 @@
 """The controller's equations, written once as numba kernels on plain float64 arrays.
 
 `auv_control.gsta`, `auv_control.law`, `auv_control.estimation` delegate here (keeping their
-signatures); the batch core (`auv_control.batch`) runs the same kernels per vehicle.
-Conventions as in `auv_sim.kernels`: ``*_into`` kernels write into their output arguments.
+signatures); the batch core (`auv_control.batch`) runs the same lane kernels over many
+vehicles. Conventions as in `auv_sim.kernels`: ``*_into`` kernels write into their output
+arguments, ``*_t`` kernels work on lane arrays, ``*_s`` helpers return scalars or tuples.
 """
 from __future__ import annotations
 
@@ -11,9 +12,8 @@ import math
 import numpy as np
 from numba import njit, vectorize
 
-from auv_sim.kernels import (JIT, JIT_INLINE, PV_M, coriolis_force_o, damping_k, euler_from_quat_into, j_dot_into,
-                             j_inv_into, j_into, restoring_o, rotation_from_quat_into, rzyx_into, sgn,
-                             tzyx_into, wrap_s)
+from auv_sim.kernels import (JIT, JIT_INLINE, PV_M, coriolis_force_s, damping_s, euler_s, euler_trig_s, j_dot_s,
+                             mat_row_s, restoring_s, rotation_wxyz_s, rzyx_s, sgn, t_inv_s, tzyx_s, wrap_s)
 
 # controller_type codes and the row of each gain in the (16, 6) gain array G
 CONTROLLER_CODES = {'iagsta': 0, 'agsta': 1, 'gsta': 2, 'pid': 3}
@@ -110,132 +110,190 @@ def lambda_rate_k(s, k2, mu1, mu2):
 
 
 # --- model-based wrench [P eq. 11] and one control step -------------------------------------
+# Lane kernels (``*_t``) as in `auv_sim.kernels`: lane arrays hold L vehicles, component c of
+# vehicle l at c * L + l; the single-vehicle kernels call them with L = 1.
+
+@njit(**JIT_INLINE)
+def euler_trig_t(eta, trig, L):
+    """trig (7 L) = `euler_trig_s` of the angles of eta (6 L). A loop of its own: the calls of
+    the trigonometric functions keep it scalar, the arithmetic that uses them is not."""
+    for l in range(L):
+        t = euler_trig_s(eta[3 * L + l], eta[4 * L + l], eta[5 * L + l])
+        for c in range(7):
+            trig[c * L + l] = t[c]
+
+
+@njit(**JIT_INLINE)
+def _j_inv_s(R, Ti, y0, y1, y2, y3, y4, y5):
+    """J(eta)^-1 y = [R^T y[:3]; T^-1 y[3:]] for R, T^-1 row-major 9-tuples."""
+    return (0.0 + R[0] * y0 + R[3] * y1 + R[6] * y2, 0.0 + R[1] * y0 + R[4] * y1 + R[7] * y2,
+            0.0 + R[2] * y0 + R[5] * y1 + R[8] * y2,
+            y3 + Ti[2] * y5, Ti[4] * y4 + Ti[5] * y5, Ti[7] * y4 + Ti[8] * y5)
+
+
+@njit(**JIT_INLINE)
+def model_wrench_t(pv, eta, eta_dot, a, out, trig, L):
+    """tau = M J^-1 (a - J_dot nu) + C(nu) nu + D(nu) nu + g(eta), nu = J^-1 eta_dot  [P eq. 11],
+    for lane arrays eta, eta_dot, a, out (6 L); trig (7 L) scratch."""
+    euler_trig_t(eta, trig, L)
+    for l in range(L):
+        cf, sf, ct, st = trig[l], trig[L + l], trig[2 * L + l], trig[3 * L + l]
+        cp, sp, tt = trig[4 * L + l], trig[5 * L + l], trig[6 * L + l]
+        R = rzyx_s(cf, sf, ct, st, cp, sp)
+        Ti = t_inv_s(cf, sf, ct, st)
+        nu = _j_inv_s(R, Ti, eta_dot[l], eta_dot[L + l], eta_dot[2 * L + l], eta_dot[3 * L + l],
+                      eta_dot[4 * L + l], eta_dot[5 * L + l])
+        rs, td = j_dot_s(cf, sf, ct, st, tt, R, nu[3], nu[4], nu[5])
+        y0 = a[l] - (0.0 + rs[0] * nu[0] + rs[1] * nu[1] + rs[2] * nu[2])    # a - J_dot nu
+        y1 = a[L + l] - (0.0 + rs[3] * nu[0] + rs[4] * nu[1] + rs[5] * nu[2])
+        y2 = a[2 * L + l] - (0.0 + rs[6] * nu[0] + rs[7] * nu[1] + rs[8] * nu[2])
+        y3 = a[3 * L + l] - (td[0] * nu[4] + td[1] * nu[5])
+        y4 = a[4 * L + l] - (td[2] * nu[4] + td[3] * nu[5])
+        y5 = a[5 * L + l] - (td[4] * nu[4] + td[5] * nu[5])
+        z = _j_inv_s(R, Ti, y0, y1, y2, y3, y4, y5)
+        f = coriolis_force_s(pv, l, L, nu[0], nu[1], nu[2], nu[3], nu[4], nu[5])
+        g = restoring_s(pv, l, L, R[6], R[7], R[8])
+        for i in range(6):
+            out[i * L + l] = (mat_row_s(pv, PV_M, l, L, i, z[0], z[1], z[2], z[3], z[4], z[5]) + f[i]
+                              + damping_s(pv, l, L, i, nu[i]) * nu[i] + g[i])
+
 
 @njit(**JIT_INLINE)
 def model_wrench_into(pv, eta, eta_dot, a, out, S, w):
-    """tau = M J^-1 (a - J_dot nu) + C(nu) nu + D(nu) nu + g(eta), nu = J^-1 eta_dot  [P eq. 11].
+    """`model_wrench_t` for one vehicle; w (>= 7) scratch, S unused."""
+    model_wrench_t(pv, eta, eta_dot, a, out, w, 1)
 
-    S (3, 6, 6) and w (>= 48) are scratch.
+
+@njit(**JIT_INLINE)
+def control_step_t(G, mask, limit, ct, pv, eta_d, eta_d_dot, eta_d_ddot, eta, eta_dot, k1, lam, integral, dt,
+                   adapt, tau, k1_next, lam_next, integral_next, inner, a, trig, L):
+    """One control step of L vehicles (sliding surface [P eq. 15], GSTA [P eqs. 12-14], IAGSTA
+    [P eq. 13], AGSTA [P eq. 43], fixed-gain GSTA or PID; wrench [P eq. 11]), per axis masked.
+
+    Lane arrays: gains G (16 * 6 L, row r of axis i at r * 6 + i), controller codes ct (L),
+    limit and all 6-vectors (6 L); writes tau, the next k1, lambda, PID integral and inner
+    (36 L) rows [e, sigma, k1, k2, lambda, v]. a (6 L), trig (7 L) scratch.
     """
-    Ji, Jd, R = S[0], S[1], S[2, :3, :3]
-    j_inv_into(eta, Ji)
-    for i in range(6):          # nu = J^-1 eta_dot  at w[0:6]
-        s = 0.0
-        for j in range(6):
-            s += Ji[i, j] * eta_dot[j]
-        w[i] = s
-    j_dot_into(eta, w[0:6], Jd)
-    for i in range(6):          # y = a - J_dot nu  at w[6:12]
-        s = 0.0
-        for j in range(6):
-            s += Jd[i, j] * w[j]
-        w[6 + i] = a[i] - s
-    for i in range(6):          # z = J^-1 y  at w[12:18]
-        s = 0.0
-        for j in range(6):
-            s += Ji[i, j] * w[6 + j]
-        w[12 + i] = s
-    coriolis_force_o(pv, w, 0, w, 18)
-    rzyx_into(eta[3], eta[4], eta[5], R)
-    restoring_o(pv, R, w, 30)
     for i in range(6):
-        s = 0.0
-        for j in range(6):
-            s += pv[PV_M + 6 * i + j] * w[12 + j]
-        out[i] = s + w[18 + i] + damping_k(pv, i, w[i]) * w[i] + w[30 + i]
+        m = mask[i]
+        for l in range(L):
+            e = 0.0
+            ed = 0.0
+            if m:
+                ei = eta_d[i * L + l] - eta[i * L + l]
+                e = wrap_s(ei) if i >= 3 else ei
+                ed = eta_d_dot[i * L + l] - eta_dot[i * L + l]
+            lmb = G[(G_LAMBDA * 6 + i) * L + l]
+            sig = ed + lmb * e                                                         # [P eq. 15]
+            k1i, lami, inti = k1[i * L + l], lam[i * L + l], integral[i * L + l]
+            k1n, lamn, intn = k1i, lami, inti
+            c = ct[l]
+            if c == 3:  # PID on eta, mapped by J^T below  [P eq. 3]
+                if adapt:
+                    i_max = G[(G_I_MAX * 6 + i) * L + l]
+                    intn = min(max(inti + dt * e, -i_max), i_max)
+                te = (G[(G_KP * 6 + i) * L + l] * e + G[(G_KI * 6 + i) * L + l] * intn
+                      + G[(G_KD * 6 + i) * L + l] * ed)
+                ai = te if m else 0.0
+                r2 = r3 = r4 = r5 = 0.0
+            else:
+                mu1, mu2 = G[(G_MU1 * 6 + i) * L + l], G[(G_MU2 * 6 + i) * L + l]
+                k2 = k2_of_k1_s(k1i, G[(G_EPS * 6 + i) * L + l], G[(G_BETA * 6 + i) * L + l])  # [P eq. 14]
+                v = gsta_output_s(sig, k1i, lami, mu1, mu2)                                   # [P eq. 12]
+                ai = eta_d_ddot[i * L + l] + lmb * ed - v if m else 0.0
+                r2, r3, r4, r5 = k1i, k2, lami, v
+                if adapt:
+                    ln = lami + dt * lambda_rate_s(sig, k2, mu1, mu2)
+                    if c == 0:
+                        rate = k1_rate_iagsta_s(sig, k1i, G[(G_OMEGA * 6 + i) * L + l], G[(G_VARSIGMA * 6 + i) * L + l],
+                                                G[(G_MU * 6 + i) * L + l], G[(G_K_MIN * 6 + i) * L + l],
+                                                G[(G_ETA_BAR * 6 + i) * L + l])                 # [P eq. 13]
+                    elif c == 1:
+                        rate = k1_rate_agsta_s(sig, G[(G_OMEGA * 6 + i) * L + l], G[(G_VARSIGMA * 6 + i) * L + l],
+                                               G[(G_MU * 6 + i) * L + l])                       # [P eq. 43]
+                    else:
+                        rate = 0.0
+                    if m:
+                        k1n = min(max(k1i + dt * rate, 0.0), G[(G_K_MAX * 6 + i) * L + l])
+                        lamn = ln
+                    else:
+                        lamn = 0.0
+            inner[i * L + l] = e
+            inner[(6 + i) * L + l] = sig
+            inner[(12 + i) * L + l] = r2
+            inner[(18 + i) * L + l] = r3
+            inner[(24 + i) * L + l] = r4
+            inner[(30 + i) * L + l] = r5
+            a[i * L + l] = ai
+            k1_next[i * L + l] = k1n
+            lam_next[i * L + l] = lamn
+            integral_next[i * L + l] = intn
+    model_wrench_t(pv, eta, eta_dot, a, tau, trig, L)                                  # [P eq. 11]
+    for l in range(L):
+        if ct[l] == 3:  # tau = J^T a
+            cf, sf, ctt, st = trig[l], trig[L + l], trig[2 * L + l], trig[3 * L + l]
+            R = rzyx_s(cf, sf, ctt, st, trig[4 * L + l], trig[5 * L + l])
+            T = tzyx_s(cf, sf, ctt, trig[6 * L + l])
+            a0, a1, a2, a3, a4, a5 = a[l], a[L + l], a[2 * L + l], a[3 * L + l], a[4 * L + l], a[5 * L + l]
+            tau[l] = 0.0 + R[0] * a0 + R[3] * a1 + R[6] * a2
+            tau[L + l] = 0.0 + R[1] * a0 + R[4] * a1 + R[7] * a2
+            tau[2 * L + l] = 0.0 + R[2] * a0 + R[5] * a1 + R[8] * a2
+            tau[3 * L + l] = a3
+            tau[4 * L + l] = T[1] * a3 + T[4] * a4 + T[7] * a5
+            tau[5 * L + l] = T[2] * a3 + T[5] * a4 + T[8] * a5
+    for i in range(6):
+        m = mask[i]
+        for l in range(L):
+            t = tau[i * L + l] if m else 0.0
+            tau[i * L + l] = min(max(t, -limit[i * L + l]), limit[i * L + l])
 
 
 @njit(**JIT)
 def control_step_into(G, mask, limit, ctype, pv, eta_d, eta_d_dot, eta_d_ddot, eta, eta_dot,
                       k1, lam, integral, dt, adapt, tau, k1_next, lam_next, integral_next, inner, S, w):
-    """One control step (sliding surface [P eq. 15], GSTA [P eqs. 12-14], IAGSTA [P eq. 13],
-    AGSTA [P eq. 43], fixed-gain GSTA or PID; wrench [P eq. 11]), per axis masked.
-
-    Writes tau (6,), the next k1, lambda, PID integral, and inner (6, 6) rows
-    [e, sigma, k1, k2, lambda, v]. S (3, 6, 6), w (>= 64) scratch; a = w[54:60].
-    """
-    E_DOT, A = 48, 54
-    for i in range(6):
-        if mask[i]:
-            ei = eta_d[i] - eta[i]
-            inner[0, i] = wrap_s(ei) if i >= 3 else ei
-            w[E_DOT + i] = eta_d_dot[i] - eta_dot[i]
-        else:
-            inner[0, i] = 0.0
-            w[E_DOT + i] = 0.0
-        inner[1, i] = w[E_DOT + i] + G[G_LAMBDA, i] * inner[0, i]                  # [P eq. 15]
-        k1_next[i] = k1[i]
-        lam_next[i] = lam[i]
-        integral_next[i] = integral[i]
-    if ctype == 3:  # PID on eta, mapped by J^T  [P eq. 3]
-        Jm = S[0]
-        for i in range(6):
-            e = inner[0, i]
-            if adapt:
-                integral_next[i] = min(max(integral[i] + dt * e, -G[G_I_MAX, i]), G[G_I_MAX, i])
-            te = G[G_KP, i] * e + G[G_KI, i] * integral_next[i] + G[G_KD, i] * w[E_DOT + i]
-            w[A + i] = te if mask[i] else 0.0
-            for r in range(2, 6):
-                inner[r, i] = 0.0
-        j_into(eta, Jm)
-        for i in range(6):
-            s = 0.0
-            for j in range(6):
-                s += Jm[j, i] * w[A + j]
-            tau[i] = s
-    else:
-        for i in range(6):
-            sig = inner[1, i]
-            k2 = k2_of_k1_s(k1[i], G[G_EPS, i], G[G_BETA, i])                        # [P eq. 14]
-            v = gsta_output_s(sig, k1[i], lam[i], G[G_MU1, i], G[G_MU2, i])          # [P eq. 12]
-            w[A + i] = eta_d_ddot[i] + G[G_LAMBDA, i] * w[E_DOT + i] - v if mask[i] else 0.0
-            inner[2, i] = k1[i]
-            inner[3, i] = k2
-            inner[4, i] = lam[i]
-            inner[5, i] = v
-            if adapt:
-                ln = lam[i] + dt * lambda_rate_s(sig, k2, G[G_MU1, i], G[G_MU2, i])
-                if ctype == 0:
-                    rate = k1_rate_iagsta_s(sig, k1[i], G[G_OMEGA, i], G[G_VARSIGMA, i],
-                                            G[G_MU, i], G[G_K_MIN, i], G[G_ETA_BAR, i])  # [P eq. 13]
-                elif ctype == 1:
-                    rate = k1_rate_agsta_s(sig, G[G_OMEGA, i], G[G_VARSIGMA, i], G[G_MU, i])  # [P eq. 43]
-                else:
-                    rate = 0.0
-                if mask[i]:
-                    k1_next[i] = min(max(k1[i] + dt * rate, 0.0), G[G_K_MAX, i])
-                    lam_next[i] = ln
-                else:
-                    lam_next[i] = 0.0
-        model_wrench_into(pv, eta, eta_dot, w[A:A + 6], tau, S, w)                  # [P eq. 11]
-    for i in range(6):
-        t = tau[i] if mask[i] else 0.0
-        tau[i] = min(max(t, -limit[i]), limit[i])
+    """`control_step_t` for one vehicle: G (16, 6), ctype a code of CONTROLLER_CODES, inner
+    (6, 6); w (>= 13) scratch, S unused."""
+    ct = np.empty(1, np.int64)
+    ct[0] = ctype
+    control_step_t(G.reshape(-1), mask, limit, ct, pv, eta_d, eta_d_dot, eta_d_ddot, eta, eta_dot, k1, lam,
+                   integral, dt, adapt, tau, k1_next, lam_next, integral_next, inner.reshape(-1), w[:6], w[6:13], 1)
 
 
 # --- estimation ---------------------------------------------------------------------------
 
 @njit(**JIT_INLINE)
+def eta_from_sensors_l(depth, depth_rate, q, omega, eta, eta_dot, l, L):
+    """Vehicle l of lane arrays: eta = [0, 0, z, phi, theta, psi] and eta_dot = [0, 0, z_dot,
+    T(Theta) omega]  [P eq. 2] from depth, depth rate, orientation q (4 L) and rates omega (3 L)."""
+    phi, theta, psi = euler_s(q[l], q[L + l], q[2 * L + l], q[3 * L + l])
+    eta[l], eta[L + l], eta[2 * L + l] = 0.0, 0.0, depth
+    eta[3 * L + l], eta[4 * L + l], eta[5 * L + l] = phi, theta, psi
+    T = tzyx_s(math.cos(phi), math.sin(phi), math.cos(theta), math.tan(theta))
+    p, qq, r = omega[l], omega[L + l], omega[2 * L + l]
+    eta_dot[l], eta_dot[L + l], eta_dot[2 * L + l] = 0.0, 0.0, depth_rate
+    eta_dot[3 * L + l] = T[0] * p + T[1] * qq + T[2] * r
+    eta_dot[4 * L + l] = T[3] * p + T[4] * qq + T[5] * r
+    eta_dot[5 * L + l] = T[6] * p + T[7] * qq + T[8] * r
+
+
+@njit(**JIT_INLINE)
 def eta_from_sensors_into(depth, depth_rate, orientation, angular_velocity, eta, eta_dot, T):
-    """eta = [0, 0, z, phi, theta, psi] and eta_dot = [0, 0, z_dot, T(Theta) omega]  [P eq. 2]."""
-    eta[0] = 0.0
-    eta[1] = 0.0
-    eta[2] = depth
-    euler_from_quat_into(orientation, eta[3:6])
-    tzyx_into(eta[3], eta[4], T)
-    eta_dot[0] = 0.0
-    eta_dot[1] = 0.0
-    eta_dot[2] = depth_rate
-    for i in range(3):
-        eta_dot[3 + i] = (T[i, 0] * angular_velocity[0] + T[i, 1] * angular_velocity[1]
-                          + T[i, 2] * angular_velocity[2])
+    """`eta_from_sensors_l` of one vehicle; T unused."""
+    eta_from_sensors_l(depth, depth_rate, orientation, angular_velocity, eta, eta_dot, 0, 1)
+
+
+@njit(**JIT_INLINE)
+def vertical_acceleration_s(w, x, y, z, f0, f1, f2, gravity):
+    """NED vertical acceleration z_ddot = (R f)_z + g from the IMU's orientation and specific force."""
+    R = rotation_wxyz_s(w, x, y, z)
+    return R[6] * f0 + R[7] * f1 + R[8] * f2 + gravity
 
 
 @njit(**JIT_INLINE)
 def vertical_acceleration_k(orientation, f, gravity, R):
-    """NED vertical acceleration z_ddot = (R f)_z + g from the IMU."""
-    rotation_from_quat_into(orientation, R)
-    return R[2, 0] * f[0] + R[2, 1] * f[1] + R[2, 2] * f[2] + gravity
+    """`vertical_acceleration_s` of arrays; R unused."""
+    return vertical_acceleration_s(orientation[0], orientation[1], orientation[2], orientation[3],
+                                   f[0], f[1], f[2], gravity)
 
 
 @njit(**JIT_INLINE)
@@ -402,26 +460,27 @@ def least_norm_k(u0, N, lo, hi):
     return u0
 
 
-@njit(**JIT)
-def allocate_into(P, WB, w, lo, hi, active, N, tau, u, sat_tol):
-    """Thrusts u (n,) for wrench tau: least-norm minimiser of ||W (B u - tau)|| within limits.
+@njit(**JIT_INLINE)
+def allocate_fast_t(P, tau, u, lo, hi, sat_tol, need, L):
+    """Fast path of `allocate_into` for lane arrays tau (6 L), u (n L): u = pinv(W B_a) W tau;
+    need[l] is set where a thrust leaves its limits (the bounded path must run there)."""
+    for l in range(L):
+        need[l] = False
+    for i in range(P.shape[0]):
+        p0, p1, p2, p3, p4, p5 = P[i, 0], P[i, 1], P[i, 2], P[i, 3], P[i, 4], P[i, 5]
+        lo_i, hi_i = lo[i], hi[i]
+        for l in range(L):
+            s = (0.0 + p0 * tau[l] + p1 * tau[L + l] + p2 * tau[2 * L + l] + p3 * tau[3 * L + l]
+                 + p4 * tau[4 * L + l] + p5 * tau[5 * L + l])
+            u[i * L + l] = s
+            if ((s <= lo_i + sat_tol) or (s >= hi_i - sat_tol)) and (s < lo_i or s > hi_i):
+                need[l] = True
 
-    Fast path u = pinv(W B_a) W tau when within limits; otherwise bounded least squares over
-    the active thrusters, then the least-norm thrust along the null space N (m, k; k = 0: none).
-    """
-    n = P.shape[0]
-    need = False
-    for i in range(n):
-        s = 0.0
-        for j in range(6):
-            s += P[i, j] * tau[j]
-        u[i] = s
-    for i in range(n):
-        if (u[i] <= lo[i] + sat_tol) or (u[i] >= hi[i] - sat_tol):
-            if u[i] < lo[i] or u[i] > hi[i]:
-                need = True
-    if not need:
-        return
+
+@njit(**JIT)
+def allocate_bounded_into(WB, w, lo, hi, active, N, tau, u):
+    """Bounded path of `allocate_into`: bounded least squares over the active thrusters, then
+    the least-norm thrust along the null space N (m, k; k = 0: none)."""
     m = active.shape[0]
     u[:] = 0.0
     if m == 0:
@@ -437,3 +496,16 @@ def allocate_into(P, WB, w, lo, hi, active, N, tau, u, sat_tol):
         ua = least_norm_k(ua, N, lo_a, hi_a)
     for k in range(m):
         u[active[k]] = ua[k]
+
+
+@njit(**JIT)
+def allocate_into(P, WB, w, lo, hi, active, N, tau, u, sat_tol):
+    """Thrusts u (n,) for wrench tau: least-norm minimiser of ||W (B u - tau)|| within limits.
+
+    Fast path u = pinv(W B_a) W tau when within limits; otherwise bounded least squares over
+    the active thrusters, then the least-norm thrust along the null space N (m, k; k = 0: none).
+    """
+    need = np.empty(1, np.bool_)
+    allocate_fast_t(P, tau, u, lo, hi, sat_tol, need, 1)
+    if need[0]:
+        allocate_bounded_into(WB, w, lo, hi, active, N, tau, u)

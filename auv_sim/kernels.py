@@ -2,12 +2,13 @@
 
 `auv_sim.kinematics`, `auv_sim.model`, `auv_sim.plant`, `auv_sim.sensors`,
 `auv_sim.thrusters` and `auv_sim.disturbance` delegate here (keeping their own signatures),
-and the batch core (`auv_control.batch`) calls the same kernels per vehicle, so the
-single-vehicle and the batch path share one copy of the maths.
+and the batch core (`auv_control.batch`) runs the same kernels over many vehicles at once
+(lane arrays, below), so the single-vehicle and the batch path share one copy of the maths.
 
 Conventions: ``*_into`` kernels write their result into the last array argument(s) and
 allocate nothing (the batch inner loop runs them millions of times); scratch arrays are
-passed in. A vehicle is a flat vector ``pv`` (layout below, built by `vehicle_vector`).
+passed in. ``*_t`` kernels work on lane arrays, ``*_s`` helpers return scalars or tuples.
+A vehicle is a flat vector ``pv`` (layout below, built by `vehicle_vector`).
 Fossen (2011) notation; [P eq. N] is the paper's equation N.
 """
 from __future__ import annotations
@@ -43,6 +44,14 @@ def vehicle_vector(p) -> np.ndarray:
     return pv
 
 
+# --- lanes ----------------------------------------------------------------------------------
+# The batch core keeps L vehicles side by side: component c of vehicle l is element c * L + l
+# of a flat "lane array" (structure of arrays). Lane kernels (``*_t``, last argument L) loop
+# over the vehicles innermost around straight-line code, which LLVM compiles to SIMD
+# instructions; scalar helpers (``*_s``) return tuples so that their results stay in
+# registers. The single-vehicle kernels (``*_into``) are the same code with L = 1, where a
+# lane array is the plain vector: one copy of the maths, and the same rounding in both paths.
+
 # --- kinematics ---------------------------------------------------------------------------
 
 @njit(**JIT_INLINE)
@@ -64,36 +73,45 @@ def sgn(s):
 
 
 @njit(**JIT_INLINE)
+def euler_trig_s(phi, theta, psi):
+    """(cos phi, sin phi, cos theta, sin theta, cos psi, sin psi, tan theta)."""
+    return (math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi),
+            math.tan(theta))
+
+
+@njit(**JIT_INLINE)
+def rzyx_s(cf, sf, ct, st, cp, sp):
+    """Rotation body -> NED (row-major 9-tuple) for zyx Euler angles given by their cos/sin  [P eq. 2]."""
+    return (cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st,
+            sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf,
+            -st, ct * sf, ct * cf)
+
+
+@njit(**JIT_INLINE)
+def tzyx_s(cf, sf, ct, tt):
+    """Euler-rate map T(Theta) (row-major 9-tuple): Theta_dot = T omega (needs cos theta != 0)."""
+    return (1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf / ct, cf / ct)
+
+
+@njit(**JIT_INLINE)
+def _put9(M, t):
+    """Write a row-major 9-tuple into the 3x3 array M."""
+    M[0, 0], M[0, 1], M[0, 2] = t[0], t[1], t[2]
+    M[1, 0], M[1, 1], M[1, 2] = t[3], t[4], t[5]
+    M[2, 0], M[2, 1], M[2, 2] = t[6], t[7], t[8]
+
+
+@njit(**JIT_INLINE)
 def rzyx_into(phi, theta, psi, R):
     """Rotation body -> NED for zyx Euler angles [P eq. 2]."""
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(theta), math.sin(theta)
-    cp, sp = math.cos(psi), math.sin(psi)
-    R[0, 0] = cp * ct
-    R[0, 1] = -sp * cf + cp * st * sf
-    R[0, 2] = sp * sf + cp * cf * st
-    R[1, 0] = sp * ct
-    R[1, 1] = cp * cf + sf * st * sp
-    R[1, 2] = -cp * sf + st * sp * cf
-    R[2, 0] = -st
-    R[2, 1] = ct * sf
-    R[2, 2] = ct * cf
+    cf, sf, ct, st, cp, sp, _ = euler_trig_s(phi, theta, psi)
+    _put9(R, rzyx_s(cf, sf, ct, st, cp, sp))
 
 
 @njit(**JIT_INLINE)
 def tzyx_into(phi, theta, T):
     """Euler-rate map Theta_dot = T(Theta) omega (caller checks cos(theta) != 0)."""
-    ct = math.cos(theta)
-    cf, sf, tt = math.cos(phi), math.sin(phi), math.tan(theta)
-    T[0, 0] = 1.0
-    T[0, 1] = sf * tt
-    T[0, 2] = cf * tt
-    T[1, 0] = 0.0
-    T[1, 1] = cf
-    T[1, 2] = -sf
-    T[2, 0] = 0.0
-    T[2, 1] = sf / ct
-    T[2, 2] = cf / ct
+    _put9(T, tzyx_s(math.cos(phi), math.sin(phi), math.cos(theta), math.tan(theta)))
 
 
 @njit(**JIT_INLINE)
@@ -105,114 +123,128 @@ def j_into(eta, out):
 
 
 @njit(**JIT_INLINE)
+def t_inv_s(cf, sf, ct, st):
+    """Closed-form T(Theta)^-1 (row-major 9-tuple)."""
+    return (1.0, 0.0, -st, 0.0, cf, ct * sf, 0.0, -sf, ct * cf)
+
+
+@njit(**JIT_INLINE)
 def j_inv_into(eta, out):
     """J(eta)^-1: R^T and the closed-form T^-1."""
-    phi, theta = eta[3], eta[4]
-    ct = math.cos(theta)
-    cf, sf, st = math.cos(phi), math.sin(phi), math.sin(theta)
+    cf, sf, ct, st, cp, sp, _ = euler_trig_s(eta[3], eta[4], eta[5])
+    R = rzyx_s(cf, sf, ct, st, cp, sp)
+    Ti = t_inv_s(cf, sf, ct, st)
     out[:, :] = 0.0
-    rzyx_into(phi, theta, eta[5], out[3:, :3])  # scratch: the lower-left block, zeroed below
     for i in range(3):
         for j in range(3):
-            out[i, j] = out[3 + j, i]
-    out[3:, :3] = 0.0
-    out[3, 3] = 1.0
-    out[3, 5] = -st
-    out[4, 4] = cf
-    out[4, 5] = ct * sf
-    out[5, 4] = -sf
-    out[5, 5] = ct * cf
+            out[i, j] = R[3 * j + i]
+            out[3 + i, 3 + j] = Ti[3 * i + j]
+
+
+@njit(**JIT_INLINE)
+def j_dot_s(cf, sf, ct, st, tt, R, p, q, r):
+    """dJ/dt along eta_dot = J(eta) nu for body rates (p, q, r): R S(omega) (9-tuple) and the
+    nonzero entries of dT/dphi phi_dot + dT/dtheta theta_dot (T33 = 0, 6-tuple: T34 T35 T44 T45 T54 T55)."""
+    phi_dot = p + sf * tt * q + cf * tt * r
+    theta_dot = cf * q - sf * r
+    ct2 = ct * ct
+    rs = (R[1] * r - R[2] * q, -R[0] * r + R[2] * p, R[0] * q - R[1] * p,   # S(omega) = [[0,-r,q],[r,0,-p],[-q,p,0]]
+          R[4] * r - R[5] * q, -R[3] * r + R[5] * p, R[3] * q - R[4] * p,
+          R[7] * r - R[8] * q, -R[6] * r + R[8] * p, R[6] * q - R[7] * p)
+    td = (cf * tt * phi_dot + sf / ct2 * theta_dot, -sf * tt * phi_dot + cf / ct2 * theta_dot,
+          -sf * phi_dot, -cf * phi_dot,
+          cf / ct * phi_dot + sf * st / ct2 * theta_dot, -sf / ct * phi_dot + cf * st / ct2 * theta_dot)
+    return rs, td
 
 
 @njit(**JIT_INLINE)
 def j_dot_into(eta, nu, out):
     """dJ/dt along eta_dot = J(eta) nu: R S(omega) and dT/dphi phi_dot + dT/dtheta theta_dot."""
-    phi, theta = eta[3], eta[4]
-    ct = math.cos(theta)
-    cf, sf, st, tt = math.cos(phi), math.sin(phi), math.sin(theta), math.tan(theta)
-    p, q, r = nu[3], nu[4], nu[5]
-    phi_dot = p + sf * tt * q + cf * tt * r
-    theta_dot = cf * q - sf * r
+    cf, sf, ct, st, cp, sp, tt = euler_trig_s(eta[3], eta[4], eta[5])
+    rs, td = j_dot_s(cf, sf, ct, st, tt, rzyx_s(cf, sf, ct, st, cp, sp), nu[3], nu[4], nu[5])
     out[:, :] = 0.0
-    R = out[3:, :3]  # scratch
-    rzyx_into(phi, theta, eta[5], R)
-    for i in range(3):  # R S(omega), S(omega) = [[0,-r,q],[r,0,-p],[-q,p,0]]
-        a0, a1, a2 = R[i, 0], R[i, 1], R[i, 2]
-        out[i, 0] = a1 * r - a2 * q
-        out[i, 1] = -a0 * r + a2 * p
-        out[i, 2] = a0 * q - a1 * p
-    out[3:, :3] = 0.0
-    ct2 = ct * ct
-    out[3, 3] = 0.0
-    out[3, 4] = cf * tt * phi_dot + sf / ct2 * theta_dot
-    out[3, 5] = -sf * tt * phi_dot + cf / ct2 * theta_dot
-    out[4, 4] = -sf * phi_dot
-    out[4, 5] = -cf * phi_dot
-    out[5, 4] = cf / ct * phi_dot + sf * st / ct2 * theta_dot
-    out[5, 5] = -sf / ct * phi_dot + cf * st / ct2 * theta_dot
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = rs[3 * i + j]
+    out[3, 4], out[3, 5] = td[0], td[1]
+    out[4, 4], out[4, 5] = td[2], td[3]
+    out[5, 4], out[5, 5] = td[4], td[5]
+
+
+@njit(**JIT_INLINE)
+def quat_from_euler_s(phi, theta, psi):
+    """Unit quaternion (w, x, y, z) of zyx Euler angles."""
+    cf, sf = math.cos(phi / 2), math.sin(phi / 2)
+    ct, st = math.cos(theta / 2), math.sin(theta / 2)
+    cp, sp = math.cos(psi / 2), math.sin(psi / 2)
+    return (cf * ct * cp + sf * st * sp, sf * ct * cp - cf * st * sp,
+            cf * st * cp + sf * ct * sp, cf * ct * sp - sf * st * cp)
 
 
 @njit(**JIT_INLINE)
 def quat_from_euler_into(phi, theta, psi, out):
     """Unit quaternion [w x y z] of zyx Euler angles."""
-    cf, sf = math.cos(phi / 2), math.sin(phi / 2)
-    ct, st = math.cos(theta / 2), math.sin(theta / 2)
-    cp, sp = math.cos(psi / 2), math.sin(psi / 2)
-    out[0] = cf * ct * cp + sf * st * sp
-    out[1] = sf * ct * cp - cf * st * sp
-    out[2] = cf * st * cp + sf * ct * sp
-    out[3] = cf * ct * sp - sf * st * cp
+    out[0], out[1], out[2], out[3] = quat_from_euler_s(phi, theta, psi)
+
+
+@njit(**JIT_INLINE)
+def euler_s(w, x, y, z):
+    """Zyx Euler angles (phi, theta, psi) of a unit quaternion w + xi + yj + zk."""
+    return (math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
+            math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x)))),
+            math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
 
 
 @njit(**JIT_INLINE)
 def euler_from_quat_into(q, out):
     """Zyx Euler angles [phi theta psi] of a unit quaternion [w x y z]."""
-    w, x, y, z = q[0], q[1], q[2], q[3]
-    out[0] = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    out[1] = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-    out[2] = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    out[0], out[1], out[2] = euler_s(q[0], q[1], q[2], q[3])
+
+
+@njit(**JIT_INLINE)
+def rotation_wxyz_s(w, x, y, z):
+    """Rotation matrix body -> NED (row-major 9-tuple) of the unit quaternion w + xi + yj + zk."""
+    return (1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+            2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+            2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y))
 
 
 @njit(**JIT_INLINE)
 def rotation_from_wxyz_into(w, x, y, z, R):
     """Rotation matrix body -> NED of the unit quaternion w + xi + yj + zk."""
-    R[0, 0] = 1 - 2 * (y * y + z * z)
-    R[0, 1] = 2 * (x * y - z * w)
-    R[0, 2] = 2 * (x * z + y * w)
-    R[1, 0] = 2 * (x * y + z * w)
-    R[1, 1] = 1 - 2 * (x * x + z * z)
-    R[1, 2] = 2 * (y * z - x * w)
-    R[2, 0] = 2 * (x * z - y * w)
-    R[2, 1] = 2 * (y * z + x * w)
-    R[2, 2] = 1 - 2 * (x * x + y * y)
+    _put9(R, rotation_wxyz_s(w, x, y, z))
 
 
 @njit(**JIT_INLINE)
 def rotation_from_quat_into(q, R):
     """Rotation matrix body -> NED of a unit quaternion [w x y z]."""
-    rotation_from_wxyz_into(q[0], q[1], q[2], q[3], R)
+    _put9(R, rotation_wxyz_s(q[0], q[1], q[2], q[3]))
+
+
+@njit(**JIT_INLINE)
+def quat_multiply_s(w0, x0, y0, z0, w1, x1, y1, z1):
+    """Hamilton product (w0 + x0 i + ...) (x) (w1 + x1 i + ...)."""
+    return (w0 * w1 - x0 * x1 - y0 * y1 - z0 * z1, w0 * x1 + x0 * w1 + y0 * z1 - z0 * y1,
+            w0 * y1 - x0 * z1 + y0 * w1 + z0 * x1, w0 * z1 + x0 * y1 - y0 * x1 + z0 * w1)
 
 
 @njit(**JIT_INLINE)
 def quat_multiply_into(a, b, out):
     """Hamilton product a (x) b of quaternions [w x y z]."""
-    w0, x0, y0, z0 = a[0], a[1], a[2], a[3]
-    w1, x1, y1, z1 = b[0], b[1], b[2], b[3]
-    out[0] = w0 * w1 - x0 * x1 - y0 * y1 - z0 * z1
-    out[1] = w0 * x1 + x0 * w1 + y0 * z1 - z0 * y1
-    out[2] = w0 * y1 - x0 * z1 + y0 * w1 + z0 * x1
-    out[3] = w0 * z1 + x0 * y1 - y0 * x1 + z0 * w1
+    out[0], out[1], out[2], out[3] = quat_multiply_s(a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3])
+
+
+@njit(**JIT_INLINE)
+def quat_rate_s(w, x, y, z, p, q, r):
+    """q_dot = 1/2 q (x) [0, omega] for body rates omega  [P eq. 2], angular part."""
+    return (0.5 * (-x * p - y * q - z * r), 0.5 * (w * p + y * r - z * q),
+            0.5 * (w * q + z * p - x * r), 0.5 * (w * r + x * q - y * p))
 
 
 @njit(**JIT_INLINE)
 def quat_rate_into(q, omega, out):
     """q_dot = 1/2 q (x) [0, omega] for body rates omega  [P eq. 2], angular part."""
-    w, x, y, z = q[0], q[1], q[2], q[3]
-    p, qq, r = omega[0], omega[1], omega[2]
-    out[0] = 0.5 * (-x * p - y * qq - z * r)
-    out[1] = 0.5 * (w * p + y * r - z * qq)
-    out[2] = 0.5 * (w * qq + z * p - x * r)
-    out[3] = 0.5 * (w * r + x * qq - y * p)
+    out[0], out[1], out[2], out[3] = quat_rate_s(q[0], q[1], q[2], q[3], omega[0], omega[1], omega[2])
 
 
 # --- dynamics [P eq. 1] -------------------------------------------------------------------
@@ -241,35 +273,55 @@ def coriolis_into(M, nu, C):
         C[off_r + 2, off_c + 1] = -x0
 
 
-# The hot kernels below address sub-vectors as (array, offset) pairs instead of slices:
-# a numba array view costs about as much as the arithmetic of a whole kernel.
+# The dynamics below read a vehicle's parameters from the lane array pv (PV_LEN * L): entry c
+# of vehicle l is pv[c * L + l].
 
 @njit(**JIT_INLINE)
-def coriolis_force_o(pv, v, i, out, o):
-    """C(nu) nu = [-a x omega; -a x v - b x omega], [a; b] = Ms nu  [Fossen 2011 eq. 6.43],
-    for nu = v[i:i+6] and M from pv, into out[o:o+6] (C itself is `coriolis_into`)."""
-    ab0 = ab1 = ab2 = ab3 = ab4 = ab5 = 0.0
-    for j in range(6):
-        vj = v[i + j]
-        ab0 += 0.5 * (pv[PV_M + j] + pv[PV_M + 6 * j]) * vj
-        ab1 += 0.5 * (pv[PV_M + 6 + j] + pv[PV_M + 6 * j + 1]) * vj
-        ab2 += 0.5 * (pv[PV_M + 12 + j] + pv[PV_M + 6 * j + 2]) * vj
-        ab3 += 0.5 * (pv[PV_M + 18 + j] + pv[PV_M + 6 * j + 3]) * vj
-        ab4 += 0.5 * (pv[PV_M + 24 + j] + pv[PV_M + 6 * j + 4]) * vj
-        ab5 += 0.5 * (pv[PV_M + 30 + j] + pv[PV_M + 6 * j + 5]) * vj
-    u, vv, w, p, q, r = v[i], v[i + 1], v[i + 2], v[i + 3], v[i + 4], v[i + 5]
-    out[o] = -(ab1 * r - ab2 * q)
-    out[o + 1] = -(ab2 * p - ab0 * r)
-    out[o + 2] = -(ab0 * q - ab1 * p)
-    out[o + 3] = -(ab1 * w - ab2 * vv) - (ab4 * r - ab5 * q)
-    out[o + 4] = -(ab2 * u - ab0 * w) - (ab5 * p - ab3 * r)
-    out[o + 5] = -(ab0 * vv - ab1 * u) - (ab3 * q - ab4 * p)
+def _ms_row_s(pv, l, L, i, n0, n1, n2, n3, n4, n5):
+    """Row i of Ms nu, Ms = (M + M^T) / 2."""
+    m = PV_M
+    return (0.0 + 0.5 * (pv[(m + 6 * i) * L + l] + pv[(m + i) * L + l]) * n0
+            + 0.5 * (pv[(m + 6 * i + 1) * L + l] + pv[(m + 6 + i) * L + l]) * n1
+            + 0.5 * (pv[(m + 6 * i + 2) * L + l] + pv[(m + 12 + i) * L + l]) * n2
+            + 0.5 * (pv[(m + 6 * i + 3) * L + l] + pv[(m + 18 + i) * L + l]) * n3
+            + 0.5 * (pv[(m + 6 * i + 4) * L + l] + pv[(m + 24 + i) * L + l]) * n4
+            + 0.5 * (pv[(m + 6 * i + 5) * L + l] + pv[(m + 30 + i) * L + l]) * n5)
+
+
+@njit(**JIT_INLINE)
+def mat_row_s(pv, base, l, L, i, h0, h1, h2, h3, h4, h5):
+    """Row i of the 6x6 matrix stored row-major at pv[base:] times h."""
+    b = base + 6 * i
+    return (0.0 + pv[b * L + l] * h0 + pv[(b + 1) * L + l] * h1 + pv[(b + 2) * L + l] * h2
+            + pv[(b + 3) * L + l] * h3 + pv[(b + 4) * L + l] * h4 + pv[(b + 5) * L + l] * h5)
+
+
+@njit(**JIT_INLINE)
+def coriolis_force_s(pv, l, L, u, v, w, p, q, r):
+    """C(nu) nu = [-a x omega; -a x v - b x omega], [a; b] = Ms nu  [Fossen 2011 eq. 6.43]
+    (C itself is `coriolis_into`)."""
+    a0 = _ms_row_s(pv, l, L, 0, u, v, w, p, q, r)
+    a1 = _ms_row_s(pv, l, L, 1, u, v, w, p, q, r)
+    a2 = _ms_row_s(pv, l, L, 2, u, v, w, p, q, r)
+    b0 = _ms_row_s(pv, l, L, 3, u, v, w, p, q, r)
+    b1 = _ms_row_s(pv, l, L, 4, u, v, w, p, q, r)
+    b2 = _ms_row_s(pv, l, L, 5, u, v, w, p, q, r)
+    return (-(a1 * r - a2 * q), -(a2 * p - a0 * r), -(a0 * q - a1 * p),
+            -(a1 * w - a2 * v) - (b1 * r - b2 * q),
+            -(a2 * u - a0 * w) - (b2 * p - b0 * r),
+            -(a0 * v - a1 * u) - (b0 * q - b1 * p))
+
+
+@njit(**JIT_INLINE)
+def damping_s(pv, l, L, i, nu_i):
+    """Diagonal entry i of D(nu) = damping scale * (D_L + D_NL |nu|)."""
+    return pv[(PV_DS + i) * L + l] * (pv[(PV_DL + i) * L + l] + pv[(PV_DQ + i) * L + l] * abs(nu_i))
 
 
 @njit(**JIT_INLINE)
 def damping_k(pv, i, nu_i):
-    """Diagonal entry i of D(nu) = damping scale * (D_L + D_NL |nu|)."""
-    return pv[PV_DS + i] * (pv[PV_DL + i] + pv[PV_DQ + i] * abs(nu_i))
+    """`damping_s` of a single vehicle vector pv."""
+    return damping_s(pv, 0, 1, i, nu_i)
 
 
 @njit(**JIT_INLINE)
@@ -280,124 +332,136 @@ def damping_diag_into(pv, nu, d):
 
 
 @njit(**JIT_INLINE)
-def restoring_o(pv, R, out, o):
-    """g(eta) for rotation R body -> NED: weight W at r_g, buoyancy B at r_b  [P eq. 1]."""
-    W, B = pv[PV_W], pv[PV_B]
-    fg0, fg1, fg2 = R[2, 0] * W, R[2, 1] * W, R[2, 2] * W      # R^T (W e_z)
-    fb0, fb1, fb2 = -R[2, 0] * B, -R[2, 1] * B, -R[2, 2] * B   # -R^T (B e_z)
-    gx, gy, gz = pv[PV_RG], pv[PV_RG + 1], pv[PV_RG + 2]
-    bx, by, bz = pv[PV_RB], pv[PV_RB + 1], pv[PV_RB + 2]
-    out[o] = -(fg0 + fb0)
-    out[o + 1] = -(fg1 + fb1)
-    out[o + 2] = -(fg2 + fb2)
-    out[o + 3] = -((gy * fg2 - gz * fg1) + (by * fb2 - bz * fb1))
-    out[o + 4] = -((gz * fg0 - gx * fg2) + (bz * fb0 - bx * fb2))
-    out[o + 5] = -((gx * fg1 - gy * fg0) + (bx * fb1 - by * fb0))
+def restoring_s(pv, l, L, r20, r21, r22):
+    """g(eta) for the last row (r20, r21, r22) of R body -> NED: weight W at r_g, buoyancy B at r_b  [P eq. 1]."""
+    W, B = pv[PV_W * L + l], pv[PV_B * L + l]
+    fg0, fg1, fg2 = r20 * W, r21 * W, r22 * W      # R^T (W e_z)
+    fb0, fb1, fb2 = -r20 * B, -r21 * B, -r22 * B   # -R^T (B e_z)
+    gx, gy, gz = pv[PV_RG * L + l], pv[(PV_RG + 1) * L + l], pv[(PV_RG + 2) * L + l]
+    bx, by, bz = pv[PV_RB * L + l], pv[(PV_RB + 1) * L + l], pv[(PV_RB + 2) * L + l]
+    return (-(fg0 + fb0), -(fg1 + fb1), -(fg2 + fb2),
+            -((gy * fg2 - gz * fg1) + (by * fb2 - bz * fb1)),
+            -((gz * fg0 - gx * fg2) + (bz * fb0 - bx * fb2)),
+            -((gx * fg1 - gy * fg0) + (bx * fb1 - by * fb0)))
 
 
 @njit(**JIT_INLINE)
 def restoring_into(pv, R, g):
-    """g(eta) into g (6,)."""
-    restoring_o(pv, R, g, 0)
+    """g(eta) into g (6,) for R (3, 3)."""
+    g[0], g[1], g[2], g[3], g[4], g[5] = restoring_s(pv, 0, 1, R[2, 0], R[2, 1], R[2, 2])
 
 
 @njit(**JIT_INLINE)
-def nu_dot_o(pv, R, x, i, tau, v_c, v_c_dot, out, o, w):
-    """Body acceleration from M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r + g = tau  [P eq. 1],
-    nu = x[i:i+6], nu_r = nu - nu_c for the NED current v_c (zeros: none), into out[o:o+6];
-    w is scratch (>= 24)."""
-    c0 = R[0, 0] * v_c[0] + R[1, 0] * v_c[1] + R[2, 0] * v_c[2]   # nu_c = [R^T v_c; 0]
-    c1 = R[0, 1] * v_c[0] + R[1, 1] * v_c[1] + R[2, 1] * v_c[2]
-    c2 = R[0, 2] * v_c[0] + R[1, 2] * v_c[1] + R[2, 2] * v_c[2]
-    for k in range(6):
-        w[k] = x[i + k]
-    w[0] -= c0
-    w[1] -= c1
-    w[2] -= c2
-    coriolis_force_o(pv, w, 0, w, 6)
-    restoring_o(pv, R, w, 12)
-    for k in range(6):
-        w[18 + k] = tau[k] - w[6 + k] - damping_k(pv, k, w[k]) * w[k] - w[12 + k]
-    for k in range(6):  # M^-1 rhs
-        s = 0.0
-        for j in range(6):
-            s += pv[PV_MI + 6 * k + j] * w[18 + j]
-        out[o + k] = s
-    # nu_c_dot = [-omega x nu_c + R^T v_c_dot; 0]
-    p, q, r = x[i + 3], x[i + 4], x[i + 5]
-    out[o] += -(q * c2 - r * c1) + R[0, 0] * v_c_dot[0] + R[1, 0] * v_c_dot[1] + R[2, 0] * v_c_dot[2]
-    out[o + 1] += -(r * c0 - p * c2) + R[0, 1] * v_c_dot[0] + R[1, 1] * v_c_dot[1] + R[2, 1] * v_c_dot[2]
-    out[o + 2] += -(p * c1 - q * c0) + R[0, 2] * v_c_dot[0] + R[1, 2] * v_c_dot[1] + R[2, 2] * v_c_dot[2]
+def nu_dot_s(pv, tau, v_c, v_c_dot, l, L, R, u, v, w, p, q, r):
+    """Body acceleration from M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r + g = tau  [P eq. 1] for
+    nu = (u, v, w, p, q, r), rotation R (9-tuple) and nu_r = nu - nu_c, NED current v_c (zeros: none)."""
+    vc0, vc1, vc2 = v_c[l], v_c[L + l], v_c[2 * L + l]
+    c0 = R[0] * vc0 + R[3] * vc1 + R[6] * vc2   # nu_c = [R^T v_c; 0]
+    c1 = R[1] * vc0 + R[4] * vc1 + R[7] * vc2
+    c2 = R[2] * vc0 + R[5] * vc1 + R[8] * vc2
+    n0, n1, n2 = u - c0, v - c1, w - c2
+    f = coriolis_force_s(pv, l, L, n0, n1, n2, p, q, r)
+    g = restoring_s(pv, l, L, R[6], R[7], R[8])
+    h0 = tau[l] - f[0] - damping_s(pv, l, L, 0, n0) * n0 - g[0]
+    h1 = tau[L + l] - f[1] - damping_s(pv, l, L, 1, n1) * n1 - g[1]
+    h2 = tau[2 * L + l] - f[2] - damping_s(pv, l, L, 2, n2) * n2 - g[2]
+    h3 = tau[3 * L + l] - f[3] - damping_s(pv, l, L, 3, p) * p - g[3]
+    h4 = tau[4 * L + l] - f[4] - damping_s(pv, l, L, 4, q) * q - g[4]
+    h5 = tau[5 * L + l] - f[5] - damping_s(pv, l, L, 5, r) * r - g[5]
+    d0, d1, d2 = v_c_dot[l], v_c_dot[L + l], v_c_dot[2 * L + l]
+    # M^-1 rhs + nu_c_dot, nu_c_dot = [-omega x nu_c + R^T v_c_dot; 0]
+    return (mat_row_s(pv, PV_MI, l, L, 0, h0, h1, h2, h3, h4, h5) + (-(q * c2 - r * c1) + R[0] * d0 + R[3] * d1 + R[6] * d2),
+            mat_row_s(pv, PV_MI, l, L, 1, h0, h1, h2, h3, h4, h5) + (-(r * c0 - p * c2) + R[1] * d0 + R[4] * d1 + R[7] * d2),
+            mat_row_s(pv, PV_MI, l, L, 2, h0, h1, h2, h3, h4, h5) + (-(p * c1 - q * c0) + R[2] * d0 + R[5] * d1 + R[8] * d2),
+            mat_row_s(pv, PV_MI, l, L, 3, h0, h1, h2, h3, h4, h5),
+            mat_row_s(pv, PV_MI, l, L, 4, h0, h1, h2, h3, h4, h5),
+            mat_row_s(pv, PV_MI, l, L, 5, h0, h1, h2, h3, h4, h5))
 
 
 @njit(**JIT_INLINE)
 def nu_dot_into(pv, R, nu, tau, v_c, v_c_dot, out, w):
-    """nu_dot (6,) of `nu_dot_o`."""
-    nu_dot_o(pv, R, nu, 0, tau, v_c, v_c_dot, out, 0, w)
+    """nu_dot (6,) of `nu_dot_s` for R (3, 3); w unused (kept for the callers' signature)."""
+    Rt = (R[0, 0], R[0, 1], R[0, 2], R[1, 0], R[1, 1], R[1, 2], R[2, 0], R[2, 1], R[2, 2])
+    out[0], out[1], out[2], out[3], out[4], out[5] = nu_dot_s(pv, tau, v_c, v_c_dot, 0, 1, Rt, nu[0], nu[1], nu[2],
+                                                              nu[3], nu[4], nu[5])
 
 
 @njit(**JIT_INLINE)
-def quat_to_R_o(x, i, R):
-    """R of the normalised quaternion x[i:i+4]."""
-    n = math.sqrt(x[i] * x[i] + x[i + 1] * x[i + 1] + x[i + 2] * x[i + 2] + x[i + 3] * x[i + 3])
-    rotation_from_wxyz_into(x[i] / n, x[i + 1] / n, x[i + 2] / n, x[i + 3] / n, R)
-
-
-@njit(**JIT_INLINE)
-def plant_dynamics_o(x, i, pv, tau, v_c, v_c_dot, out, o, R, w):
-    """x_dot of the plant state x[i:i+13] = [p, q, nu]  [P eqs. 1-2] into out[o:o+13]."""
-    quat_to_R_o(x, i + 3, R)
-    u, v, ww = x[i + 7], x[i + 8], x[i + 9]
-    for k in range(3):                           # [P eq. 2], linear part: p_dot = R v
-        out[o + k] = R[k, 0] * u + R[k, 1] * v + R[k, 2] * ww
-    qw, qx, qy, qz = x[i + 3], x[i + 4], x[i + 5], x[i + 6]
-    p, q, r = x[i + 10], x[i + 11], x[i + 12]     # [P eq. 2], angular part: q_dot = 1/2 q (x) [0, omega]
-    out[o + 3] = 0.5 * (-qx * p - qy * q - qz * r)
-    out[o + 4] = 0.5 * (qw * p + qy * r - qz * q)
-    out[o + 5] = 0.5 * (qw * q + qz * p - qx * r)
-    out[o + 6] = 0.5 * (qw * r + qx * q - qy * p)
-    nu_dot_o(pv, R, x, i + 7, tau, v_c, v_c_dot, out, o + 7, w)  # [P eq. 1]
+def plant_dynamics_t(x, i, pv, tau, v_c, v_c_dot, out, o, L):
+    """x_dot of the plant states [p, q, nu] (components i..i+12 of lane array x) into
+    components o..o+12 of out  [P eqs. 1-2]; tau (6 L), v_c, v_c_dot (3 L)."""
+    for l in range(L):
+        qw, qx, qy, qz = x[(i + 3) * L + l], x[(i + 4) * L + l], x[(i + 5) * L + l], x[(i + 6) * L + l]
+        n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+        R = rotation_wxyz_s(qw / n, qx / n, qy / n, qz / n)
+        u, v, w = x[(i + 7) * L + l], x[(i + 8) * L + l], x[(i + 9) * L + l]
+        p, q, r = x[(i + 10) * L + l], x[(i + 11) * L + l], x[(i + 12) * L + l]
+        out[o * L + l] = R[0] * u + R[1] * v + R[2] * w          # [P eq. 2], linear part: p_dot = R v
+        out[(o + 1) * L + l] = R[3] * u + R[4] * v + R[5] * w
+        out[(o + 2) * L + l] = R[6] * u + R[7] * v + R[8] * w
+        qd = quat_rate_s(qw, qx, qy, qz, p, q, r)                  # [P eq. 2], angular part
+        out[(o + 3) * L + l], out[(o + 4) * L + l], out[(o + 5) * L + l], out[(o + 6) * L + l] = qd
+        nd = nu_dot_s(pv, tau, v_c, v_c_dot, l, L, R, u, v, w, p, q, r)   # [P eq. 1]
+        out[(o + 7) * L + l], out[(o + 8) * L + l], out[(o + 9) * L + l] = nd[0], nd[1], nd[2]
+        out[(o + 10) * L + l], out[(o + 11) * L + l], out[(o + 12) * L + l] = nd[3], nd[4], nd[5]
 
 
 @njit(**JIT_INLINE)
 def plant_dynamics_into(x, pv, tau, v_c, v_c_dot, out, R, w):
-    """x_dot (13,) of `plant_dynamics_o`; R (3,3) and w (>= 28) scratch."""
-    plant_dynamics_o(x, 0, pv, tau, v_c, v_c_dot, out, 0, R, w)
+    """x_dot (13,) of `plant_dynamics_t` for one vehicle; R, w unused (the callers' signature)."""
+    plant_dynamics_t(x, 0, pv, tau, v_c, v_c_dot, out, 0, 1)
+
+
+@njit(**JIT_INLINE)
+def plant_step_t(x, pv, tau, h, v_c, v_c_dot, out, K, L):
+    """One classical RK4 step of the plant states of lane array x (13 L), wrench and current
+    held; quaternion renormalised. K (>= 65 L) is scratch; out may not alias x."""
+    plant_dynamics_t(x, 0, pv, tau, v_c, v_c_dot, K, 0, L)   # stages at 0, 13, 26, 39; trial state at 52
+    for c in range(13):
+        for l in range(L):
+            K[(52 + c) * L + l] = x[c * L + l] + 0.5 * h * K[c * L + l]
+    plant_dynamics_t(K, 52, pv, tau, v_c, v_c_dot, K, 13, L)
+    for c in range(13):
+        for l in range(L):
+            K[(52 + c) * L + l] = x[c * L + l] + 0.5 * h * K[(13 + c) * L + l]
+    plant_dynamics_t(K, 52, pv, tau, v_c, v_c_dot, K, 26, L)
+    for c in range(13):
+        for l in range(L):
+            K[(52 + c) * L + l] = x[c * L + l] + h * K[(26 + c) * L + l]
+    plant_dynamics_t(K, 52, pv, tau, v_c, v_c_dot, K, 39, L)
+    for c in range(13):
+        for l in range(L):
+            out[c * L + l] = x[c * L + l] + (h / 6.0) * (K[c * L + l] + 2.0 * K[(13 + c) * L + l]
+                                                         + 2.0 * K[(26 + c) * L + l] + K[(39 + c) * L + l])
+    for l in range(L):
+        q0, q1, q2, q3 = out[3 * L + l], out[4 * L + l], out[5 * L + l], out[6 * L + l]
+        n = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+        out[3 * L + l], out[4 * L + l], out[5 * L + l], out[6 * L + l] = q0 / n, q1 / n, q2 / n, q3 / n
 
 
 @njit(**JIT)
 def plant_step_into(x, pv, tau, h, v_c, v_c_dot, out, K, R, w):
-    """One classical RK4 step of the plant (wrench and current held); quaternion renormalised.
+    """`plant_step_t` for one vehicle; K (>= 65 floats, any shape) scratch, R, w unused."""
+    plant_step_t(x, pv, tau, h, v_c, v_c_dot, out, K.reshape(-1), 1)
 
-    K (>= 65 floats, any shape) and R (3, 3), w (>= 28) are scratch; out may not alias x.
-    """
-    k = K.reshape(-1)  # stages at 0, 13, 26, 39; trial state at 52
-    plant_dynamics_o(x, 0, pv, tau, v_c, v_c_dot, k, 0, R, w)
-    for i in range(13):
-        k[52 + i] = x[i] + 0.5 * h * k[i]
-    plant_dynamics_o(k, 52, pv, tau, v_c, v_c_dot, k, 13, R, w)
-    for i in range(13):
-        k[52 + i] = x[i] + 0.5 * h * k[13 + i]
-    plant_dynamics_o(k, 52, pv, tau, v_c, v_c_dot, k, 26, R, w)
-    for i in range(13):
-        k[52 + i] = x[i] + h * k[26 + i]
-    plant_dynamics_o(k, 52, pv, tau, v_c, v_c_dot, k, 39, R, w)
-    for i in range(13):
-        out[i] = x[i] + (h / 6.0) * (k[i] + 2.0 * k[13 + i] + 2.0 * k[26 + i] + k[39 + i])
-    n = math.sqrt(out[3] * out[3] + out[4] * out[4] + out[5] * out[5] + out[6] * out[6])
-    for i in range(3, 7):
-        out[i] /= n
+
+@njit(**JIT_INLINE)
+def specific_force_t(pv, x, x_dot, out, L):
+    """Accelerometer at the body origin: a_body - R^T g, a_body = nu_dot[:3] + omega x v (lane arrays)."""
+    for l in range(L):
+        R = rotation_wxyz_s(x[3 * L + l], x[4 * L + l], x[5 * L + l], x[6 * L + l])
+        u, v, w = x[7 * L + l], x[8 * L + l], x[9 * L + l]
+        p, q, r = x[10 * L + l], x[11 * L + l], x[12 * L + l]
+        g = pv[PV_G * L + l]
+        out[l] = x_dot[7 * L + l] + (q * w - r * v) - R[6] * g
+        out[L + l] = x_dot[8 * L + l] + (r * u - p * w) - R[7] * g
+        out[2 * L + l] = x_dot[9 * L + l] + (p * v - q * u) - R[8] * g
 
 
 @njit(**JIT_INLINE)
 def specific_force_into(pv, x, x_dot, out, R):
-    """Accelerometer at the body origin: a_body - R^T g, a_body = nu_dot[:3] + omega x v."""
-    rotation_from_quat_into(x[3:7], R)
-    u, v, w, p, q, r = x[7], x[8], x[9], x[10], x[11], x[12]
-    g = pv[PV_G]
-    out[0] = x_dot[7] + (q * w - r * v) - R[2, 0] * g
-    out[1] = x_dot[8] + (r * u - p * w) - R[2, 1] * g
-    out[2] = x_dot[9] + (p * v - q * u) - R[2, 2] * g
+    """`specific_force_t` for one vehicle; R unused."""
+    specific_force_t(pv, x, x_dot, out, 1)
 
 
 # --- thrusters and sensors ----------------------------------------------------------------
@@ -409,11 +473,19 @@ def lag_gain_k(time_constant, dt):
 
 
 @njit(**JIT_INLINE)
+def thruster_lag_t(thrust, command, f_min, f_max, gain, failed, out, L):
+    """Exact first-order lag towards the saturated command (lane arrays n L) with the gains
+    lag_gain_k(time_constant, dt) given per thruster (gain may be out when L = 1); failed give 0."""
+    for i in range(f_min.shape[0]):
+        for l in range(L):
+            target = min(max(command[i * L + l], f_min[i]), f_max[i])
+            out[i * L + l] = 0.0 if failed[i] else thrust[i * L + l] + gain[i] * (target - thrust[i * L + l])
+
+
+@njit(**JIT_INLINE)
 def thruster_lag_into(thrust, command, f_min, f_max, gain, failed, out):
-    """`thruster_step_into` with the gains lag_gain_k(time_constant, dt) given (gain may be out)."""
-    for i in range(thrust.shape[0]):
-        target = min(max(command[i], f_min[i]), f_max[i])
-        out[i] = 0.0 if failed[i] else thrust[i] + gain[i] * (target - thrust[i])
+    """`thruster_lag_t` for one vehicle."""
+    thruster_lag_t(thrust, command, f_min, f_max, gain, failed, out, 1)
 
 
 @njit(**JIT_INLINE)
@@ -425,30 +497,43 @@ def thruster_step_into(thrust, command, f_min, f_max, time_constant, dt, failed,
 
 
 @njit(**JIT_INLINE)
+def thrust_wrench_t(B, u, out, L):
+    """Body wrenches tau = B u of thrust lane arrays u (n L) into out (6 L)."""
+    for i in range(6):
+        for l in range(L):
+            out[i * L + l] = 0.0
+        for j in range(B.shape[1]):
+            b = B[i, j]
+            for l in range(L):
+                out[i * L + l] += b * u[j * L + l]
+
+
+@njit(**JIT_INLINE)
 def thrust_wrench_into(B, u, out):
     """Body wrench tau = B u of thrusts u."""
-    for i in range(6):
-        s = 0.0
-        for j in range(u.shape[0]):
-            s += B[i, j] * u[j]
-        out[i] = s
+    thrust_wrench_t(B, u, out, 1)
+
+
+@njit(**JIT_INLINE)
+def imu_t(x, f_specific, sd_att, sd_gyro, sd_accel, n, q_out, omega_out, acc_out, L):
+    """IMU samples (lane arrays): attitude (x) noise quaternion, rates and specific force plus
+    white noise; n (>= 9 L) standard normals [attitude (3), gyro (3), accel (3)]."""
+    for l in range(L):
+        qw, qx, qy, qz = x[3 * L + l], x[4 * L + l], x[5 * L + l], x[6 * L + l]
+        if sd_att > 0:
+            dq = quat_from_euler_s(sd_att * n[l], sd_att * n[L + l], sd_att * n[2 * L + l])
+            qw, qx, qy, qz = quat_multiply_s(qw, qx, qy, qz, dq[0], dq[1], dq[2], dq[3])
+        q_out[l], q_out[L + l], q_out[2 * L + l], q_out[3 * L + l] = qw, qx, qy, qz
+    for i in range(3):
+        for l in range(L):
+            omega_out[i * L + l] = x[(10 + i) * L + l] + sd_gyro * n[(3 + i) * L + l]
+            acc_out[i * L + l] = f_specific[i * L + l] + sd_accel * n[(6 + i) * L + l]
 
 
 @njit(**JIT_INLINE)
 def imu_into(x, f_specific, sd_att, sd_gyro, sd_accel, n, q_out, omega_out, acc_out, w):
-    """IMU sample: attitude (x) noise quaternion, rates and specific force plus white noise.
-
-    n (9,) are standard normals [attitude (3), gyro (3), accel (3)]; w (>= 8) scratch.
-    """
-    if sd_att > 0:
-        dq = w[0:4]
-        quat_from_euler_into(sd_att * n[0], sd_att * n[1], sd_att * n[2], dq)
-        quat_multiply_into(x[3:7], dq, q_out)
-    else:
-        q_out[:] = x[3:7]
-    for i in range(3):
-        omega_out[i] = x[10 + i] + sd_gyro * n[3 + i]
-        acc_out[i] = f_specific[i] + sd_accel * n[6 + i]
+    """`imu_t` for one vehicle; n (9,) standard normals, w unused."""
+    imu_t(x, f_specific, sd_att, sd_gyro, sd_accel, n, q_out, omega_out, acc_out, 1)
 
 
 # Sensor noise: counter-based standard normals. Draw i of the stream with key `key` is a pure
