@@ -1,11 +1,14 @@
 """Batch core: N closed loops at once (own plant, model, gains, seed, disturbances each).
 
-Every vehicle runs `run_vehicle_k` below, which calls the same kernels
+Vehicles run TILE at a time, side by side in lane arrays (component c of vehicle l at
+c * TILE + l, `auv_sim.kernels`): `run_tile_k` below calls the same lane kernels
 (`auv_sim.kernels`, `auv_control.kernels`) as the single-vehicle path
-(`auv_control.closed_loop.simulate` through the public core functions), in the same order:
-plant RK4 with substeps, sensors, depth observer (or Levant), IAGSTA / AGSTA / GSTA / PID,
-constrained allocation, thruster lag, pushes, waves and the Gauss-Markov current. There is
-no second copy of the maths; N = 1 uses the same kernel.
+(`auv_control.closed_loop.simulate`, through the public core functions, which run them with
+one lane), in the same order: plant RK4 with substeps, sensors, depth observer (or Levant),
+IAGSTA / AGSTA / GSTA / PID, constrained allocation, thruster lag, pushes, waves and the
+Gauss-Markov current. There is no second copy of the maths, and LLVM compiles the loops
+over the lanes to SIMD code. Tiles run in parallel (numba prange); N is padded to a
+multiple of TILE with copies of the last vehicle, without disturbances, that are dropped.
 
 Sensor noise is drawn inside the kernel from the counter-based stream of the case's seed
 (`auv_sim.kernels.normals_into`, the stream `simulate` draws through `NoiseStream`): draw
@@ -17,7 +20,6 @@ equals the single-vehicle run.
 from __future__ import annotations
 
 import math
-from collections import namedtuple
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
@@ -26,16 +28,16 @@ from numba import njit, prange
 
 from auv_control.allocation import SAT_TOL, Allocator
 from auv_control.closed_loop import LoopConfig, LoopResult
-from auv_control.kernels import (CONTROLLER_CODES, GAIN_ROWS, allocate_into, control_step_into,
-                                 depth_observer_k, eta_from_sensors_into, levant_k,
-                                 vertical_acceleration_k)
+from auv_control.kernels import (CONTROLLER_CODES, GAIN_ROWS, allocate_bounded_into, allocate_fast_t,
+                                 control_step_t, depth_observer_k, eta_from_sensors_l, levant_k,
+                                 vertical_acceleration_s)
 from auv_control.params import ControllerParams
 from auv_sim.disturbance import DisturbanceSchedule, pack_pushes
 from auv_sim.kinematics import GIMBAL_TOL
-from auv_sim.kernels import (JIT, PV_G, PV_RHO, depth_from_pressure_k, euler_from_quat_into,
-                             imu_into, normals_into, ou_step_k, plant_dynamics_into, plant_step_into,
-                             pressure_k, push_wrench_add, rotation_from_quat_into, specific_force_into,
-                             lag_gain_k, stream_key_k, thrust_wrench_into, thruster_lag_into, wave_wrench_add)
+from auv_sim.kernels import (JIT, JIT_INLINE, PV_G, PV_LEN, PV_RHO, depth_from_pressure_k, euler_s, imu_t,
+                             lag_gain_k, normals_into, ou_step_k, plant_dynamics_t, plant_step_t, pressure_k,
+                             push_wrench_add, rotation_from_wxyz_into, specific_force_t, stream_key_k,
+                             thrust_wrench_t, thruster_lag_t, wave_wrench_add)
 from auv_sim.plant import initial_state as plant_initial_state
 from auv_sim.trajectory import Reference
 from auv_sim.vehicle import VehicleParams
@@ -44,17 +46,7 @@ __all__ = ['BatchCase', 'BatchResult', 'simulate_batch']
 
 GIMBAL_TOL_K = GIMBAL_TOL
 SAT_TOL_K = SAT_TOL
-Scratch = namedtuple('Scratch', ['w', 'R', 'K', 'SS', 'inner', 'xd', 'fsp', 'q', 'om', 'acc', 'eta', 'eta_dot',
-                                 'tau', 'cmd', 'xn', 'k1n', 'lamn', 'intn', 'tt', 'vc', 'zero3', 'dw', 'nz', 'nb'])
-
-
-@njit(**JIT)
-def make_scratch(n):
-    """Per-vehicle scratch arrays of `run_vehicle_k` (allocated once per chunk)."""
-    return Scratch(np.empty(64), np.empty((3, 3)), np.empty((5, 13)), np.empty((3, 6, 6)), np.empty((6, 6)),
-                   np.empty(13), np.empty(3), np.empty(4), np.empty(3), np.empty(3), np.empty(6), np.empty(6),
-                   np.empty(6), np.empty(n), np.empty(13), np.empty(6), np.empty(6), np.empty(6), np.empty(n),
-                   np.zeros(3), np.zeros(3), np.empty(6), np.zeros(10), np.empty(10))
+TILE = 16  # vehicles per lane array: 4 SIMD words of 4 doubles; 8 lanes defeat LLVM's vectorizer
 
 # log columns of one step: 11 blocks of 6 (LoopResult order) then thrust_cmd, thrust (n each)
 LOG6 = ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'lam', 'tau', 'unmet')
@@ -93,126 +85,181 @@ class BatchResult:
 
 
 @njit(**JIT)
-def run_vehicle_k(k0, k1_, dt, substeps, x, thrust, tau_total, k1, lam, integ, st, pv_plant, pv_model,
-                  G, mask, limit, ctype, sd, key, cols, REF, cur, cnz, pushes, waves, has_dist, depth_mode,
-                  L, bandwidth, P, WB, wA, lo, hi, active, Nn, Bm, f_min, f_max, tc, failed, log, do_log):
-    """Control periods k0..k1_-1 of one vehicle (the loop of `closed_loop.simulate`), in place.
+def run_tile_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, mask, LIM, CT, sd, KEY, cols,
+               REF, CUR, CNZ, CROW, PUSH, NPUSH, WAVES, NWAVES, HASD, depth_mode, L_lev, bandwidth, P, WB, wA, lo, hi,
+               active, Nn, Bm, f_min, f_max, tc, failed, LOG, do_log):
+    """Control periods k0..k1_-1 of the TILE vehicles of one set of lane arrays (the loop of
+    `closed_loop.simulate`), in place. A vehicle stopped at the Euler singularity keeps its
+    state and is no longer logged.
 
-    Sensor noise: draws k * n_draw .. of stream `key` into the columns `cols` of a row of 10;
-    REF (K, 3, 6) the reference, cnz (K * substeps, 2) the current's noise of the chunk.
+    Sensor noise: draws k * n_draw .. of stream KEY[l] into the rows `cols` of a block of 10;
+    REF (K, 3, 6) the reference, CNZ (M, K * substeps, 2) the current's noise of the chunk
+    (row CROW[l]); CUR, PUSH, WAVES, LOG per vehicle of the tile.
     """
-    S = make_scratch(thrust.shape[0])
-    n = thrust.shape[0]
-    w, R3, K5, SS, inner = S.w, S.R, S.K, S.SS, S.inner
-    xd, fsp, q, om, acc = S.xd, S.fsp, S.q, S.om, S.acc
-    eta, eta_dot, tau, cmd, xn, k1n, lamn, intn, tt, vc, zero3 = (S.eta, S.eta_dot, S.tau, S.cmd, S.xn,
-                                                                  S.k1n, S.lamn, S.intn, S.tt, S.vc, S.zero3)
-    nz = S.nz
+    L = TILE
+    n = Bm.shape[1]
     nd = cols.shape[0]
-    nb = S.nb[:nd]
     h = dt / substeps
     gain = np.empty(n)  # thruster lag over h
     for i in range(n):
         gain[i] = lag_gain_k(tc[i], h)
+    XD, XN, KS = np.empty(13 * L), np.empty(13 * L), np.empty(65 * L)
+    FSP, Q, OM, ACC = np.empty(3 * L), np.empty(4 * L), np.empty(3 * L), np.empty(3 * L)
+    NZ, nb = np.zeros(10 * L), np.empty(nd)
+    ETA, ETAD, RF = np.empty(6 * L), np.empty(6 * L), np.empty(18 * L)
+    TAU, CMD, THN = np.empty(6 * L), np.empty(n * L), np.empty(n * L)
+    K1N, LAMN, INTN = np.empty(6 * L), np.empty(6 * L), np.empty(6 * L)
+    INNER, A, TRIG = np.empty(36 * L), np.empty(6 * L), np.empty(7 * L)
+    VC, Z3 = np.zeros(3 * L), np.zeros(3 * L)
+    NEED, ALIVE = np.empty(L, np.bool_), np.empty(L, np.bool_)
+    tau1, u1, R3, dw = np.empty(6), np.empty(n), np.empty((3, 3)), np.empty(6)
+    eta_d, eta_d_dot, eta_d_ddot = RF[:6 * L], RF[6 * L:12 * L], RF[12 * L:]
     for k in range(k0, k1_):
-        if st[S_FAIL] != 0.0:
+        alive = 0
+        for l in range(L):
+            ALIVE[l] = ST[S_FAIL * L + l] == 0.0
+            alive += ALIVE[l]
+        if alive == 0:
             break
         c = k - k0
         t = k * dt
-        ref = REF[c]
-        normals_into(key, k * nd, nb)
-        for i in range(nd):
-            nz[cols[i]] = nb[i]
+        for l in range(L):
+            normals_into(KEY[l], k * nd, nb)
+            for i in range(nd):
+                NZ[cols[i] * L + l] = nb[i]
         # sensors at t (specific force from the dynamics of the wrench acting now, no current)
-        plant_dynamics_into(x, pv_plant, tau_total, zero3, zero3, xd, R3, w)
-        specific_force_into(pv_plant, x, xd, fsp, R3)
-        imu_into(x, fsp, sd[1], sd[2], sd[3], nz, q, om, acc, w)
-        pr = pressure_k(x[2], pv_plant[PV_RHO], pv_plant[PV_G], sd[0], nz[9])
-        depth = depth_from_pressure_k(pr, pv_model[PV_RHO], pv_model[PV_G])
-        if depth_mode == 1:
-            if st[S_INIT] == 0.0:
-                st[S_L0], st[S_L1], st[S_L2] = depth, 0.0, 0.0
+        plant_dynamics_t(X, 0, PVP, TT, Z3, Z3, XD, 0, L)
+        specific_force_t(PVP, X, XD, FSP, L)
+        imu_t(X, FSP, sd[1], sd[2], sd[3], NZ, Q, OM, ACC, L)
+        for l in range(L):
+            pr = pressure_k(X[2 * L + l], PVP[PV_RHO * L + l], PVP[PV_G * L + l], sd[0], NZ[9 * L + l])
+            depth = depth_from_pressure_k(pr, PVM[PV_RHO * L + l], PVM[PV_G * L + l])
+            first = ST[S_INIT * L + l] == 0.0
+            if depth_mode == 1:
+                if first:
+                    z0, z1, z2 = depth, 0.0, 0.0
+                else:
+                    z0, z1, z2 = levant_k(ST[S_L0 * L + l], ST[S_L1 * L + l], ST[S_L2 * L + l], depth, dt, L_lev)
+                ST[S_L0 * L + l], ST[S_L1 * L + l], ST[S_L2 * L + l] = z0, z1, z2
+                z_hat, w_hat = z0, z1
             else:
-                st[S_L0], st[S_L1], st[S_L2] = levant_k(st[S_L0], st[S_L1], st[S_L2], depth, dt, L)
-            z_hat, w_hat = st[S_L0], st[S_L1]
-        else:
-            a_z = vertical_acceleration_k(q, acc, pv_model[PV_G], R3)
-            if st[S_INIT] == 0.0:
-                st[S_Z], st[S_W] = depth, 0.0
-            else:
-                st[S_Z], st[S_W] = depth_observer_k(st[S_Z], st[S_W], depth, a_z, dt, bandwidth)
-            z_hat, w_hat = st[S_Z], st[S_W]
-        st[S_INIT] = 1.0
-        euler_from_quat_into(q, eta[3:6])
-        if abs(math.cos(eta[4])) < GIMBAL_TOL_K:
-            st[S_FAIL] = 1.0
-            break
-        eta_from_sensors_into(z_hat, w_hat, q, om, eta, eta_dot, R3)
-        control_step_into(G, mask, limit, ctype, pv_model, ref[0], ref[1], ref[2], eta, eta_dot,
-                          k1, lam, integ, dt, True, tau, k1n, lamn, intn, inner, SS, w)
-        allocate_into(P, WB, wA, lo, hi, active, Nn, tau, cmd, SAT_TOL_K)
-        if do_log:
-            row = log[k]
-            for i in range(3):
-                row[i] = x[i]
-            euler_from_quat_into(x[3:7], row[3:6])
-            for i in range(6):
-                row[6 + i] = x[7 + i]
-                row[12 + i] = ref[0, i]
-                row[18 + i] = eta[i]
-                row[24 + i] = eta_dot[i]
-                row[30 + i] = inner[1, i]
-                row[36 + i] = inner[2, i]
-                row[42 + i] = inner[3, i]
-                row[48 + i] = inner[4, i]
-                row[54 + i] = tau[i]
-                s = 0.0
+                a_z = vertical_acceleration_s(Q[l], Q[L + l], Q[2 * L + l], Q[3 * L + l], ACC[l], ACC[L + l],
+                                              ACC[2 * L + l], PVM[PV_G * L + l])
+                if first:
+                    z_hat, w_hat = depth, 0.0
+                else:
+                    z_hat, w_hat = depth_observer_k(ST[S_Z * L + l], ST[S_W * L + l], depth, a_z, dt, bandwidth)
+                ST[S_Z * L + l], ST[S_W * L + l] = z_hat, w_hat
+            ST[S_INIT * L + l] = 1.0
+            eta_from_sensors_l(z_hat, w_hat, Q, OM, ETA, ETAD, l, L)
+            if ALIVE[l] and abs(math.cos(ETA[4 * L + l])) < GIMBAL_TOL_K:
+                ST[S_FAIL * L + l] = 1.0
+                ALIVE[l] = False
+        for r in range(18):
+            v = REF[c, r // 6, r % 6]
+            for l in range(L):
+                RF[r * L + l] = v
+        control_step_t(G, mask, LIM, CT, PVM, eta_d, eta_d_dot, eta_d_ddot, ETA, ETAD, K1, LAM, INT, dt, True,
+                       TAU, K1N, LAMN, INTN, INNER, A, TRIG, L)
+        allocate_fast_t(P, TAU, CMD, lo, hi, SAT_TOL_K, NEED, L)
+        for l in range(L):
+            if NEED[l] and ALIVE[l]:
+                for i in range(6):
+                    tau1[i] = TAU[i * L + l]
+                allocate_bounded_into(WB, wA, lo, hi, active, Nn, tau1, u1)
                 for j in range(n):
-                    s += Bm[i, j] * cmd[j]
-                row[60 + i] = tau[i] - s
-            for j in range(n):
-                row[66 + j] = cmd[j]
-                row[66 + n + j] = thrust[j]
-        for i in range(6):
-            k1[i] = k1n[i]
-            lam[i] = lamn[i]
-            integ[i] = intn[i]
+                    CMD[j * L + l] = u1[j]
+        if do_log:
+            for l in range(L):
+                if ALIVE[l]:
+                    _log_row(LOG[l, k], l, X, ETA, ETAD, RF, INNER, TAU, CMD, TH, Bm)
+        for i in range(6 * L):
+            K1[i] = K1N[i]
+            LAM[i] = LAMN[i]
+            INT[i] = INTN[i]
         # plant over [t, t + dt]
         for j in range(substeps):
-            thruster_lag_into(thrust, cmd, f_min, f_max, gain, failed, tt)
-            thrust[:] = tt[:n]
-            thrust_wrench_into(Bm, thrust, tau_total)
-            vc[:] = 0.0
-            if has_dist:
-                rotation_from_quat_into(x[3:7], R3)
-                dw = S.dw
-                dw[:] = 0.0
-                push_wrench_add(pushes, t + j * h, R3, dw)
-                wave_wrench_add(waves, t + j * h, R3, x[2], dw)
-                for i in range(6):
-                    tau_total[i] = tau_total[i] + dw[i]
-                if cur[0] >= 0.0:  # Gauss-Markov current  (Fossen 2011, section 8.3)
-                    v = ou_step_k(st[S_CV], cur[0], cur[2], cur[3], h, cnz[c * substeps + j, 0])
-                    st[S_CV] = min(max(v, cur[4]), cur[5])
-                    st[S_CB] = ou_step_k(st[S_CB], cur[1], cur[6], cur[7], h, cnz[c * substeps + j, 1])
-                    vc[0] = st[S_CV] * math.cos(st[S_CB])
-                    vc[1] = st[S_CV] * math.sin(st[S_CB])
-                    vc[2] = cur[8]
-            plant_step_into(x, pv_plant, tau_total, h, vc, zero3, xn, K5, R3, w)
-            x[:] = xn
+            thruster_lag_t(TH, CMD, f_min, f_max, gain, failed, THN, L)
+            TH[:] = THN
+            thrust_wrench_t(Bm, TH, TT, L)
+            VC[:] = 0.0
+            for l in range(L):
+                if HASD[l]:
+                    rotation_from_wxyz_into(X[3 * L + l], X[4 * L + l], X[5 * L + l], X[6 * L + l], R3)
+                    dw[:] = 0.0
+                    push_wrench_add(PUSH[l, :NPUSH[l]], t + j * h, R3, dw)
+                    wave_wrench_add(WAVES[l, :NWAVES[l]], t + j * h, R3, X[2 * L + l], dw)
+                    for i in range(6):
+                        TT[i * L + l] = TT[i * L + l] + dw[i]
+                    cur = CUR[l]
+                    if cur[0] >= 0.0:  # Gauss-Markov current  (Fossen 2011, section 8.3)
+                        nz2 = CNZ[CROW[l], c * substeps + j]
+                        v = ou_step_k(ST[S_CV * L + l], cur[0], cur[2], cur[3], h, nz2[0])
+                        ST[S_CV * L + l] = min(max(v, cur[4]), cur[5])
+                        ST[S_CB * L + l] = ou_step_k(ST[S_CB * L + l], cur[1], cur[6], cur[7], h, nz2[1])
+                        VC[l] = ST[S_CV * L + l] * math.cos(ST[S_CB * L + l])
+                        VC[L + l] = ST[S_CV * L + l] * math.sin(ST[S_CB * L + l])
+                        VC[2 * L + l] = cur[8]
+            plant_step_t(X, PVP, TT, h, VC, Z3, XN, KS, L)
+            for i in range(13):
+                for l in range(L):
+                    if ALIVE[l]:
+                        X[i * L + l] = XN[i * L + l]
+
+
+@njit(**JIT_INLINE)
+def _log_row(row, l, X, ETA, ETAD, RF, INNER, TAU, CMD, TH, Bm):
+    """One log row of vehicle l (LOG6 blocks, then thrust_cmd and thrust)."""
+    L = TILE
+    n = Bm.shape[1]
+    for i in range(3):
+        row[i] = X[i * L + l]
+    row[3], row[4], row[5] = euler_s(X[3 * L + l], X[4 * L + l], X[5 * L + l], X[6 * L + l])
+    for i in range(6):
+        row[6 + i] = X[(7 + i) * L + l]
+        row[12 + i] = RF[i * L + l]
+        row[18 + i] = ETA[i * L + l]
+        row[24 + i] = ETAD[i * L + l]
+        row[30 + i] = INNER[(6 + i) * L + l]
+        row[36 + i] = INNER[(12 + i) * L + l]
+        row[42 + i] = INNER[(18 + i) * L + l]
+        row[48 + i] = INNER[(24 + i) * L + l]
+        row[54 + i] = TAU[i * L + l]
+        s = 0.0
+        for j in range(n):
+            s += Bm[i, j] * CMD[j * L + l]
+        row[60 + i] = TAU[i * L + l] - s
+    for j in range(n):
+        row[66 + j] = CMD[j * L + l]
+        row[66 + n + j] = TH[j * L + l]
 
 
 @njit(cache=True, error_model='numpy', parallel=True)
-def run_chunk_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, mask, LIM, CT, SD, KEY, COLS,
-                REF, CUR, CNZ, CIDX, PUSH, NPUSH, WAVES, NWAVES, HASD, depth_mode, L, bandwidth, P, WB, wA, lo, hi,
+def run_chunk_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, mask, LIM, CT, sd, KEY, cols,
+                REF, CUR, CNZ, CROW, PUSH, NPUSH, WAVES, NWAVES, HASD, depth_mode, L_lev, bandwidth, P, WB, wA, lo, hi,
                 active, Nn, Bm, f_min, f_max, tc, failed, LOG, do_log):
-    """Steps k0..k1_-1 of every vehicle (prange over vehicles); KEY (N,) noise stream keys,
-    CNZ (M, K*substeps, 2) the current's noise of the vehicles with one (row CIDX[v])."""
-    for v in prange(X.shape[0]):
-        run_vehicle_k(k0, k1_, dt, substeps, X[v], TH[v], TT[v], K1[v], LAM[v], INT[v], ST[v], PVP[v], PVM[v],
-                      G[v], mask, LIM[v], CT[v], SD[v], KEY[v], COLS, REF, CUR[v], CNZ[CIDX[v]], PUSH[v, :NPUSH[v]],
-                      WAVES[v, :NWAVES[v]], HASD[v], depth_mode, L, bandwidth, P, WB, wA, lo, hi, active, Nn,
-                      Bm, f_min, f_max, tc, failed, LOG[v], do_log)
+    """Steps k0..k1_-1 of every tile (prange over tiles): lane arrays are rows of the 2-D
+    arrays X, TH, ... (one row per tile); CUR, CROW, PUSH, ..., LOG per (padded) vehicle."""
+    for b in prange(X.shape[0]):
+        a, e = b * TILE, (b + 1) * TILE
+        run_tile_k(k0, k1_, dt, substeps, X[b], TH[b], TT[b], K1[b], LAM[b], INT[b], ST[b], PVP[b], PVM[b], G[b],
+                   mask, LIM[b], CT[b], sd, KEY[b], cols, REF, CUR[a:e], CNZ, CROW[a:e], PUSH[a:e], NPUSH[a:e],
+                   WAVES[a:e], NWAVES[a:e], HASD[a:e], depth_mode, L_lev, bandwidth, P, WB, wA, lo, hi, active, Nn,
+                   Bm, f_min, f_max, tc, failed, LOG[a:e], do_log)
+
+
+def to_lanes(A: np.ndarray) -> np.ndarray:
+    """Per-vehicle rows (TILE * tiles, c, ...) as lane arrays (tiles, c * TILE): component j of
+    vehicle l of a tile at j * TILE + l."""
+    A = A.reshape(A.shape[0], -1)
+    nt = A.shape[0] // TILE
+    return np.ascontiguousarray(A.reshape(nt, TILE, -1).transpose(0, 2, 1).reshape(nt, -1))
+
+
+def from_lanes(A: np.ndarray) -> np.ndarray:
+    """Inverse of `to_lanes`: (tiles, c * TILE) -> (TILE * tiles, c)."""
+    nt = A.shape[0]
+    return A.reshape(nt, -1, TILE).transpose(0, 2, 1).reshape(nt * TILE, -1)
 
 
 def _noise_counts(noise) -> tuple[int, list[int]]:
@@ -231,9 +278,10 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
     """
     import numba
     before = numba.get_num_threads()
-    # no more threads than vehicles: an idle worker of the prange spins and, on a busy
+    # no more threads than tiles: an idle worker of the prange spins and, on a busy
     # machine, takes CPU from the one that works (N = 1 ran 7x slower with 2 threads)
-    numba.set_num_threads(max(1, min(before if threads is None else threads, len(cases))))
+    tiles = -(-len(cases) // TILE)
+    numba.set_num_threads(max(1, min(before if threads is None else threads, tiles)))
     try:
         return _simulate_batch(cases, reference, cfg, record, chunk)
     finally:
@@ -243,6 +291,8 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
 def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopConfig, record: bool,
                     chunk: int) -> BatchResult:
     N = len(cases)
+    Np = -(-N // TILE) * TILE
+    pad = np.minimum(np.arange(Np), N - 1)  # padded vehicle -> case
     plants = [c.plant or c.model for c in cases]
     th = plants[0].thrusters
     n = th.n
@@ -255,35 +305,32 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
     t_log = np.arange(n_steps) * cfg.dt
 
     X = np.array([plant_initial_state(np.array(cfg.initial_eta if c.initial_eta is None else c.initial_eta,
-                                               dtype=float)) for c in cases])
-    TH, TT = np.zeros((N, n)), np.zeros((N, 6))
+                                               dtype=float)) for c in cases])[pad]
     tables = [c.params for c in cases]
-    G = np.array([[[getattr(g, name) for g in p.gains] for name in GAIN_ROWS] for p in tables])
+    G = np.array([[[getattr(g, name) for g in p.gains] for name in GAIN_ROWS] for p in tables])[pad]
     K1 = G[:, GAIN_ROWS.index('k1_init'), :].copy()
-    LAM, INT = np.zeros((N, 6)), np.zeros((N, 6))
     mask = np.array(tables[0].axis_mask())
     if any(p.axis_mask() != tables[0].axis_mask() for p in tables):
         raise ValueError('all cases of a batch must control the same axes')
-    LIM = np.array([p.wrench_limit for p in tables], dtype=float)
-    CT = np.array([CONTROLLER_CODES[p.controller_type] for p in tables], dtype=np.int64)
-    ST = np.zeros((N, 9))
-    PVP = np.array([p.pv for p in plants])
-    PVM = np.array([c.model.pv for c in cases])
+    LIM = np.array([p.wrench_limit for p in tables], dtype=float)[pad]
+    CT = np.array([CONTROLLER_CODES[p.controller_type] for p in tables], dtype=np.int64)[pad]
+    ST = np.zeros((Np, 9))
+    PVM = np.array([c.model.pv for c in cases])[pad]
     sdv = cfg.noise
-    SD = np.tile([sdv.pressure, sdv.attitude, sdv.gyro, sdv.accel], (N, 1)).astype(float)
-    KEY = np.array([stream_key_k(int(c.seed)) for c in cases], dtype=np.uint64)
+    sd = np.array([sdv.pressure, sdv.attitude, sdv.gyro, sdv.accel], dtype=float)
+    KEY = np.array([stream_key_k(int(c.seed)) for c in cases], dtype=np.uint64)[pad]
     COLS = np.array(_noise_counts(sdv)[1], dtype=np.int64)
 
-    dists = [c.disturbance for c in cases]
+    dists = [c.disturbance for c in cases] + [None] * (Np - N)  # padding: no disturbance
     HASD = np.array([d is not None for d in dists])
-    CUR = np.full((N, C_LEN), -1.0)
+    CUR = np.full((Np, C_LEN), -1.0)
     push_rows = [pack_pushes(d.pushes) if d is not None else np.zeros((0, 10)) for d in dists]
     wave_vecs = [d.waves.packed() if d is not None and d.waves is not None else np.zeros(0) for d in dists]
     NPUSH = np.array([len(r) for r in push_rows], dtype=np.int64)
     NWAVES = np.array([len(w) for w in wave_vecs], dtype=np.int64)
-    PUSH = np.zeros((N, max(1, NPUSH.max()), 10))
-    WAVES = np.zeros((N, max(1, NWAVES.max())))
-    cur_rngs: list[Any] = [None] * N
+    PUSH = np.zeros((Np, max(1, NPUSH.max()), 10))
+    WAVES = np.zeros((Np, max(1, NWAVES.max())))
+    cur_rngs: list[Any] = [None] * Np
     for i, d in enumerate(dists):
         PUSH[i, :NPUSH[i]] = push_rows[i]
         WAVES[i, :NWAVES[i]] = wave_vecs[i]
@@ -293,9 +340,9 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
                       cm.direction_mu, cm.direction_sigma, cm.vertical]
             ST[i, S_CV], ST[i, S_CB] = cm.speed, cm.direction
             cur_rngs[i] = cm.rng
-    with_current = [i for i in range(N) if cur_rngs[i] is not None]
-    CIDX = np.zeros(N, dtype=np.int64)
-    CIDX[with_current] = np.arange(len(with_current))
+    with_current = [i for i in range(Np) if cur_rngs[i] is not None]
+    CROW = np.zeros(Np, dtype=np.int64)
+    CROW[with_current] = np.arange(len(with_current))
     # chunk boundaries: every step at which a parametric change falls due starts a chunk
     bounds = set(range(0, n_steps, chunk))
     for d in dists:
@@ -307,8 +354,14 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
     bounds = sorted(bounds) + [n_steps]
     R_all = np.ascontiguousarray(np.stack(reference.sample_many(t_log), axis=1)) if n_steps else np.zeros((0, 3, 6))
     width = 66 + 2 * n
-    LOG = np.zeros((N, n_steps if record else 1, width))
+    LOG = np.zeros((Np, n_steps if record else 1, width))
     depth_mode = 1 if cfg.depth_rate == 'levant' else 0
+
+    # lane arrays, one row per tile
+    XL, PVPL, PVML, GL, KL = (to_lanes(a) for a in (X, np.array([p.pv for p in plants])[pad], PVM, G, K1))
+    LIML, STL, CTL, KEYL = to_lanes(LIM), to_lanes(ST), to_lanes(CT), to_lanes(KEY)
+    THL, TTL, LAML, INTL = (np.zeros((Np // TILE, c * TILE)) for c in (n, 6, 6, 6))
+    pv_cols = np.arange(PV_LEN) * TILE
     for a, b in zip(bounds[:-1], bounds[1:]):
         if a == b:
             continue
@@ -316,21 +369,23 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
             if d is not None and d.parametric:
                 for change in d.parametric_due(t_log[a - 1] if a else -math.inf, t_log[a]):
                     plants[i] = plants[i].with_changes(**change)
-                    PVP[i] = plants[i].pv
+                    PVPL[i // TILE, pv_cols + i % TILE] = plants[i].pv
         K = b - a
         CNZ = np.zeros((max(1, len(with_current)), K * cfg.substeps if with_current else 1, 2))
         for m, i in enumerate(with_current):
-            if ST[i, S_FAIL] == 0.0:
+            if STL[i // TILE, S_FAIL * TILE + i % TILE] == 0.0:
                 CNZ[m] = cur_rngs[i].standard_normal((K * cfg.substeps, 2))
-        run_chunk_k(a, b, cfg.dt, cfg.substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, mask, LIM, CT, SD,
-                    KEY, COLS, np.ascontiguousarray(R_all[a:b]), CUR, CNZ, CIDX, PUSH, NPUSH, WAVES, NWAVES, HASD, depth_mode,
-                    cfg.depth_rate_L, cfg.observer_bandwidth, plan.P, plan.WB, alloc._w, alloc._lo, alloc._hi,
-                    plan.active, np.ascontiguousarray(Nn), alloc.B, np.asarray(th.f_min, float),
+        run_chunk_k(a, b, cfg.dt, cfg.substeps, XL, THL, TTL, KL, LAML, INTL, STL, PVPL, PVML, GL, mask, LIML, CTL,
+                    sd, KEYL, COLS, np.ascontiguousarray(R_all[a:b]), CUR, CNZ, CROW, PUSH, NPUSH, WAVES, NWAVES,
+                    HASD, depth_mode, cfg.depth_rate_L, cfg.observer_bandwidth, plan.P, plan.WB, alloc._w, alloc._lo,
+                    alloc._hi, plan.active, np.ascontiguousarray(Nn), alloc.B, np.asarray(th.f_min, float),
                     np.asarray(th.f_max, float), np.asarray(th.time_constant, float), failed, LOG, record)
     logs: dict[str, np.ndarray] = {}
     if record:
+        LOG = LOG[:N]
         for j, name in enumerate(LOG6):
             logs[name] = LOG[:, :, 6 * j:6 * j + 6]
         logs['thrust_cmd'] = LOG[:, :, 66:66 + n]
         logs['thrust'] = LOG[:, :, 66 + n:66 + 2 * n]
-    return BatchResult(t=t_log, logs=logs, x=X, status=ST[:, S_FAIL].astype(int))
+    return BatchResult(t=t_log, logs=logs, x=from_lanes(XL)[:N].copy(),
+                       status=from_lanes(STL)[:N, S_FAIL].astype(int))
