@@ -11,7 +11,7 @@ over the lanes to SIMD code. Tiles run in parallel (numba prange); N is padded t
 multiple of TILE with copies of the last vehicle, without disturbances, that are dropped.
 
 Sensor noise is drawn inside the kernel from the counter-based stream of the case's seed
-(`auv_sim.kernels.normals_into`, the stream `simulate` draws through `NoiseStream`): draw
+(`auv_sim.kernels.normals_t`, the stream `simulate` draws through `NoiseStream`): draw
 i of step k is number k * n_draw + i of the stream, on any thread and chunk. The current's
 Gauss-Markov noise comes from the schedule's own numpy generator in the same order as
 `simulate`, drawn per chunk in Python for the vehicles that have a current. So a batch row
@@ -35,7 +35,7 @@ from auv_control.params import ControllerParams
 from auv_sim.disturbance import DisturbanceSchedule, pack_pushes
 from auv_sim.kinematics import GIMBAL_TOL
 from auv_sim.kernels import (JIT, JIT_INLINE, PV_G, PV_LEN, PV_RHO, depth_from_pressure_k, euler_s, imu_t,
-                             lag_gain_k, normals_into, ou_step_k, plant_dynamics_t, plant_step_t, pressure_k,
+                             lag_gain_k, normals_t, ou_step_k, plant_dynamics_t, plant_step_t, pressure_k,
                              push_wrench_add, rotation_from_wxyz_into, specific_force_t, stream_key_k,
                              thrust_wrench_t, thruster_lag_t, wave_wrench_add)
 from auv_sim.plant import initial_state as plant_initial_state
@@ -103,16 +103,16 @@ def run_tile_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, 
     gain = np.empty(n)  # thruster lag over h
     for i in range(n):
         gain[i] = lag_gain_k(tc[i], h)
-    XD, XN, KS = np.empty(13 * L), np.empty(13 * L), np.empty(65 * L)
-    FSP, Q, OM, ACC = np.empty(3 * L), np.empty(4 * L), np.empty(3 * L), np.empty(3 * L)
-    NZ, nb = np.zeros(10 * L), np.empty(nd)
-    ETA, ETAD, RF = np.empty(6 * L), np.empty(6 * L), np.empty(18 * L)
-    TAU, CMD, THN = np.empty(6 * L), np.empty(n * L), np.empty(n * L)
-    K1N, LAMN, INTN = np.empty(6 * L), np.empty(6 * L), np.empty(6 * L)
-    INNER, A, TRIG = np.empty(36 * L), np.empty(6 * L), np.empty(7 * L)
+    XD, XN, KS = np.zeros(13 * L), np.zeros(13 * L), np.zeros(65 * L)
+    FSP, Q, OM, ACC = np.zeros(3 * L), np.zeros(4 * L), np.zeros(3 * L), np.zeros(3 * L)
+    NZ, U, TAILS = np.zeros(10 * L), np.zeros(L), np.zeros(L, np.int64)
+    ETA, ETAD, RF = np.zeros(6 * L), np.zeros(6 * L), np.zeros(18 * L)
+    TAU, CMD, THN = np.zeros(6 * L), np.zeros(n * L), np.zeros(n * L)
+    K1N, LAMN, INTN = np.zeros(6 * L), np.zeros(6 * L), np.zeros(6 * L)
+    INNER, A, TRIG = np.zeros(36 * L), np.zeros(6 * L), np.zeros(7 * L)
     VC, Z3 = np.zeros(3 * L), np.zeros(3 * L)
-    NEED, ALIVE = np.empty(L, np.bool_), np.empty(L, np.bool_)
-    tau1, u1, R3, dw = np.empty(6), np.empty(n), np.empty((3, 3)), np.empty(6)
+    NEED, ALIVE = np.zeros(L, np.bool_), np.zeros(L, np.bool_)
+    tau1, u1, R3, dw = np.zeros(6), np.zeros(n), np.zeros((3, 3)), np.zeros(6)
     eta_d, eta_d_dot, eta_d_ddot = RF[:6 * L], RF[6 * L:12 * L], RF[12 * L:]
     for k in range(k0, k1_):
         alive = 0
@@ -123,10 +123,7 @@ def run_tile_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, 
             break
         c = k - k0
         t = k * dt
-        for l in range(L):
-            normals_into(KEY[l], k * nd, nb)
-            for i in range(nd):
-                NZ[cols[i] * L + l] = nb[i]
+        normals_t(KEY, k * nd, cols, NZ, U, TAILS, L)
         # sensors at t (specific force from the dynamics of the wrench acting now, no current)
         plant_dynamics_t(X, 0, PVP, TT, Z3, Z3, XD, 0, L)
         specific_force_t(PVP, X, XD, FSP, L)

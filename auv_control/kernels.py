@@ -118,9 +118,8 @@ def euler_trig_t(eta, trig, L):
     """trig (7 L) = `euler_trig_s` of the angles of eta (6 L). A loop of its own: the calls of
     the trigonometric functions keep it scalar, the arithmetic that uses them is not."""
     for l in range(L):
-        t = euler_trig_s(eta[3 * L + l], eta[4 * L + l], eta[5 * L + l])
-        for c in range(7):
-            trig[c * L + l] = t[c]
+        (trig[l], trig[L + l], trig[2 * L + l], trig[3 * L + l], trig[4 * L + l], trig[5 * L + l],
+         trig[6 * L + l]) = euler_trig_s(eta[3 * L + l], eta[4 * L + l], eta[5 * L + l])
 
 
 @njit(**JIT_INLINE)
@@ -153,9 +152,17 @@ def model_wrench_t(pv, eta, eta_dot, a, out, trig, L):
         z = _j_inv_s(R, Ti, y0, y1, y2, y3, y4, y5)
         f = coriolis_force_s(pv, l, L, nu[0], nu[1], nu[2], nu[3], nu[4], nu[5])
         g = restoring_s(pv, l, L, R[6], R[7], R[8])
-        for i in range(6):
-            out[i * L + l] = (mat_row_s(pv, PV_M, l, L, i, z[0], z[1], z[2], z[3], z[4], z[5]) + f[i]
-                              + damping_s(pv, l, L, i, nu[i]) * nu[i] + g[i])
+        z0, z1, z2, z3, z4, z5 = z   # unrolled: a tuple indexed by a loop variable is a switch
+        out[l] = mat_row_s(pv, PV_M, l, L, 0, z0, z1, z2, z3, z4, z5) + f[0] + damping_s(pv, l, L, 0, nu[0]) * nu[0] + g[0]
+        out[L + l] = mat_row_s(pv, PV_M, l, L, 1, z0, z1, z2, z3, z4, z5) + f[1] + damping_s(pv, l, L, 1, nu[1]) * nu[1] + g[1]
+        out[2 * L + l] = (mat_row_s(pv, PV_M, l, L, 2, z0, z1, z2, z3, z4, z5) + f[2]
+                          + damping_s(pv, l, L, 2, nu[2]) * nu[2] + g[2])
+        out[3 * L + l] = (mat_row_s(pv, PV_M, l, L, 3, z0, z1, z2, z3, z4, z5) + f[3]
+                          + damping_s(pv, l, L, 3, nu[3]) * nu[3] + g[3])
+        out[4 * L + l] = (mat_row_s(pv, PV_M, l, L, 4, z0, z1, z2, z3, z4, z5) + f[4]
+                          + damping_s(pv, l, L, 4, nu[4]) * nu[4] + g[4])
+        out[5 * L + l] = (mat_row_s(pv, PV_M, l, L, 5, z0, z1, z2, z3, z4, z5) + f[5]
+                          + damping_s(pv, l, L, 5, nu[5]) * nu[5] + g[5])
 
 
 @njit(**JIT_INLINE)
@@ -174,60 +181,68 @@ def control_step_t(G, mask, limit, ct, pv, eta_d, eta_d_dot, eta_d_ddot, eta, et
     limit and all 6-vectors (6 L); writes tau, the next k1, lambda, PID integral and inner
     (36 L) rows [e, sigma, k1, k2, lambda, v]. a (6 L), trig (7 L) scratch.
     """
-    for i in range(6):
+    for i in range(6):  # tracking error e, angles wrapped  (a loop of its own: wrap_s may call fmod)
         m = mask[i]
         for l in range(L):
-            e = 0.0
-            ed = 0.0
-            if m:
-                ei = eta_d[i * L + l] - eta[i * L + l]
-                e = wrap_s(ei) if i >= 3 else ei
-                ed = eta_d_dot[i * L + l] - eta_dot[i * L + l]
+            e = eta_d[i * L + l] - eta[i * L + l] if m else 0.0
+            if i >= 3:
+                t = math.pi - e
+                e = math.pi - t   # = wrap_s(e) for e in (-pi, pi], the others below
+            inner[i * L + l] = e
+        if i >= 3 and m:
+            for l in range(L):
+                t = math.pi - (eta_d[i * L + l] - eta[i * L + l])
+                if not (0.0 <= t < 2.0 * math.pi):
+                    inner[i * L + l] = wrap_s(eta_d[i * L + l] - eta[i * L + l])
+    for i in range(6):  # GSTA with the gain law of the lane's controller
+        m = mask[i]
+        for l in range(L):
+            e = inner[i * L + l]
+            ed = eta_d_dot[i * L + l] - eta_dot[i * L + l] if m else 0.0
             lmb = G[(G_LAMBDA * 6 + i) * L + l]
             sig = ed + lmb * e                                                         # [P eq. 15]
-            k1i, lami, inti = k1[i * L + l], lam[i * L + l], integral[i * L + l]
-            k1n, lamn, intn = k1i, lami, inti
-            c = ct[l]
-            if c == 3:  # PID on eta, mapped by J^T below  [P eq. 3]
-                if adapt:
-                    i_max = G[(G_I_MAX * 6 + i) * L + l]
-                    intn = min(max(inti + dt * e, -i_max), i_max)
-                te = (G[(G_KP * 6 + i) * L + l] * e + G[(G_KI * 6 + i) * L + l] * intn
-                      + G[(G_KD * 6 + i) * L + l] * ed)
-                ai = te if m else 0.0
-                r2 = r3 = r4 = r5 = 0.0
-            else:
-                mu1, mu2 = G[(G_MU1 * 6 + i) * L + l], G[(G_MU2 * 6 + i) * L + l]
-                k2 = k2_of_k1_s(k1i, G[(G_EPS * 6 + i) * L + l], G[(G_BETA * 6 + i) * L + l])  # [P eq. 14]
-                v = gsta_output_s(sig, k1i, lami, mu1, mu2)                                   # [P eq. 12]
-                ai = eta_d_ddot[i * L + l] + lmb * ed - v if m else 0.0
-                r2, r3, r4, r5 = k1i, k2, lami, v
-                if adapt:
-                    ln = lami + dt * lambda_rate_s(sig, k2, mu1, mu2)
-                    if c == 0:
-                        rate = k1_rate_iagsta_s(sig, k1i, G[(G_OMEGA * 6 + i) * L + l], G[(G_VARSIGMA * 6 + i) * L + l],
-                                                G[(G_MU * 6 + i) * L + l], G[(G_K_MIN * 6 + i) * L + l],
-                                                G[(G_ETA_BAR * 6 + i) * L + l])                 # [P eq. 13]
-                    elif c == 1:
-                        rate = k1_rate_agsta_s(sig, G[(G_OMEGA * 6 + i) * L + l], G[(G_VARSIGMA * 6 + i) * L + l],
-                                               G[(G_MU * 6 + i) * L + l])                       # [P eq. 43]
-                    else:
-                        rate = 0.0
-                    if m:
-                        k1n = min(max(k1i + dt * rate, 0.0), G[(G_K_MAX * 6 + i) * L + l])
-                        lamn = ln
-                    else:
-                        lamn = 0.0
-            inner[i * L + l] = e
+            k1i, lami = k1[i * L + l], lam[i * L + l]
+            mu1, mu2 = G[(G_MU1 * 6 + i) * L + l], G[(G_MU2 * 6 + i) * L + l]
+            k2 = k2_of_k1_s(k1i, G[(G_EPS * 6 + i) * L + l], G[(G_BETA * 6 + i) * L + l])  # [P eq. 14]
+            v = gsta_output_s(sig, k1i, lami, mu1, mu2)                                   # [P eq. 12]
+            k1n, lamn = k1i, lami
+            if adapt:
+                omega, varsigma, mu = (G[(G_OMEGA * 6 + i) * L + l], G[(G_VARSIGMA * 6 + i) * L + l],
+                                       G[(G_MU * 6 + i) * L + l])
+                r_ia = k1_rate_iagsta_s(sig, k1i, omega, varsigma, mu, G[(G_K_MIN * 6 + i) * L + l],
+                                        G[(G_ETA_BAR * 6 + i) * L + l])                 # [P eq. 13]
+                r_a = k1_rate_agsta_s(sig, omega, varsigma, mu)                         # [P eq. 43]
+                c = ct[l]
+                rate = (c == 0) * r_ia + (c == 1) * r_a   # products, not branches: no switch for LLVM
+                k1n = min(max(k1i + dt * rate, 0.0), G[(G_K_MAX * 6 + i) * L + l]) if m else k1i
+                lamn = lami + dt * lambda_rate_s(sig, k2, mu1, mu2) if m else 0.0
             inner[(6 + i) * L + l] = sig
-            inner[(12 + i) * L + l] = r2
-            inner[(18 + i) * L + l] = r3
-            inner[(24 + i) * L + l] = r4
-            inner[(30 + i) * L + l] = r5
-            a[i * L + l] = ai
+            inner[(12 + i) * L + l] = k1i
+            inner[(18 + i) * L + l] = k2
+            inner[(24 + i) * L + l] = lami
+            inner[(30 + i) * L + l] = v
+            a[i * L + l] = eta_d_ddot[i * L + l] + lmb * ed - v if m else 0.0
             k1_next[i * L + l] = k1n
             lam_next[i * L + l] = lamn
-            integral_next[i * L + l] = intn
+            integral_next[i * L + l] = integral[i * L + l]
+    for i in range(6):  # PID on eta, mapped by J^T below  [P eq. 3]
+        m = mask[i]
+        for l in range(L):
+            if ct[l] == 3:
+                e = inner[i * L + l]
+                ed = eta_d_dot[i * L + l] - eta_dot[i * L + l] if m else 0.0
+                intn = integral[i * L + l]
+                if adapt:
+                    i_max = G[(G_I_MAX * 6 + i) * L + l]
+                    intn = min(max(intn + dt * e, -i_max), i_max)
+                te = (G[(G_KP * 6 + i) * L + l] * e + G[(G_KI * 6 + i) * L + l] * intn
+                      + G[(G_KD * 6 + i) * L + l] * ed)
+                a[i * L + l] = te if m else 0.0
+                for r in range(2, 6):
+                    inner[(6 * r + i) * L + l] = 0.0
+                k1_next[i * L + l] = k1[i * L + l]
+                lam_next[i * L + l] = lam[i * L + l]
+                integral_next[i * L + l] = intn
     model_wrench_t(pv, eta, eta_dot, a, tau, trig, L)                                  # [P eq. 11]
     for l in range(L):
         if ct[l] == 3:  # tau = J^T a

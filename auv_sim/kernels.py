@@ -24,11 +24,12 @@ JIT_INLINE = dict(JIT, inline='always')  # small helpers of the hot loop: numba 
 # --- vehicle vector layout (VehicleParams -> pv) ----------------------------------------
 PV_M, PV_MI, PV_DL, PV_DQ, PV_DS = 0, 36, 72, 78, 84
 PV_W, PV_B, PV_RG, PV_RB, PV_RHO, PV_G = 90, 91, 92, 95, 98, 99
-PV_LEN = 100
+PV_MS = 100  # Ms = (M + M^T) / 2 of C(nu)  [Fossen 2011 eq. 6.43]
+PV_LEN = 136
 
 
 def vehicle_vector(p) -> np.ndarray:
-    """Flat float64 vector of a VehicleParams: M, M^-1, D_L, D_NL, damping scale, W, B, r_g, r_b, rho, g."""
+    """Flat float64 vector of a VehicleParams: M, M^-1, D_L, D_NL, damping scale, W, B, r_g, r_b, rho, g, Ms."""
     pv = np.empty(PV_LEN)
     pv[PV_M:PV_M + 36] = np.asarray(p.M, dtype=float).ravel()
     pv[PV_MI:PV_MI + 36] = np.asarray(p.M_inv, dtype=float).ravel()
@@ -41,6 +42,8 @@ def vehicle_vector(p) -> np.ndarray:
     pv[PV_RB:PV_RB + 3] = p.r_b
     pv[PV_RHO] = p.rho
     pv[PV_G] = p.gravity
+    M = pv[PV_M:PV_M + 36].reshape(6, 6)
+    pv[PV_MS:PV_MS + 36] = (0.5 * (M + M.T)).ravel()
     return pv
 
 
@@ -279,13 +282,7 @@ def coriolis_into(M, nu, C):
 @njit(**JIT_INLINE)
 def _ms_row_s(pv, l, L, i, n0, n1, n2, n3, n4, n5):
     """Row i of Ms nu, Ms = (M + M^T) / 2."""
-    m = PV_M
-    return (0.0 + 0.5 * (pv[(m + 6 * i) * L + l] + pv[(m + i) * L + l]) * n0
-            + 0.5 * (pv[(m + 6 * i + 1) * L + l] + pv[(m + 6 + i) * L + l]) * n1
-            + 0.5 * (pv[(m + 6 * i + 2) * L + l] + pv[(m + 12 + i) * L + l]) * n2
-            + 0.5 * (pv[(m + 6 * i + 3) * L + l] + pv[(m + 18 + i) * L + l]) * n3
-            + 0.5 * (pv[(m + 6 * i + 4) * L + l] + pv[(m + 24 + i) * L + l]) * n4
-            + 0.5 * (pv[(m + 6 * i + 5) * L + l] + pv[(m + 30 + i) * L + l]) * n5)
+    return mat_row_s(pv, PV_MS, l, L, i, n0, n1, n2, n3, n4, n5)
 
 
 @njit(**JIT_INLINE)
@@ -537,14 +534,29 @@ def imu_into(x, f_specific, sd_att, sd_gyro, sd_accel, n, q_out, omega_out, acc_
 
 
 # Sensor noise: counter-based standard normals. Draw i of the stream with key `key` is a pure
-# function of (key, i): splitmix64 outputs 2j+1 and 2j+2 of the state `key` give two uniforms,
-# Box-Muller turns them into draws 2j (cosine half) and 2j+1 (sine half). No state but a
-# counter, so a vehicle of the batch core and the single-vehicle loop draw the same numbers
-# whatever the threads and chunks (Steele, Lea, Flood 2014, "Fast splittable PRNGs").
+# function of (key, i): output i + 1 of splitmix64 from state `key` gives a uniform u in
+# (0, 1), and Wichura's inverse normal CDF (AS241 PPND16, Applied Statistics 37, 1988,
+# accurate to about 1e-16) maps it to the draw. No state but a counter, so a vehicle of the
+# batch core and the single-vehicle loop draw the same numbers whatever the threads and chunks
+# (Steele, Lea, Flood 2014, "Fast splittable PRNGs"); and the 85 % of draws outside the tails
+# are pure arithmetic, which the batch core computes for 16 vehicles at once in SIMD lanes.
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
 _MIX2 = np.uint64(0x94D049BB133111EB)
 _TWO_M53 = 2.0 ** -53
+# AS241 coefficients, lowest order first: central region (A/B), tails (C/D), far tails (E/F)
+_AS_A = (3.3871328727963666080e0, 1.3314166789178437745e+2, 1.9715909503065514427e+3, 1.3731693765509461125e+4,
+         4.5921953931549871457e+4, 6.7265770927008700853e+4, 3.3430575583588128105e+4, 2.5090809287301226727e+3)
+_AS_B = (1.0, 4.2313330701600911252e+1, 6.8718700749205790830e+2, 5.3941960214247511077e+3,
+         2.1213794301586595867e+4, 3.9307895800092710610e+4, 2.8729085735721942674e+4, 5.2264952788528545610e+3)
+_AS_C = (1.42343711074968357734e0, 4.63033784615654529590e0, 5.76949722146069140550e0, 3.64784832476320460504e0,
+         1.27045825245236838258e0, 2.41780725177450611770e-1, 2.27238449892691845833e-2, 7.74545014278341407640e-4)
+_AS_D = (1.0, 2.05319162663775882187e0, 1.67638483018380384940e0, 6.89767334985100004550e-1,
+         1.48103976427480074590e-1, 1.51986665636164571966e-2, 5.47593808499534494600e-4, 1.05075007164441684324e-9)
+_AS_E = (6.65790464350110377720e0, 5.46378491116411436990e0, 1.78482653991729133580e0, 2.96560571828504891230e-1,
+         2.65321895265761230930e-2, 1.24266094738807843860e-3, 2.71155556874348757815e-5, 2.01033439929228813265e-7)
+_AS_F = (1.0, 5.99832206555887937690e-1, 1.36929880922735805310e-1, 1.48753612908506148525e-2,
+         7.86869131145613259100e-4, 1.84631831751005468180e-5, 1.42151175831644588870e-7, 2.04426310338993978564e-15)
 
 
 @njit(**JIT_INLINE)
@@ -562,36 +574,73 @@ def stream_key_k(seed):
 
 
 @njit(**JIT_INLINE)
-def normal_pair_k(key, j):
-    """Draws 2j and 2j+1 of stream `key` (standard normals)."""
-    c = np.uint64(j) * np.uint64(2)
-    h1 = mix64_k(key + (c + np.uint64(1)) * _GOLDEN)
-    h2 = mix64_k(key + (c + np.uint64(2)) * _GOLDEN)
-    u1 = (np.float64(h1 >> np.uint64(11)) + 1.0) * _TWO_M53  # (0, 1]
-    u2 = np.float64(h2 >> np.uint64(11)) * _TWO_M53
-    r = math.sqrt(-2.0 * math.log(u1))
-    a = 2.0 * math.pi * u2
-    return r * math.cos(a), r * math.sin(a)
+def uniform_k(key, i):
+    """Uniform i of stream `key`, in (0, 1) (53 bits)."""
+    h = mix64_k(key + (np.uint64(i) + np.uint64(1)) * _GOLDEN)
+    return (np.float64(h >> np.uint64(11)) + 0.5) * _TWO_M53
+
+
+@njit(**JIT_INLINE)
+def _horner8(c, r):
+    """c[0] + c[1] r + ... + c[7] r^7."""
+    return ((((((c[7] * r + c[6]) * r + c[5]) * r + c[4]) * r + c[3]) * r + c[2]) * r + c[1]) * r + c[0]
+
+
+@njit(**JIT_INLINE)
+def ndtri_central_s(q):
+    """Inverse normal CDF at u = 0.5 + q for |q| <= 0.425 (AS241; finite for any |q| <= 0.5)."""
+    r = 0.180625 - q * q
+    return q * _horner8(_AS_A, r) / _horner8(_AS_B, r)
+
+
+@njit(**JIT_INLINE)
+def ndtri_tail_s(u):
+    """Inverse normal CDF at u for |u - 0.5| > 0.425 (AS241)."""
+    q = u - 0.5
+    r = math.sqrt(-math.log(u if q < 0.0 else 1.0 - u))
+    if r <= 5.0:
+        r -= 1.6
+        v = _horner8(_AS_C, r) / _horner8(_AS_D, r)
+    else:
+        r -= 5.0
+        v = _horner8(_AS_E, r) / _horner8(_AS_F, r)
+    return -v if q < 0.0 else v
+
+
+@njit(**JIT_INLINE)
+def normal_k(key, i):
+    """Draw i of stream `key` (a standard normal)."""
+    u = uniform_k(key, i)
+    return ndtri_central_s(u - 0.5) if abs(u - 0.5) <= 0.425 else ndtri_tail_s(u)
 
 
 @njit(**JIT_INLINE)
 def normals_into(key, start, out):
     """out[j] = draw start + j of stream `key` (start >= 0)."""
-    n = out.shape[0]
-    j = 0
-    i = start
-    while j < n:
-        c, s = normal_pair_k(key, i >> 1)
-        if i & 1:
-            out[j] = s
-            j += 1
-            i += 1
-        else:
-            out[j] = c
-            if j + 1 < n:
-                out[j + 1] = s
-            j += 2
-            i += 2
+    for j in range(out.shape[0]):
+        out[j] = normal_k(key, start + j)
+
+
+@njit(**JIT_INLINE)
+def normals_t(keys, start, rows, out, u, tails, L):
+    """Lane array out: row rows[j] of vehicle l = draw start + j of stream keys[l] (`normal_k`).
+
+    The central formula runs for every lane (SIMD); the lanes in the tails are then listed
+    without branches and only they take the scalar tail formula (LLVM would otherwise
+    speculate its log for every lane). u (L,) float and tails (L,) int scratch.
+    """
+    for j in range(rows.shape[0]):
+        o = rows[j] * L
+        for l in range(L):
+            uj = uniform_k(keys[l], start + j)
+            u[l] = uj
+            out[o + l] = ndtri_central_s(uj - 0.5)
+        nt = 0
+        for l in range(L):
+            tails[nt] = l
+            nt += abs(u[l] - 0.5) > 0.425
+        for m in range(nt):
+            out[o + tails[m]] = ndtri_tail_s(u[tails[m]])
 
 
 @njit(**JIT_INLINE)
