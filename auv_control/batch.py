@@ -148,7 +148,7 @@ def run_tile_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, 
                     z_hat, w_hat = depth_observer_k(ST[S_Z * L + l], ST[S_W * L + l], depth, a_z, dt, bandwidth)
                 ST[S_Z * L + l], ST[S_W * L + l] = z_hat, w_hat
             ST[S_INIT * L + l] = 1.0
-            eta_from_sensors_l(z_hat, w_hat, Q, OM, ETA, ETAD, l, L)
+            eta_from_sensors_l(z_hat, w_hat, Q, OM, ETA, ETAD, TRIG, l, L)
             if ALIVE[l] and abs(math.cos(ETA[4 * L + l])) < GIMBAL_TOL_K:
                 ST[S_FAIL * L + l] = 1.0
                 ALIVE[l] = False
@@ -157,7 +157,7 @@ def run_tile_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, 
             for l in range(L):
                 RF[r * L + l] = v
         control_step_t(G, mask, LIM, CT, PVM, eta_d, eta_d_dot, eta_d_ddot, ETA, ETAD, K1, LAM, INT, dt, True,
-                       TAU, K1N, LAMN, INTN, INNER, A, TRIG, L)
+                       TAU, K1N, LAMN, INTN, INNER, A, TRIG, True, L)
         allocate_fast_t(P, TAU, CMD, lo, hi, SAT_TOL_K, NEED, L)
         for l in range(L):
             if NEED[l] and ALIVE[l]:
@@ -259,6 +259,27 @@ def from_lanes(A: np.ndarray) -> np.ndarray:
     return A.reshape(nt, -1, TILE).transpose(0, 2, 1).reshape(nt * TILE, -1)
 
 
+def _rows(objs: Sequence[Any], fn, key=id) -> np.ndarray:
+    """np.array([fn(o) for o in objs]) computing fn once per distinct object (a campaign's
+    cases share their models and gain tables)."""
+    memo: dict[Any, int] = {}
+    uniq: list[Any] = []
+    idx = np.empty(len(objs), dtype=np.int64)
+    for i, o in enumerate(objs):
+        k = key(o)
+        j = memo.get(k)
+        if j is None:
+            j = memo[k] = len(uniq)
+            uniq.append(fn(o))
+        idx[i] = j
+    return np.asarray(uniq, dtype=float)[idx]
+
+
+def _distinct(objs: Sequence[Any], fn) -> list[Any]:
+    """fn of each distinct object (by identity)."""
+    return [fn(o) for o in {id(o): o for o in objs}.values()]
+
+
 def _noise_counts(noise) -> tuple[int, list[int]]:
     """Columns drawn per step by simulate's sensors, in order, and where they go in a row of 10."""
     cols = ([0, 1, 2] if noise.attitude > 0 else []) + [3, 4, 5, 6, 7, 8] + ([9] if noise.pressure > 0 else [])
@@ -301,18 +322,18 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
     n_steps = int(round(cfg.duration / cfg.dt))
     t_log = np.arange(n_steps) * cfg.dt
 
-    X = np.array([plant_initial_state(np.array(cfg.initial_eta if c.initial_eta is None else c.initial_eta,
-                                               dtype=float)) for c in cases])[pad]
+    etas = [tuple(cfg.initial_eta if c.initial_eta is None else c.initial_eta) for c in cases]
+    X = _rows(etas, lambda e: plant_initial_state(np.array(e, dtype=float)), key=lambda e: e)[pad]
     tables = [c.params for c in cases]
-    G = np.array([[[getattr(g, name) for g in p.gains] for name in GAIN_ROWS] for p in tables])[pad]
+    G = _rows(tables, lambda p: [[getattr(g, name) for g in p.gains] for name in GAIN_ROWS])[pad]
     K1 = G[:, GAIN_ROWS.index('k1_init'), :].copy()
     mask = np.array(tables[0].axis_mask())
-    if any(p.axis_mask() != tables[0].axis_mask() for p in tables):
+    if any(m != tables[0].axis_mask() for m in _distinct(tables, lambda p: p.axis_mask())):
         raise ValueError('all cases of a batch must control the same axes')
-    LIM = np.array([p.wrench_limit for p in tables], dtype=float)[pad]
+    LIM = _rows(tables, lambda p: p.wrench_limit)[pad]
     CT = np.array([CONTROLLER_CODES[p.controller_type] for p in tables], dtype=np.int64)[pad]
     ST = np.zeros((Np, 9))
-    PVM = np.array([c.model.pv for c in cases])[pad]
+    PVM = _rows([c.model for c in cases], lambda v: v.pv)[pad]
     sdv = cfg.noise
     sd = np.array([sdv.pressure, sdv.attitude, sdv.gyro, sdv.accel], dtype=float)
     KEY = np.array([stream_key_k(int(c.seed)) for c in cases], dtype=np.uint64)[pad]
@@ -355,7 +376,7 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
     depth_mode = 1 if cfg.depth_rate == 'levant' else 0
 
     # lane arrays, one row per tile
-    XL, PVPL, PVML, GL, KL = (to_lanes(a) for a in (X, np.array([p.pv for p in plants])[pad], PVM, G, K1))
+    XL, PVPL, PVML, GL, KL = (to_lanes(a) for a in (X, _rows(plants, lambda v: v.pv)[pad], PVM, G, K1))
     LIML, STL, CTL, KEYL = to_lanes(LIM), to_lanes(ST), to_lanes(CT), to_lanes(KEY)
     THL, TTL, LAML, INTL = (np.zeros((Np // TILE, c * TILE)) for c in (n, 6, 6, 6))
     pv_cols = np.arange(PV_LEN) * TILE

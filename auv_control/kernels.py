@@ -131,10 +131,12 @@ def _j_inv_s(R, Ti, y0, y1, y2, y3, y4, y5):
 
 
 @njit(**JIT_INLINE)
-def model_wrench_t(pv, eta, eta_dot, a, out, trig, L):
+def model_wrench_t(pv, eta, eta_dot, a, out, trig, trig_ready, L):
     """tau = M J^-1 (a - J_dot nu) + C(nu) nu + D(nu) nu + g(eta), nu = J^-1 eta_dot  [P eq. 11],
-    for lane arrays eta, eta_dot, a, out (6 L); trig (7 L) scratch."""
-    euler_trig_t(eta, trig, L)
+    for lane arrays eta, eta_dot, a, out (6 L); trig (7 L) scratch, or `euler_trig_t` of eta
+    already when trig_ready."""
+    if not trig_ready:
+        euler_trig_t(eta, trig, L)
     for l in range(L):
         cf, sf, ct, st = trig[l], trig[L + l], trig[2 * L + l], trig[3 * L + l]
         cp, sp, tt = trig[4 * L + l], trig[5 * L + l], trig[6 * L + l]
@@ -168,18 +170,18 @@ def model_wrench_t(pv, eta, eta_dot, a, out, trig, L):
 @njit(**JIT_INLINE)
 def model_wrench_into(pv, eta, eta_dot, a, out, S, w):
     """`model_wrench_t` for one vehicle; w (>= 7) scratch, S unused."""
-    model_wrench_t(pv, eta, eta_dot, a, out, w, 1)
+    model_wrench_t(pv, eta, eta_dot, a, out, w, False, 1)
 
 
 @njit(**JIT_INLINE)
 def control_step_t(G, mask, limit, ct, pv, eta_d, eta_d_dot, eta_d_ddot, eta, eta_dot, k1, lam, integral, dt,
-                   adapt, tau, k1_next, lam_next, integral_next, inner, a, trig, L):
+                   adapt, tau, k1_next, lam_next, integral_next, inner, a, trig, trig_ready, L):
     """One control step of L vehicles (sliding surface [P eq. 15], GSTA [P eqs. 12-14], IAGSTA
     [P eq. 13], AGSTA [P eq. 43], fixed-gain GSTA or PID; wrench [P eq. 11]), per axis masked.
 
     Lane arrays: gains G (16 * 6 L, row r of axis i at r * 6 + i), controller codes ct (L),
     limit and all 6-vectors (6 L); writes tau, the next k1, lambda, PID integral and inner
-    (36 L) rows [e, sigma, k1, k2, lambda, v]. a (6 L), trig (7 L) scratch.
+    (36 L) rows [e, sigma, k1, k2, lambda, v]. a (6 L) scratch; trig (7 L) as in `model_wrench_t`.
     """
     for i in range(6):  # tracking error e, angles wrapped  (a loop of its own: wrap_s may call fmod)
         m = mask[i]
@@ -243,7 +245,7 @@ def control_step_t(G, mask, limit, ct, pv, eta_d, eta_d_dot, eta_d_ddot, eta, et
                 k1_next[i * L + l] = k1[i * L + l]
                 lam_next[i * L + l] = lam[i * L + l]
                 integral_next[i * L + l] = intn
-    model_wrench_t(pv, eta, eta_dot, a, tau, trig, L)                                  # [P eq. 11]
+    model_wrench_t(pv, eta, eta_dot, a, tau, trig, trig_ready, L)                      # [P eq. 11]
     for l in range(L):
         if ct[l] == 3:  # tau = J^T a
             cf, sf, ctt, st = trig[l], trig[L + l], trig[2 * L + l], trig[3 * L + l]
@@ -271,19 +273,24 @@ def control_step_into(G, mask, limit, ctype, pv, eta_d, eta_d_dot, eta_d_ddot, e
     ct = np.empty(1, np.int64)
     ct[0] = ctype
     control_step_t(G.reshape(-1), mask, limit, ct, pv, eta_d, eta_d_dot, eta_d_ddot, eta, eta_dot, k1, lam,
-                   integral, dt, adapt, tau, k1_next, lam_next, integral_next, inner.reshape(-1), w[:6], w[6:13], 1)
+                   integral, dt, adapt, tau, k1_next, lam_next, integral_next, inner.reshape(-1), w[:6], w[6:13],
+                   False, 1)
 
 
 # --- estimation ---------------------------------------------------------------------------
 
 @njit(**JIT_INLINE)
-def eta_from_sensors_l(depth, depth_rate, q, omega, eta, eta_dot, l, L):
+def eta_from_sensors_l(depth, depth_rate, q, omega, eta, eta_dot, trig, l, L):
     """Vehicle l of lane arrays: eta = [0, 0, z, phi, theta, psi] and eta_dot = [0, 0, z_dot,
-    T(Theta) omega]  [P eq. 2] from depth, depth rate, orientation q (4 L) and rates omega (3 L)."""
+    T(Theta) omega]  [P eq. 2] from depth, depth rate, orientation q (4 L) and rates omega (3 L);
+    trig (7 L) gets `euler_trig_s` of the angles (for `control_step_t`)."""
     phi, theta, psi = euler_s(q[l], q[L + l], q[2 * L + l], q[3 * L + l])
     eta[l], eta[L + l], eta[2 * L + l] = 0.0, 0.0, depth
     eta[3 * L + l], eta[4 * L + l], eta[5 * L + l] = phi, theta, psi
-    T = tzyx_s(math.cos(phi), math.sin(phi), math.cos(theta), math.tan(theta))
+    cf, sf, ct, st, cp, sp, tt = euler_trig_s(phi, theta, psi)
+    trig[l], trig[L + l], trig[2 * L + l], trig[3 * L + l] = cf, sf, ct, st
+    trig[4 * L + l], trig[5 * L + l], trig[6 * L + l] = cp, sp, tt
+    T = tzyx_s(cf, sf, ct, tt)
     p, qq, r = omega[l], omega[L + l], omega[2 * L + l]
     eta_dot[l], eta_dot[L + l], eta_dot[2 * L + l] = 0.0, 0.0, depth_rate
     eta_dot[3 * L + l] = T[0] * p + T[1] * qq + T[2] * r
@@ -293,8 +300,8 @@ def eta_from_sensors_l(depth, depth_rate, q, omega, eta, eta_dot, l, L):
 
 @njit(**JIT_INLINE)
 def eta_from_sensors_into(depth, depth_rate, orientation, angular_velocity, eta, eta_dot, T):
-    """`eta_from_sensors_l` of one vehicle; T unused."""
-    eta_from_sensors_l(depth, depth_rate, orientation, angular_velocity, eta, eta_dot, 0, 1)
+    """`eta_from_sensors_l` of one vehicle; T (3, 3) scratch."""
+    eta_from_sensors_l(depth, depth_rate, orientation, angular_velocity, eta, eta_dot, T.reshape(-1), 0, 1)
 
 
 @njit(**JIT_INLINE)
