@@ -1,6 +1,6 @@
 """Batch core: N closed loops at once (own plant, model, gains, seed, disturbances each).
 
-Vehicles run TILE at a time, side by side in lane arrays (component c of vehicle l at
+Vehicles run TILE (16) at a time, side by side in lane arrays (component c of vehicle l at
 c * TILE + l, `auv_sim.kernels`): `run_tile_k` below calls the same lane kernels
 (`auv_sim.kernels`, `auv_control.kernels`) as the single-vehicle path
 (`auv_control.closed_loop.simulate`, through the public core functions, which run them with
@@ -8,7 +8,8 @@ one lane), in the same order: plant RK4 with substeps, sensors, depth observer (
 IAGSTA / AGSTA / GSTA / PID, constrained allocation, thruster lag, pushes, waves and the
 Gauss-Markov current. There is no second copy of the maths, and LLVM compiles the loops
 over the lanes to SIMD code. Tiles run in parallel (numba prange); N is padded to a
-multiple of TILE with copies of the last vehicle, without disturbances, that are dropped.
+multiple of TILE with copies of the last vehicle, without disturbances, that are dropped;
+fewer than TILE vehicles run one lane per tile.
 
 Sensor noise is drawn inside the kernel from the counter-based stream of the case's seed
 (`auv_sim.kernels.normals_t`, the stream `simulate` draws through `NoiseStream`): draw
@@ -47,6 +48,8 @@ __all__ = ['BatchCase', 'BatchResult', 'simulate_batch']
 GIMBAL_TOL_K = GIMBAL_TOL
 SAT_TOL_K = SAT_TOL
 TILE = 16  # vehicles per lane array: 4 SIMD words of 4 doubles; 8 lanes defeat LLVM's vectorizer
+# The lane count reaches the kernels as the length of a tuple `lanes`, so that it is a
+# compile-time constant there (one compiled kernel per lane count: 1 and TILE).
 
 # log columns of one step: 11 blocks of 6 (LoopResult order) then thrust_cmd, thrust (n each)
 LOG6 = ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'lam', 'tau', 'unmet')
@@ -87,8 +90,8 @@ class BatchResult:
 @njit(**JIT)
 def run_tile_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, mask, LIM, CT, sd, KEY, cols,
                REF, CUR, CNZ, CROW, PUSH, NPUSH, WAVES, NWAVES, HASD, depth_mode, L_lev, bandwidth, P, WB, wA, lo, hi,
-               active, Nn, Bm, f_min, f_max, tc, failed, LOG, do_log):
-    """Control periods k0..k1_-1 of the TILE vehicles of one set of lane arrays (the loop of
+               active, Nn, Bm, f_min, f_max, tc, failed, LOG, do_log, lanes):
+    """Control periods k0..k1_-1 of the len(lanes) vehicles of one set of lane arrays (the loop of
     `closed_loop.simulate`), in place. A vehicle stopped at the Euler singularity keeps its
     state and is no longer logged.
 
@@ -96,7 +99,7 @@ def run_tile_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, 
     REF (K, 3, 6) the reference, CNZ (M, K * substeps, 2) the current's noise of the chunk
     (row CROW[l]); CUR, PUSH, WAVES, LOG per vehicle of the tile.
     """
-    L = TILE
+    L = len(lanes)
     n = Bm.shape[1]
     nd = cols.shape[0]
     h = dt / substeps
@@ -169,7 +172,7 @@ def run_tile_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, 
         if do_log:
             for l in range(L):
                 if ALIVE[l]:
-                    _log_row(LOG[l, k], l, X, ETA, ETAD, RF, INNER, TAU, CMD, TH, Bm)
+                    _log_row(LOG[l, k], l, L, X, ETA, ETAD, RF, INNER, TAU, CMD, TH, Bm)
         for i in range(6 * L):
             K1[i] = K1N[i]
             LAM[i] = LAMN[i]
@@ -205,9 +208,8 @@ def run_tile_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, 
 
 
 @njit(**JIT_INLINE)
-def _log_row(row, l, X, ETA, ETAD, RF, INNER, TAU, CMD, TH, Bm):
+def _log_row(row, l, L, X, ETA, ETAD, RF, INNER, TAU, CMD, TH, Bm):
     """One log row of vehicle l (LOG6 blocks, then thrust_cmd and thrust)."""
-    L = TILE
     n = Bm.shape[1]
     for i in range(3):
         row[i] = X[i * L + l]
@@ -234,29 +236,35 @@ def _log_row(row, l, X, ETA, ETAD, RF, INNER, TAU, CMD, TH, Bm):
 @njit(cache=True, error_model='numpy', parallel=True)
 def run_chunk_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, mask, LIM, CT, sd, KEY, cols,
                 REF, CUR, CNZ, CROW, PUSH, NPUSH, WAVES, NWAVES, HASD, depth_mode, L_lev, bandwidth, P, WB, wA, lo, hi,
-                active, Nn, Bm, f_min, f_max, tc, failed, LOG, do_log):
+                active, Nn, Bm, f_min, f_max, tc, failed, LOG, do_log, lanes):
     """Steps k0..k1_-1 of every tile (prange over tiles): lane arrays are rows of the 2-D
     arrays X, TH, ... (one row per tile); CUR, CROW, PUSH, ..., LOG per (padded) vehicle."""
+    L = len(lanes)
     for b in prange(X.shape[0]):
-        a, e = b * TILE, (b + 1) * TILE
+        a, e = b * L, (b + 1) * L
         run_tile_k(k0, k1_, dt, substeps, X[b], TH[b], TT[b], K1[b], LAM[b], INT[b], ST[b], PVP[b], PVM[b], G[b],
                    mask, LIM[b], CT[b], sd, KEY[b], cols, REF, CUR[a:e], CNZ, CROW[a:e], PUSH[a:e], NPUSH[a:e],
                    WAVES[a:e], NWAVES[a:e], HASD[a:e], depth_mode, L_lev, bandwidth, P, WB, wA, lo, hi, active, Nn,
-                   Bm, f_min, f_max, tc, failed, LOG[a:e], do_log)
+                   Bm, f_min, f_max, tc, failed, LOG[a:e], do_log, lanes)
 
 
-def to_lanes(A: np.ndarray) -> np.ndarray:
-    """Per-vehicle rows (TILE * tiles, c, ...) as lane arrays (tiles, c * TILE): component j of
-    vehicle l of a tile at j * TILE + l."""
+def to_lanes(A: np.ndarray, L: int = TILE) -> np.ndarray:
+    """Per-vehicle rows (L * tiles, c, ...) as lane arrays (tiles, c * L): component j of
+    vehicle l of a tile at j * L + l."""
     A = A.reshape(A.shape[0], -1)
-    nt = A.shape[0] // TILE
-    return np.ascontiguousarray(A.reshape(nt, TILE, -1).transpose(0, 2, 1).reshape(nt, -1))
+    nt = A.shape[0] // L
+    return np.ascontiguousarray(A.reshape(nt, L, -1).transpose(0, 2, 1).reshape(nt, -1))
 
 
-def from_lanes(A: np.ndarray) -> np.ndarray:
-    """Inverse of `to_lanes`: (tiles, c * TILE) -> (TILE * tiles, c)."""
+def from_lanes(A: np.ndarray, L: int = TILE) -> np.ndarray:
+    """Inverse of `to_lanes`: (tiles, c * L) -> (L * tiles, c)."""
     nt = A.shape[0]
-    return A.reshape(nt, -1, TILE).transpose(0, 2, 1).reshape(nt * TILE, -1)
+    return A.reshape(nt, -1, L).transpose(0, 2, 1).reshape(nt * L, -1)
+
+
+def _lane_count(n: int) -> int:
+    """Vehicles per tile: TILE, or 1 for a batch smaller than a tile (no padding work)."""
+    return TILE if n >= TILE else 1
 
 
 def _rows(objs: Sequence[Any], fn, key=id) -> np.ndarray:
@@ -298,7 +306,8 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
     before = numba.get_num_threads()
     # no more threads than tiles: an idle worker of the prange spins and, on a busy
     # machine, takes CPU from the one that works (N = 1 ran 7x slower with 2 threads)
-    tiles = -(-len(cases) // TILE)
+    L = _lane_count(len(cases))
+    tiles = -(-len(cases) // L)
     numba.set_num_threads(max(1, min(before if threads is None else threads, tiles)))
     try:
         return _simulate_batch(cases, reference, cfg, record, chunk)
@@ -309,7 +318,8 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
 def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopConfig, record: bool,
                     chunk: int) -> BatchResult:
     N = len(cases)
-    Np = -(-N // TILE) * TILE
+    L = _lane_count(N)
+    Np = -(-N // L) * L
     pad = np.minimum(np.arange(Np), N - 1)  # padded vehicle -> case
     plants = [c.plant or c.model for c in cases]
     th = plants[0].thrusters
@@ -376,10 +386,10 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
     depth_mode = 1 if cfg.depth_rate == 'levant' else 0
 
     # lane arrays, one row per tile
-    XL, PVPL, PVML, GL, KL = (to_lanes(a) for a in (X, _rows(plants, lambda v: v.pv)[pad], PVM, G, K1))
-    LIML, STL, CTL, KEYL = to_lanes(LIM), to_lanes(ST), to_lanes(CT), to_lanes(KEY)
-    THL, TTL, LAML, INTL = (np.zeros((Np // TILE, c * TILE)) for c in (n, 6, 6, 6))
-    pv_cols = np.arange(PV_LEN) * TILE
+    XL, PVPL, PVML, GL, KL = (to_lanes(a, L) for a in (X, _rows(plants, lambda v: v.pv)[pad], PVM, G, K1))
+    LIML, STL, CTL, KEYL = to_lanes(LIM, L), to_lanes(ST, L), to_lanes(CT, L), to_lanes(KEY, L)
+    THL, TTL, LAML, INTL = (np.zeros((Np // L, c * L)) for c in (n, 6, 6, 6))
+    pv_cols = np.arange(PV_LEN) * L
     for a, b in zip(bounds[:-1], bounds[1:]):
         if a == b:
             continue
@@ -387,17 +397,18 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
             if d is not None and d.parametric:
                 for change in d.parametric_due(t_log[a - 1] if a else -math.inf, t_log[a]):
                     plants[i] = plants[i].with_changes(**change)
-                    PVPL[i // TILE, pv_cols + i % TILE] = plants[i].pv
+                    PVPL[i // L, pv_cols + i % L] = plants[i].pv
         K = b - a
         CNZ = np.zeros((max(1, len(with_current)), K * cfg.substeps if with_current else 1, 2))
         for m, i in enumerate(with_current):
-            if STL[i // TILE, S_FAIL * TILE + i % TILE] == 0.0:
+            if STL[i // L, S_FAIL * L + i % L] == 0.0:
                 CNZ[m] = cur_rngs[i].standard_normal((K * cfg.substeps, 2))
         run_chunk_k(a, b, cfg.dt, cfg.substeps, XL, THL, TTL, KL, LAML, INTL, STL, PVPL, PVML, GL, mask, LIML, CTL,
                     sd, KEYL, COLS, np.ascontiguousarray(R_all[a:b]), CUR, CNZ, CROW, PUSH, NPUSH, WAVES, NWAVES,
                     HASD, depth_mode, cfg.depth_rate_L, cfg.observer_bandwidth, plan.P, plan.WB, alloc._w, alloc._lo,
                     alloc._hi, plan.active, np.ascontiguousarray(Nn), alloc.B, np.asarray(th.f_min, float),
-                    np.asarray(th.f_max, float), np.asarray(th.time_constant, float), failed, LOG, record)
+                    np.asarray(th.f_max, float), np.asarray(th.time_constant, float), failed, LOG, record,
+                    (0,) * L)
     logs: dict[str, np.ndarray] = {}
     if record:
         LOG = LOG[:N]
@@ -405,5 +416,5 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
             logs[name] = LOG[:, :, 6 * j:6 * j + 6]
         logs['thrust_cmd'] = LOG[:, :, 66:66 + n]
         logs['thrust'] = LOG[:, :, 66 + n:66 + 2 * n]
-    return BatchResult(t=t_log, logs=logs, x=from_lanes(XL)[:N].copy(),
-                       status=from_lanes(STL)[:N, S_FAIL].astype(int))
+    return BatchResult(t=t_log, logs=logs, x=from_lanes(XL, L)[:N].copy(),
+                       status=from_lanes(STL, L)[:N, S_FAIL].astype(int))

@@ -52,7 +52,8 @@ def warm(batch: bool = False) -> float:
         v = load_vehicle(sc.vehicle)
         cases = [BatchCase(model=v, plant=v, params=params_from_flat({'controller_type': c}), seed=i,
                            disturbance=sc.disturbance()) for i, c in enumerate(CONTROLLER_TYPES)]
-        simulate_batch(cases, sc.reference(), LoopConfig(duration=0.05))
+        simulate_batch(cases, sc.reference(), LoopConfig(duration=0.05))  # one lane per tile
+        simulate_batch(cases * 4, sc.reference(), LoopConfig(duration=0.05))  # full tiles
     return time.monotonic() - t0
 
 

@@ -384,23 +384,36 @@ def nu_dot_into(pv, R, nu, tau, v_c, v_c_dot, out, w):
 
 
 @njit(**JIT_INLINE)
+def dynamics_s(pv, tau, v_c, v_c_dot, l, L, px, py, pz, qw, qx, qy, qz, u, v, w, p, q, r):
+    """x_dot (13-tuple) of the plant state [p, q, nu] of vehicle l  [P eqs. 1-2]; tau (6 L),
+    v_c, v_c_dot (3 L) lane arrays."""
+    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    R = rotation_wxyz_s(qw / n, qx / n, qy / n, qz / n)
+    qd = quat_rate_s(qw, qx, qy, qz, p, q, r)                               # [P eq. 2], angular part
+    nd = nu_dot_s(pv, tau, v_c, v_c_dot, l, L, R, u, v, w, p, q, r)         # [P eq. 1]
+    return (R[0] * u + R[1] * v + R[2] * w, R[3] * u + R[4] * v + R[5] * w,  # [P eq. 2]: p_dot = R v
+            R[6] * u + R[7] * v + R[8] * w, qd[0], qd[1], qd[2], qd[3], nd[0], nd[1], nd[2], nd[3], nd[4], nd[5])
+
+
+@njit(**JIT_INLINE)
+def _put13(out, o, L, l, d):
+    """Components o..o+12 of lane l of out = the 13-tuple d."""
+    out[o * L + l], out[(o + 1) * L + l], out[(o + 2) * L + l], out[(o + 3) * L + l] = d[0], d[1], d[2], d[3]
+    out[(o + 4) * L + l], out[(o + 5) * L + l], out[(o + 6) * L + l] = d[4], d[5], d[6]
+    out[(o + 7) * L + l], out[(o + 8) * L + l], out[(o + 9) * L + l] = d[7], d[8], d[9]
+    out[(o + 10) * L + l], out[(o + 11) * L + l], out[(o + 12) * L + l] = d[10], d[11], d[12]
+
+
+@njit(**JIT_INLINE)
 def plant_dynamics_t(x, i, pv, tau, v_c, v_c_dot, out, o, L):
     """x_dot of the plant states [p, q, nu] (components i..i+12 of lane array x) into
     components o..o+12 of out  [P eqs. 1-2]; tau (6 L), v_c, v_c_dot (3 L)."""
     for l in range(L):
-        qw, qx, qy, qz = x[(i + 3) * L + l], x[(i + 4) * L + l], x[(i + 5) * L + l], x[(i + 6) * L + l]
-        n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-        R = rotation_wxyz_s(qw / n, qx / n, qy / n, qz / n)
-        u, v, w = x[(i + 7) * L + l], x[(i + 8) * L + l], x[(i + 9) * L + l]
-        p, q, r = x[(i + 10) * L + l], x[(i + 11) * L + l], x[(i + 12) * L + l]
-        out[o * L + l] = R[0] * u + R[1] * v + R[2] * w          # [P eq. 2], linear part: p_dot = R v
-        out[(o + 1) * L + l] = R[3] * u + R[4] * v + R[5] * w
-        out[(o + 2) * L + l] = R[6] * u + R[7] * v + R[8] * w
-        qd = quat_rate_s(qw, qx, qy, qz, p, q, r)                  # [P eq. 2], angular part
-        out[(o + 3) * L + l], out[(o + 4) * L + l], out[(o + 5) * L + l], out[(o + 6) * L + l] = qd
-        nd = nu_dot_s(pv, tau, v_c, v_c_dot, l, L, R, u, v, w, p, q, r)   # [P eq. 1]
-        out[(o + 7) * L + l], out[(o + 8) * L + l], out[(o + 9) * L + l] = nd[0], nd[1], nd[2]
-        out[(o + 10) * L + l], out[(o + 11) * L + l], out[(o + 12) * L + l] = nd[3], nd[4], nd[5]
+        _put13(out, o, L, l, dynamics_s(pv, tau, v_c, v_c_dot, l, L, x[i * L + l], x[(i + 1) * L + l],
+                                        x[(i + 2) * L + l], x[(i + 3) * L + l], x[(i + 4) * L + l],
+                                        x[(i + 5) * L + l], x[(i + 6) * L + l], x[(i + 7) * L + l],
+                                        x[(i + 8) * L + l], x[(i + 9) * L + l], x[(i + 10) * L + l],
+                                        x[(i + 11) * L + l], x[(i + 12) * L + l]))
 
 
 @njit(**JIT_INLINE)
@@ -410,22 +423,27 @@ def plant_dynamics_into(x, pv, tau, v_c, v_c_dot, out, R, w):
 
 
 @njit(**JIT_INLINE)
+def _rk4_stage_t(x, K, ks, a, pv, tau, v_c, v_c_dot, o, L):
+    """RK4 stage: x_dot at x + a K[stage ks] into K[stage o] (stages of 13 components)."""
+    for l in range(L):
+        _put13(K, o, L, l, dynamics_s(
+            pv, tau, v_c, v_c_dot, l, L, x[l] + a * K[ks * L + l], x[L + l] + a * K[(ks + 1) * L + l],
+            x[2 * L + l] + a * K[(ks + 2) * L + l], x[3 * L + l] + a * K[(ks + 3) * L + l],
+            x[4 * L + l] + a * K[(ks + 4) * L + l], x[5 * L + l] + a * K[(ks + 5) * L + l],
+            x[6 * L + l] + a * K[(ks + 6) * L + l], x[7 * L + l] + a * K[(ks + 7) * L + l],
+            x[8 * L + l] + a * K[(ks + 8) * L + l], x[9 * L + l] + a * K[(ks + 9) * L + l],
+            x[10 * L + l] + a * K[(ks + 10) * L + l], x[11 * L + l] + a * K[(ks + 11) * L + l],
+            x[12 * L + l] + a * K[(ks + 12) * L + l]))
+
+
+@njit(**JIT_INLINE)
 def plant_step_t(x, pv, tau, h, v_c, v_c_dot, out, K, L):
     """One classical RK4 step of the plant states of lane array x (13 L), wrench and current
-    held; quaternion renormalised. K (>= 65 L) is scratch; out may not alias x."""
-    plant_dynamics_t(x, 0, pv, tau, v_c, v_c_dot, K, 0, L)   # stages at 0, 13, 26, 39; trial state at 52
-    for c in range(13):
-        for l in range(L):
-            K[(52 + c) * L + l] = x[c * L + l] + 0.5 * h * K[c * L + l]
-    plant_dynamics_t(K, 52, pv, tau, v_c, v_c_dot, K, 13, L)
-    for c in range(13):
-        for l in range(L):
-            K[(52 + c) * L + l] = x[c * L + l] + 0.5 * h * K[(13 + c) * L + l]
-    plant_dynamics_t(K, 52, pv, tau, v_c, v_c_dot, K, 26, L)
-    for c in range(13):
-        for l in range(L):
-            K[(52 + c) * L + l] = x[c * L + l] + h * K[(26 + c) * L + l]
-    plant_dynamics_t(K, 52, pv, tau, v_c, v_c_dot, K, 39, L)
+    held; quaternion renormalised. K (>= 52 L) is scratch; out may not alias x."""
+    plant_dynamics_t(x, 0, pv, tau, v_c, v_c_dot, K, 0, L)   # stages at 0, 13, 26, 39
+    _rk4_stage_t(x, K, 0, 0.5 * h, pv, tau, v_c, v_c_dot, 13, L)
+    _rk4_stage_t(x, K, 13, 0.5 * h, pv, tau, v_c, v_c_dot, 26, L)
+    _rk4_stage_t(x, K, 26, h, pv, tau, v_c, v_c_dot, 39, L)
     for c in range(13):
         for l in range(L):
             out[c * L + l] = x[c * L + l] + (h / 6.0) * (K[c * L + l] + 2.0 * K[(13 + c) * L + l]

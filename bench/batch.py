@@ -30,7 +30,7 @@ def one(n: int, steps: int, threads: int) -> dict:
     v = load_vehicle(sc.vehicle)
     p = params_from_flat({})
     cases = [BatchCase(model=v, params=p, seed=i) for i in range(n)]
-    simulate_batch(cases[:2], sc.reference(), LoopConfig(duration=0.05), record=False, threads=threads)  # JIT
+    simulate_batch(cases[:16], sc.reference(), LoopConfig(duration=0.05), record=False, threads=threads)  # JIT
     cfg = LoopConfig(duration=steps * 0.01)
     t0, c0 = time.perf_counter(), time.process_time()
     simulate_batch(cases, sc.reference(), cfg, record=False, threads=threads)
@@ -43,7 +43,7 @@ def one(n: int, steps: int, threads: int) -> dict:
 def main() -> None:
     ap = parser(__doc__)
     ap.add_argument('--n', type=int, nargs='+', default=[1, 100, 10000])
-    ap.add_argument('--steps', type=int, default=0, help='control steps per run (default: 6000 for N < 1000, else 500)')
+    ap.add_argument('--steps', type=int, default=0, help='control steps per run (default: 6000 for N < 1000, else 2000)')
     ap.add_argument('--threads', type=int, default=2)
     ap.add_argument('--child', type=int, default=0, help=argparse_hidden())
     args = ap.parse_args()
@@ -52,7 +52,7 @@ def main() -> None:
         return
     figs = {}
     for n in args.n:
-        steps = args.steps or (6000 if n < 1000 else 500)
+        steps = args.steps or (6000 if n < 1000 else 2000)
         out = subprocess.run([sys.executable, __file__, '--child', str(n), '--steps', str(steps), '--threads',
                               str(args.threads)], check=True, capture_output=True, text=True).stdout
         figs[f'batch N={n}'] = json.loads(out.strip().splitlines()[-1])
