@@ -101,11 +101,13 @@ def plan(args: argparse.Namespace) -> Plan:
     return Plan(ros, scenario_path)
 
 
-def _stop(procs: dict[str, subprocess.Popen], names: list[str], timeout: float = 10.0) -> None:
+def _stop(procs: dict[str, subprocess.Popen], names: list[str], timeout: float = 10.0) -> list[str]:
+    """SIGINT to the running ones, SIGKILL to those still running after timeout; returns these."""
     for n in names:
         if n in procs and procs[n].poll() is None:
             procs[n].send_signal(signal.SIGINT)
     deadline = time.monotonic() + timeout
+    killed = []
     for n in names:
         if n not in procs:
             continue
@@ -114,6 +116,8 @@ def _stop(procs: dict[str, subprocess.Popen], names: list[str], timeout: float =
         except subprocess.TimeoutExpired:
             procs[n].kill()
             procs[n].wait()
+            killed.append(n)
+    return killed
 
 
 def run(args: argparse.Namespace) -> int:
@@ -140,9 +144,12 @@ def run(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         code = 130
     finally:
-        _stop(procs, [e for e in order if e not in ('recorder',)])
+        slow = _stop(procs, [e for e in order if e not in ('recorder',)])
         _stop(procs, ['recorder'], timeout=20.0)
-    failed = {e: pr.returncode for e, pr in procs.items() if pr.returncode not in (0, None)}
+    if slow:  # the run itself is complete: the recorder (stopped after them) has all of it
+        print(f'bringup: {", ".join(slow)} did not exit within 10 s of SIGINT and were killed; '
+              f'logs in {log_dir}', file=sys.stderr)
+    failed = {e: pr.returncode for e, pr in procs.items() if pr.returncode not in (0, None) and e not in slow}
     if code != 0 or failed:
         print(f'bringup: exit codes {failed or {"simulator": code}}; logs in {log_dir}', file=sys.stderr)
     return code if code != 0 else (1 if failed else 0)

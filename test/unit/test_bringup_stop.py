@@ -1,0 +1,22 @@
+"""bringup's shutdown: a node that ignores SIGINT is killed and reported, not counted as a crash."""
+import subprocess
+import sys
+
+from auv_control.cli.bringup import _stop
+
+IGNORE_SIGINT = 'import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); print("up", flush=True); time.sleep(60)'
+EXIT_ON_SIGINT = 'import time; print("up", flush=True); time.sleep(60)'
+
+
+def _start(code):
+    p = subprocess.Popen([sys.executable, '-c', code], stdout=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == 'up'  # its signal handler is installed
+    return p
+
+
+def test_stop_kills_only_the_nodes_that_ignore_sigint():
+    procs = {'stuck': _start(IGNORE_SIGINT), 'polite': _start(EXIT_ON_SIGINT)}
+    killed = _stop(procs, ['polite', 'stuck'], timeout=1.0)
+    assert killed == ['stuck']
+    assert procs['stuck'].returncode == -9
+    assert procs['polite'].returncode not in (0, -9)  # KeyboardInterrupt: 1
