@@ -18,7 +18,9 @@ import math
 import numpy as np
 from numba import njit, vectorize
 
-JIT = dict(cache=True, error_model='numpy')
+# 'contract' lets LLVM fuse a * b + c into one FMA instruction (one rounding instead of two):
+# 1.2x on the batch core. No other fast-math flag: no reassociation, NaN and Inf kept.
+JIT = dict(cache=True, error_model='numpy', fastmath={'contract'})
 JIT_INLINE = dict(JIT, inline='always')  # small helpers of the hot loop: numba IR-level inlining
 
 # --- vehicle vector layout (VehicleParams -> pv) ----------------------------------------
@@ -53,7 +55,8 @@ def vehicle_vector(p) -> np.ndarray:
 # over the vehicles innermost around straight-line code, which LLVM compiles to SIMD
 # instructions; scalar helpers (``*_s``) return tuples so that their results stay in
 # registers. The single-vehicle kernels (``*_into``) are the same code with L = 1, where a
-# lane array is the plain vector: one copy of the maths, and the same rounding in both paths.
+# lane array is the plain vector: one copy of the maths. The two paths round alike up to
+# where LLVM fuses a multiply-add (FMA) in one and not the other (1e-12 N on the wrench).
 
 # --- kinematics ---------------------------------------------------------------------------
 
