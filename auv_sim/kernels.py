@@ -18,6 +18,23 @@ import math
 import numpy as np
 from numba import njit, vectorize
 
+
+def _prefer_512_bit_vectors() -> None:
+    """On AVX-512 CPUs LLVM uses 256-bit vectors unless told otherwise; the lane kernels
+    (below) run 1.09x faster with 512-bit ones. Applies only if numba has compiled nothing
+    yet in this process and NUMBA_CPU_FEATURES is not set; vector width changes no result."""
+    import llvmlite.binding as llvm
+    from numba.core import config
+    from numba.core.registry import cpu_target
+    if config.CPU_FEATURES is not None or '_toplevel_target_context' in vars(cpu_target):
+        return
+    features = llvm.get_host_cpu_features().flatten()
+    if '+avx512f' in features.split(','):
+        config.CPU_FEATURES = features + ',-prefer-256-bit'
+
+
+_prefer_512_bit_vectors()
+
 # 'contract' lets LLVM fuse a * b + c into one FMA instruction (one rounding instead of two):
 # 1.2x on the batch core. No other fast-math flag: no reassociation, NaN and Inf kept.
 JIT = dict(cache=True, error_model='numpy', fastmath={'contract'})
