@@ -82,3 +82,34 @@ def test_kernel_allocation_matches_allocator(vehicle):
             np.testing.assert_allclose(u, ref.thrust, rtol=0, atol=1e-8)
             n_sat += bool(ref.saturated.any())
     assert n_sat > 100  # the bounded path was exercised
+
+
+@pytest.mark.parametrize('name', ['current', 'parametric', 'pushes'])
+def test_full_tiles_equal_single_vehicle_path(name):
+    # 18 vehicles: one full tile of 16 lanes and one padded tile (the cases above run 1 lane per tile)
+    controllers = ('iagsta', 'agsta', 'gsta', 'pid') * 4 + ('iagsta', 'agsta')
+    sc, cfg, cases = _cases(name, controllers, duration=6.0)
+    batch = simulate_batch(cases, sc.reference(), cfg, chunk=97)
+    assert batch.logs['eta'].shape[0] == len(cases) and not batch.status.any()
+    for i in (0, 7, 15, 16, 17):
+        c = cases[i]
+        one = simulate(c.model, c.params, sc.reference(), LoopConfig(**{**cfg.__dict__, 'seed': c.seed}),
+                       plant=c.plant, disturbance=load_scenario(name).disturbance())
+        got = batch.result(i)
+        for f in FIELDS:
+            np.testing.assert_allclose(getattr(got, f), getattr(one, f), rtol=0, atol=1e-9, err_msg=f'{name} {i} {f}')
+
+
+def test_vehicle_at_the_euler_singularity_stops_alone():
+    import dataclasses
+    from auv_sim.plant import initial_state
+    sc, cfg, cases = _cases('nominal', ('iagsta',) * 17, duration=2.0)
+    cfg = dataclasses.replace(cfg, noise=dataclasses.replace(cfg.noise, attitude=0.0))  # theta sensed exactly
+    bad = (0.0, 0.0, 0.5, 0.0, np.pi / 2, 0.0)
+    cases[5] = dataclasses.replace(cases[5], initial_eta=bad)
+    batch = simulate_batch(cases, sc.reference(), cfg)
+    assert batch.status.tolist() == [0] * 5 + [1] + [0] * 11
+    np.testing.assert_array_equal(batch.x[5], initial_state(np.array(bad)))  # stopped at step 0
+    assert not batch.logs['tau'][5].any()  # nothing logged after the stop
+    ref = simulate_batch([cases[6]] * 16, sc.reference(), cfg)  # a full tile without it
+    np.testing.assert_allclose(batch.result(6).eta, ref.result(0).eta, rtol=0, atol=1e-12)
