@@ -106,7 +106,7 @@ def run_tile_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, 
     gain = np.empty(n)  # thruster lag over h
     for i in range(n):
         gain[i] = lag_gain_k(tc[i], h)
-    XD, XN, KS = np.zeros(13 * L), np.zeros(13 * L), np.zeros(65 * L)
+    XD, XN, KS = np.zeros(13 * L), np.zeros(13 * L), np.zeros(52 * L)
     FSP, Q, OM, ACC = np.zeros(3 * L), np.zeros(4 * L), np.zeros(3 * L), np.zeros(3 * L)
     NZ, U, TAILS = np.zeros(10 * L), np.zeros(L), np.zeros(L, np.int64)
     ETA, ETAD, RF = np.zeros(6 * L), np.zeros(6 * L), np.zeros(18 * L)

@@ -13,7 +13,8 @@ import numpy as np
 from numba import njit, vectorize
 
 from auv_sim.kernels import (JIT, JIT_INLINE, PV_M, coriolis_force_s, damping_s, euler_s, euler_trig_s, j_dot_s,
-                             mat_row_s, restoring_s, rotation_wxyz_s, rzyx_s, sgn, t_inv_s, tzyx_s, wrap_s)
+                             mat_row_s, restoring_s, rotation_wxyz_s, rzyx_s, sgn, t_inv_s, tzyx_s, wrap_in_range_s,
+                             wrap_s, wraps_plainly_s)
 
 # controller_type codes and the row of each gain in the (16, 6) gain array G
 CONTROLLER_CODES = {'iagsta': 0, 'agsta': 1, 'gsta': 2, 'pid': 3}
@@ -168,8 +169,8 @@ def model_wrench_t(pv, eta, eta_dot, a, out, trig, trig_ready, L):
 
 
 @njit(**JIT_INLINE)
-def model_wrench_into(pv, eta, eta_dot, a, out, S, w):
-    """`model_wrench_t` for one vehicle; w (>= 7) scratch, S unused."""
+def model_wrench_into(pv, eta, eta_dot, a, out, w):
+    """`model_wrench_t` for one vehicle; w (>= 7) scratch."""
     model_wrench_t(pv, eta, eta_dot, a, out, w, False, 1)
 
 
@@ -183,19 +184,16 @@ def control_step_t(G, mask, limit, ct, pv, eta_d, eta_d_dot, eta_d_ddot, eta, et
     limit and all 6-vectors (6 L); writes tau, the next k1, lambda, PID integral and inner
     (36 L) rows [e, sigma, k1, k2, lambda, v]. a (6 L) scratch; trig (7 L) as in `model_wrench_t`.
     """
-    for i in range(6):  # tracking error e, angles wrapped  (a loop of its own: wrap_s may call fmod)
+    for i in range(6):  # tracking error e, angles wrapped: in range in SIMD, the others by wrap_s
         m = mask[i]
         for l in range(L):
             e = eta_d[i * L + l] - eta[i * L + l] if m else 0.0
-            if i >= 3:
-                t = math.pi - e
-                e = math.pi - t   # = wrap_s(e) for e in (-pi, pi], the others below
-            inner[i * L + l] = e
+            inner[i * L + l] = wrap_in_range_s(e) if i >= 3 else e
         if i >= 3 and m:
             for l in range(L):
-                t = math.pi - (eta_d[i * L + l] - eta[i * L + l])
-                if not (0.0 <= t < 2.0 * math.pi):
-                    inner[i * L + l] = wrap_s(eta_d[i * L + l] - eta[i * L + l])
+                e = eta_d[i * L + l] - eta[i * L + l]
+                if not wraps_plainly_s(e):
+                    inner[i * L + l] = wrap_s(e)
     for i in range(6):  # GSTA with the gain law of the lane's controller
         m = mask[i]
         for l in range(L):
@@ -267,12 +265,10 @@ def control_step_t(G, mask, limit, ct, pv, eta_d, eta_d_dot, eta_d_ddot, eta, et
 
 @njit(**JIT)
 def control_step_into(G, mask, limit, ctype, pv, eta_d, eta_d_dot, eta_d_ddot, eta, eta_dot,
-                      k1, lam, integral, dt, adapt, tau, k1_next, lam_next, integral_next, inner, S, w):
+                      k1, lam, integral, dt, adapt, tau, k1_next, lam_next, integral_next, inner, w):
     """`control_step_t` for one vehicle: G (16, 6), ctype a code of CONTROLLER_CODES, inner
-    (6, 6); w (>= 13) scratch, S unused."""
-    ct = np.empty(1, np.int64)
-    ct[0] = ctype
-    control_step_t(G.reshape(-1), mask, limit, ct, pv, eta_d, eta_d_dot, eta_d_ddot, eta, eta_dot, k1, lam,
+    (6, 6); w (>= 13) scratch."""
+    control_step_t(G.reshape(-1), mask, limit, (ctype,), pv, eta_d, eta_d_dot, eta_d_ddot, eta, eta_dot, k1, lam,
                    integral, dt, adapt, tau, k1_next, lam_next, integral_next, inner.reshape(-1), w[:6], w[6:13],
                    False, 1)
 

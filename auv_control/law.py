@@ -76,7 +76,7 @@ def model_wrench(model: VehicleParams, eta: np.ndarray, eta_dot: np.ndarray, a: 
     out = np.empty(6)
     f = np.ascontiguousarray
     K.model_wrench_into(model.pv, f(eta, dtype=float), f(eta_dot, dtype=float), f(a, dtype=float), out,
-                        np.empty((3, 6, 6)), np.empty(64))
+                        np.empty(7))
     return out
 
 
@@ -94,7 +94,7 @@ def control_step(table: GainTable, model: VehicleParams, ref: tuple[np.ndarray, 
     tau, k1, lam, integral, inner = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty((6, 6))
     K.control_step_into(table.G, table.mask, table.limit, table.code, model.pv, eta_d, eta_d_dot, eta_d_ddot,
                         f(eta, dtype=float), f(eta_dot, dtype=float), st.k1, st.lam, st.integral, float(dt),
-                        bool(adapt), tau, k1, lam, integral, inner, np.empty((3, 6, 6)), np.empty(64))
+                        bool(adapt), tau, k1, lam, integral, inner, np.empty(13))
     nxt = ControllerState(k1, lam, integral) if adapt else st
     internals = Internals(*inner)
     return tau, nxt, internals

@@ -83,6 +83,19 @@ def wrap_s(a):
     return math.pi - (math.pi - a) % (2.0 * math.pi)
 
 
+@njit(**JIT_INLINE)
+def wrap_in_range_s(a):
+    """`wrap_s(a)` where `wraps_plainly_s(a)`: the modulo is then the identity, so no fmod
+    call (which keeps a lane loop scalar) and the same bits."""
+    return math.pi - (math.pi - a)
+
+
+@njit(**JIT_INLINE)
+def wraps_plainly_s(a):
+    """True where `wrap_in_range_s(a) == wrap_s(a)`: a in (-pi, pi] up to rounding."""
+    return 0.0 <= math.pi - a < 2.0 * math.pi
+
+
 @vectorize(['float64(float64)'], cache=True)
 def wrap_angle_k(a):
     """`wrap_s` as a numpy ufunc."""
@@ -396,8 +409,8 @@ def nu_dot_s(pv, tau, v_c, v_c_dot, l, L, R, u, v, w, p, q, r):
 
 
 @njit(**JIT_INLINE)
-def nu_dot_into(pv, R, nu, tau, v_c, v_c_dot, out, w):
-    """nu_dot (6,) of `nu_dot_s` for R (3, 3); w unused (kept for the callers' signature)."""
+def nu_dot_into(pv, R, nu, tau, v_c, v_c_dot, out):
+    """nu_dot (6,) of `nu_dot_s` for R (3, 3)."""
     Rt = (R[0, 0], R[0, 1], R[0, 2], R[1, 0], R[1, 1], R[1, 2], R[2, 0], R[2, 1], R[2, 2])
     out[0], out[1], out[2], out[3], out[4], out[5] = nu_dot_s(pv, tau, v_c, v_c_dot, 0, 1, Rt, nu[0], nu[1], nu[2],
                                                               nu[3], nu[4], nu[5])
@@ -437,8 +450,8 @@ def plant_dynamics_t(x, i, pv, tau, v_c, v_c_dot, out, o, L):
 
 
 @njit(**JIT_INLINE)
-def plant_dynamics_into(x, pv, tau, v_c, v_c_dot, out, R, w):
-    """x_dot (13,) of `plant_dynamics_t` for one vehicle; R, w unused (the callers' signature)."""
+def plant_dynamics_into(x, pv, tau, v_c, v_c_dot, out):
+    """x_dot (13,) of `plant_dynamics_t` for one vehicle."""
     plant_dynamics_t(x, 0, pv, tau, v_c, v_c_dot, out, 0, 1)
 
 
@@ -475,8 +488,8 @@ def plant_step_t(x, pv, tau, h, v_c, v_c_dot, out, K, L):
 
 
 @njit(**JIT)
-def plant_step_into(x, pv, tau, h, v_c, v_c_dot, out, K, R, w):
-    """`plant_step_t` for one vehicle; K (>= 65 floats, any shape) scratch, R, w unused."""
+def plant_step_into(x, pv, tau, h, v_c, v_c_dot, out, K):
+    """`plant_step_t` for one vehicle; K (>= 52 floats, any shape) scratch."""
     plant_step_t(x, pv, tau, h, v_c, v_c_dot, out, K.reshape(-1), 1)
 
 
@@ -494,8 +507,8 @@ def specific_force_t(pv, x, x_dot, out, L):
 
 
 @njit(**JIT_INLINE)
-def specific_force_into(pv, x, x_dot, out, R):
-    """`specific_force_t` for one vehicle; R unused."""
+def specific_force_into(pv, x, x_dot, out):
+    """`specific_force_t` for one vehicle."""
     specific_force_t(pv, x, x_dot, out, 1)
 
 
@@ -566,8 +579,8 @@ def imu_t(x, f_specific, sd_att, sd_gyro, sd_accel, n, q_out, omega_out, acc_out
 
 
 @njit(**JIT_INLINE)
-def imu_into(x, f_specific, sd_att, sd_gyro, sd_accel, n, q_out, omega_out, acc_out, w):
-    """`imu_t` for one vehicle; n (9,) standard normals, w unused."""
+def imu_into(x, f_specific, sd_att, sd_gyro, sd_accel, n, q_out, omega_out, acc_out):
+    """`imu_t` for one vehicle; n (9,) standard normals."""
     imu_t(x, f_specific, sd_att, sd_gyro, sd_accel, n, q_out, omega_out, acc_out, 1)
 
 

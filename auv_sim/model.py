@@ -62,7 +62,7 @@ def nu_dot(p: VehicleParams, R: np.ndarray, nu: np.ndarray, tau: np.ndarray,
     f = np.ascontiguousarray
     K.nu_dot_into(p.pv, f(R, dtype=float), f(nu, dtype=float), f(tau, dtype=float),
                   _ZERO3 if v_c is None else f(v_c, dtype=float),
-                  _ZERO3 if v_c_dot is None else f(v_c_dot, dtype=float), out, np.empty(24))
+                  _ZERO3 if v_c_dot is None else f(v_c_dot, dtype=float), out)
     return out
 
 

@@ -39,7 +39,7 @@ def plant_dynamics(t: float, x: np.ndarray, p: VehicleParams, tau: np.ndarray,
     """x_dot for total body wrench tau (thrust + disturbance) and NED current v_c  [P eqs. 1-2]."""
     out = np.empty(13)
     K.plant_dynamics_into(_f(x), p.pv, _f(tau), _ZERO3 if v_c is None else _f(v_c),
-                          _ZERO3 if v_c_dot is None else _f(v_c_dot), out, np.empty((3, 3)), np.empty(28))
+                          _ZERO3 if v_c_dot is None else _f(v_c_dot), out)
     return out
 
 
@@ -48,13 +48,12 @@ def plant_step(x: np.ndarray, p: VehicleParams, tau: np.ndarray, dt: float,
     """One RK4 step of the plant (wrench held over the step); quaternion renormalised."""
     out = np.empty(13)
     K.plant_step_into(_f(x), p.pv, _f(tau), float(dt), _ZERO3 if v_c is None else _f(v_c),
-                      _ZERO3 if v_c_dot is None else _f(v_c_dot), out, np.empty((5, 13)),
-                      np.empty((3, 3)), np.empty(28))
+                      _ZERO3 if v_c_dot is None else _f(v_c_dot), out, np.empty(52))
     return out
 
 
 def specific_force(p: VehicleParams, x: np.ndarray, x_dot: np.ndarray) -> np.ndarray:
     """What an accelerometer at the body origin measures: a_body - R^T g (m/s^2)."""
     out = np.empty(3)
-    K.specific_force_into(p.pv, _f(x), _f(x_dot), out, np.empty((3, 3)))
+    K.specific_force_into(p.pv, _f(x), _f(x_dot), out)
     return out

@@ -66,7 +66,7 @@ def imu_reading(x: np.ndarray, f_specific: np.ndarray, noise: SensorNoise, rng: 
     n[6:9] = rng.standard_normal(3)
     q, omega, acc = np.empty(4), np.empty(3), np.empty(3)
     K.imu_into(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(f_specific, dtype=float),
-               float(noise.attitude), float(noise.gyro), float(noise.accel), n, q, omega, acc, np.empty(8))
+               float(noise.attitude), float(noise.gyro), float(noise.accel), n, q, omega, acc)
     return ImuReading(q, omega, acc)
 
 

@@ -27,20 +27,19 @@ from auv_sim.vehicle import load_vehicle  # noqa: E402
 
 @njit(cache=True)
 def _plant_loop(n, x, pv, tau, h):
-    out, K, R, w, z = np.empty(13), np.empty((5, 13)), np.empty((3, 3)), np.empty(64), np.zeros(3)
+    out, K, z = np.empty(13), np.empty(52), np.zeros(3)
     for _ in range(n):
-        SK.plant_step_into(x, pv, tau, h, z, z, out, K, R, w)
+        SK.plant_step_into(x, pv, tau, h, z, z, out, K)
     return out
 
 
 @njit(cache=True)
 def _ctrl_loop(n, G, mask, lim, pv, ref, eta, eta_dot):
     k1, lam, ig = np.ones(6), np.zeros(6), np.zeros(6)
-    tau, a, b, c, inner, S, w = (np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty((6, 6)),
-                                 np.empty((3, 6, 6)), np.empty(64))
+    tau, a, b, c, inner, w = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty((6, 6)), np.empty(13)
     for _ in range(n):
         CK.control_step_into(G, mask, lim, 0, pv, ref[0], ref[1], ref[2], eta, eta_dot, k1, lam, ig, 0.01, True,
-                             tau, a, b, c, inner, S, w)
+                             tau, a, b, c, inner, w)
     return tau
 
 

@@ -8,6 +8,7 @@ import sys
 import threading
 import time
 from collections import defaultdict
+from contextlib import contextmanager
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -47,6 +48,23 @@ def stop_bringup(proc: subprocess.Popen, timeout: float = 30.0) -> None:
     if proc.poll() is None:
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=timeout)
+
+
+@contextmanager
+def bringup_session(proc: subprocess.Popen, lis: Listener):
+    """Stop the bringup and close the listener however the block ends."""
+    try:
+        yield
+    finally:
+        stop_bringup(proc)
+        lis.close()
+
+
+def run_to_end(proc: subprocess.Popen, timeout: float = 180.0, drain: float = 0.5) -> int:
+    """Wait for the bringup to finish, then let the listener take the last messages."""
+    code = proc.wait(timeout=timeout)
+    time.sleep(drain)
+    return code
 
 
 class Listener:

@@ -20,7 +20,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu, JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from harness import ROOT, Listener, ros_env, start_bringup, stop_bringup, use_domain
+from harness import ROOT, Listener, bringup_session, ros_env, run_to_end, start_bringup, use_domain
 from test_suite import _set, errors
 from auv_control.analysis.metrics import rmse
 from auv_control.nodes.common import QOS_DATA, QOS_LATCHED, ns_to_stamp, stamp_to_ns
@@ -134,7 +134,7 @@ def test_malformed_sensor_flood_never_reaches_the_thrusters_and_tracking_recover
     sent: dict[tuple[str, str], int] = {}
     proc = start_bringup('--scenario', 'nominal', '--duration', '30.0', '--wait-for', 'fuzzer',
                          domain_id=80, log_dir=tmp_path)
-    try:
+    with bringup_session(proc, lis):
         lis.wait_for('controller/wrench', 300, timeout=60)
         t_start = _now_ns(lis) * 1e-9
         for i in range(n_fuzz):
@@ -145,11 +145,7 @@ def test_malformed_sensor_flood_never_reaches_the_thrusters_and_tracking_recover
             if i % 10 == 9:
                 time.sleep(0.005)
         t_end = _now_ns(lis) * 1e-9
-        proc.wait(timeout=180)
-        time.sleep(0.5)
-    finally:
-        stop_bringup(proc)
-        lis.close()
+        run_to_end(proc)
     assert proc.returncode == 0, proc.stderr.read()
     cmds, wrenches = lis.get('thrusters/command'), lis.get('controller/wrench')
     assert len(cmds) >= 2500 and len(wrenches) >= 2000  # 3001 steps; a loaded listener may miss a few
@@ -422,17 +418,13 @@ def test_a_thruster_failing_at_run_time_is_carried_by_the_others_within_limits(t
     failed = 3
     proc = start_bringup('--scenario', 'nominal', '--duration', '40.0', '--wait-for', 'fault_injector',
                          domain_id=83, log_dir=tmp_path)
-    try:
+    with bringup_session(proc, lis):
         lis.wait_for('controller/wrench', 500, timeout=60)
         res_sim = _set(lis.node, '/simulator', [Parameter('fail_thruster', value=failed)])
         res_alloc = _set(lis.node, '/thrust_allocator', [Parameter('failed_thrusters', value=[failed])])
         t_fail = stamp_to_ns(lis.get('controller/wrench')[-1].header.stamp) * 1e-9
         bad = _set(lis.node, '/thrust_allocator', [Parameter('failed_thrusters', value=[99])])
-        proc.wait(timeout=180)
-        time.sleep(0.5)
-    finally:
-        stop_bringup(proc)
-        lis.close()
+        run_to_end(proc)
     assert proc.returncode == 0
     assert res_sim[0].successful and res_alloc[0].successful and not bad[0].successful
     cmds = lis.get('thrusters/command')
@@ -463,7 +455,7 @@ def test_the_simulator_rejects_bad_commands_and_stops_with_an_error_when_the_pla
     proc = start_bringup('--scenario', 'nominal', '--mode', 'realtime', '--duration', '60.0',
                          '--wait-for', 'saboteur', domain_id=84, log_dir=tmp_path)
     bad_cmds = [[float('nan')] * TH.n, [float('inf')] + [0.0] * (TH.n - 1), [1e9] * TH.n, [0.0] * (TH.n - 1)]
-    try:
+    with bringup_session(proc, lis):
         lis.wait_for('odometry/ground_truth', 200, timeout=60)
         for i in range(100):
             m = JointState(name=list(TH.names)[:len(bad_cmds[i % 4])], effort=bad_cmds[i % 4])
@@ -479,9 +471,6 @@ def test_the_simulator_rejects_bad_commands_and_stops_with_an_error_when_the_pla
         code = proc.wait(timeout=30)
         t_exit = time.monotonic() - t_sent
         time.sleep(0.3)
-    finally:
-        stop_bringup(proc)
-        lis.close()
     log = (tmp_path / 'simulator.log').read_text()
     odom = lis.get('odometry/ground_truth')
     finite = all(np.isfinite([o.pose.pose.position.z, o.twist.twist.linear.z]).all() for o in odom)
@@ -499,12 +488,8 @@ def test_the_thruster_failure_scenario_tracks_with_one_thruster_excluded(tmp_pat
     lis = Listener(TOPICS, name='scenario_watcher')
     proc = start_bringup('--scenario', 'thruster_failure', '--duration', '30.0', '--wait-for', 'scenario_watcher',
                          domain_id=85, log_dir=tmp_path)
-    try:
-        proc.wait(timeout=180)
-        time.sleep(0.5)
-    finally:
-        stop_bringup(proc)
-        lis.close()
+    with bringup_session(proc, lis):
+        run_to_end(proc)
     assert proc.returncode == 0
     cmds = lis.get('thrusters/command')
     assert len(cmds) > 2500 and not _unsafe_commands(cmds) and all(m.effort[3] == 0.0 for m in cmds)
