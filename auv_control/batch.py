@@ -108,7 +108,7 @@ def run_tile_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, 
         gain[i] = lag_gain_k(tc[i], h)
     XD, XN, KS = np.zeros(13 * L), np.zeros(13 * L), np.zeros(52 * L)
     FSP, Q, OM, ACC = np.zeros(3 * L), np.zeros(4 * L), np.zeros(3 * L), np.zeros(3 * L)
-    NZ, U, TAILS = np.zeros(10 * L), np.zeros(L), np.zeros(L, np.int64)
+    NZ = np.zeros(10 * L)
     ETA, ETAD, RF = np.zeros(6 * L), np.zeros(6 * L), np.zeros(18 * L)
     TAU, CMD, THN = np.zeros(6 * L), np.zeros(n * L), np.zeros(n * L)
     K1N, LAMN, INTN = np.zeros(6 * L), np.zeros(6 * L), np.zeros(6 * L)
@@ -126,7 +126,7 @@ def run_tile_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, 
             break
         c = k - k0
         t = k * dt
-        normals_t(KEY, k * nd, cols, NZ, U, TAILS, L)
+        normals_t(KEY, k * nd, cols, NZ, L)
         # sensors at t (specific force from the dynamics of the wrench acting now, no current)
         plant_dynamics_t(X, 0, PVP, TT, Z3, Z3, XD, 0, L)
         specific_force_t(PVP, X, XD, FSP, L)

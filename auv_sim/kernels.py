@@ -18,27 +18,8 @@ import math
 import numpy as np
 from numba import njit, vectorize
 
-
-def _prefer_512_bit_vectors() -> None:
-    """On AVX-512 CPUs LLVM uses 256-bit vectors unless told otherwise; the lane kernels
-    (below) run 1.09x faster with 512-bit ones. Applies only if numba has compiled nothing
-    yet in this process and NUMBA_CPU_FEATURES is not set; vector width changes no result."""
-    import llvmlite.binding as llvm
-    from numba.core import config
-    from numba.core.registry import cpu_target
-    if config.CPU_FEATURES is not None or '_toplevel_target_context' in vars(cpu_target):
-        return
-    features = llvm.get_host_cpu_features().flatten()
-    if '+avx512f' in features.split(','):
-        config.CPU_FEATURES = features + ',-prefer-256-bit'
-
-
-_prefer_512_bit_vectors()
-
-# 'contract' lets LLVM fuse a * b + c into one FMA instruction (one rounding instead of two):
-# 1.2x on the batch core. No other fast-math flag: no reassociation, NaN and Inf kept.
-JIT = dict(cache=True, error_model='numpy', fastmath={'contract'})
-JIT_INLINE = dict(JIT, inline='always')  # small helpers of the hot loop: numba IR-level inlining
+from .jit import JIT, JIT_INLINE  # first: numba's set-up, before anything compiles
+from .vecmath import log_s
 
 # --- vehicle vector layout (VehicleParams -> pv) ----------------------------------------
 PV_M, PV_MI, PV_DL, PV_DQ, PV_DS = 0, 36, 72, 78, 84
@@ -589,8 +570,8 @@ def imu_into(x, f_specific, sd_att, sd_gyro, sd_accel, n, q_out, omega_out, acc_
 # (0, 1), and Wichura's inverse normal CDF (AS241 PPND16, Applied Statistics 37, 1988,
 # accurate to about 1e-16) maps it to the draw. No state but a counter, so a vehicle of the
 # batch core and the single-vehicle loop draw the same numbers whatever the threads and chunks
-# (Steele, Lea, Flood 2014, "Fast splittable PRNGs"); and the 85 % of draws outside the tails
-# are pure arithmetic, which the batch core computes for 16 vehicles at once in SIMD lanes.
+# (Steele, Lea, Flood 2014, "Fast splittable PRNGs"); and a draw is straight-line arithmetic
+# (`vecmath.log_s` for the tails), which the batch core computes for 16 vehicles at once in SIMD.
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
 _MIX2 = np.uint64(0x94D049BB133111EB)
@@ -638,31 +619,27 @@ def _horner8(c, r):
 
 
 @njit(**JIT_INLINE)
-def ndtri_central_s(q):
-    """Inverse normal CDF at u = 0.5 + q for |q| <= 0.425 (AS241; finite for any |q| <= 0.5)."""
-    r = 0.180625 - q * q
-    return q * _horner8(_AS_A, r) / _horner8(_AS_B, r)
-
-
-@njit(**JIT_INLINE)
-def ndtri_tail_s(u):
-    """Inverse normal CDF at u for |u - 0.5| > 0.425 (AS241)."""
+def ndtri_s(u):
+    """Inverse normal CDF at u in (0, 1) (AS241), branch-free: both the central and the tail
+    formulas are computed and one is selected, so a loop over lanes runs in SIMD."""
     q = u - 0.5
-    r = math.sqrt(-math.log(u if q < 0.0 else 1.0 - u))
-    if r <= 5.0:
-        r -= 1.6
-        v = _horner8(_AS_C, r) / _horner8(_AS_D, r)
-    else:
-        r -= 5.0
-        v = _horner8(_AS_E, r) / _horner8(_AS_F, r)
-    return -v if q < 0.0 else v
+    rc = 0.180625 - q * q                                    # central region, |q| <= 0.425
+    r = math.sqrt(-log_s(u if q < 0.0 else 1.0 - u))         # tails
+    near = r <= 5.0
+    rt = r - 1.6 if near else r - 5.0
+    num_c, den_c = q * _horner8(_AS_A, rc), _horner8(_AS_B, rc)
+    num_t = _horner8(_AS_C, rt) if near else _horner8(_AS_E, rt)
+    den_t = _horner8(_AS_D, rt) if near else _horner8(_AS_F, rt)
+    if q < 0.0:
+        num_t = -num_t
+    central = abs(q) <= 0.425
+    return (num_c if central else num_t) / (den_c if central else den_t)
 
 
 @njit(**JIT_INLINE)
 def normal_k(key, i):
     """Draw i of stream `key` (a standard normal)."""
-    u = uniform_k(key, i)
-    return ndtri_central_s(u - 0.5) if abs(u - 0.5) <= 0.425 else ndtri_tail_s(u)
+    return ndtri_s(uniform_k(key, i))
 
 
 @njit(**JIT_INLINE)
@@ -673,25 +650,12 @@ def normals_into(key, start, out):
 
 
 @njit(**JIT_INLINE)
-def normals_t(keys, start, rows, out, u, tails, L):
-    """Lane array out: row rows[j] of vehicle l = draw start + j of stream keys[l] (`normal_k`).
-
-    The central formula runs for every lane (SIMD); the lanes in the tails are then listed
-    without branches and only they take the scalar tail formula (LLVM would otherwise
-    speculate its log for every lane). u (L,) float and tails (L,) int scratch.
-    """
+def normals_t(keys, start, rows, out, L):
+    """Lane array out: row rows[j] of vehicle l = draw start + j of stream keys[l] (`normal_k`)."""
     for j in range(rows.shape[0]):
         o = rows[j] * L
         for l in range(L):
-            uj = uniform_k(keys[l], start + j)
-            u[l] = uj
-            out[o + l] = ndtri_central_s(uj - 0.5)
-        nt = 0
-        for l in range(L):
-            tails[nt] = l
-            nt += abs(u[l] - 0.5) > 0.425
-        for m in range(nt):
-            out[o + tails[m]] = ndtri_tail_s(u[tails[m]])
+            out[o + l] = normal_k(keys[l], start + j)
 
 
 @njit(**JIT_INLINE)
