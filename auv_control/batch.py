@@ -151,8 +151,11 @@ def run_tile_k(k0, k1_, dt, substeps, X, TH, TT, K1, LAM, INT, ST, PVP, PVM, G, 
                     z_hat, w_hat = depth_observer_k(ST[S_Z * L + l], ST[S_W * L + l], depth, a_z, dt, bandwidth)
                 ST[S_Z * L + l], ST[S_W * L + l] = z_hat, w_hat
             ST[S_INIT * L + l] = 1.0
-            eta_from_sensors_l(z_hat, w_hat, Q, OM, ETA, ETAD, TRIG, l, L)
-            if ALIVE[l] and abs(math.cos(ETA[4 * L + l])) < GIMBAL_TOL_K:
+            ETA[2 * L + l], ETAD[2 * L + l] = z_hat, w_hat
+        for l in range(L):  # a loop of its own, straight-line code: SIMD
+            eta_from_sensors_l(ETA[2 * L + l], ETAD[2 * L + l], Q, OM, ETA, ETAD, TRIG, l, L)
+        for l in range(L):
+            if ALIVE[l] and abs(TRIG[2 * L + l]) < GIMBAL_TOL_K:  # cos theta
                 ST[S_FAIL * L + l] = 1.0
                 ALIVE[l] = False
         for r in range(18):

@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit, vectorize
 
 from .jit import JIT, JIT_INLINE  # first: numba's set-up, before anything compiles
-from .vecmath import log_s
+from .vecmath import asin_s, atan2_s, log_s, sincos_s
 
 # --- vehicle vector layout (VehicleParams -> pv) ----------------------------------------
 PV_M, PV_MI, PV_DL, PV_DQ, PV_DS = 0, 36, 72, 78, 84
@@ -92,8 +92,10 @@ def sgn(s):
 @njit(**JIT_INLINE)
 def euler_trig_s(phi, theta, psi):
     """(cos phi, sin phi, cos theta, sin theta, cos psi, sin psi, tan theta)."""
-    return (math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi),
-            math.tan(theta))
+    sf, cf = sincos_s(phi)
+    st, ct = sincos_s(theta)
+    sp, cp = sincos_s(psi)
+    return cf, sf, ct, st, cp, sp, st / ct
 
 
 @njit(**JIT_INLINE)
@@ -128,7 +130,9 @@ def rzyx_into(phi, theta, psi, R):
 @njit(**JIT_INLINE)
 def tzyx_into(phi, theta, T):
     """Euler-rate map Theta_dot = T(Theta) omega (caller checks cos(theta) != 0)."""
-    _put9(T, tzyx_s(math.cos(phi), math.sin(phi), math.cos(theta), math.tan(theta)))
+    sf, cf = sincos_s(phi)
+    st, ct = sincos_s(theta)
+    _put9(T, tzyx_s(cf, sf, ct, st / ct))
 
 
 @njit(**JIT_INLINE)
@@ -191,9 +195,9 @@ def j_dot_into(eta, nu, out):
 @njit(**JIT_INLINE)
 def quat_from_euler_s(phi, theta, psi):
     """Unit quaternion (w, x, y, z) of zyx Euler angles."""
-    cf, sf = math.cos(phi / 2), math.sin(phi / 2)
-    ct, st = math.cos(theta / 2), math.sin(theta / 2)
-    cp, sp = math.cos(psi / 2), math.sin(psi / 2)
+    sf, cf = sincos_s(phi / 2)
+    st, ct = sincos_s(theta / 2)
+    sp, cp = sincos_s(psi / 2)
     return (cf * ct * cp + sf * st * sp, sf * ct * cp - cf * st * sp,
             cf * st * cp + sf * ct * sp, cf * ct * sp - sf * st * cp)
 
@@ -207,9 +211,9 @@ def quat_from_euler_into(phi, theta, psi, out):
 @njit(**JIT_INLINE)
 def euler_s(w, x, y, z):
     """Zyx Euler angles (phi, theta, psi) of a unit quaternion w + xi + yj + zk."""
-    return (math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
-            math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x)))),
-            math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+    return (atan2_s(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
+            asin_s(max(-1.0, min(1.0, 2 * (w * y - z * x)))),
+            atan2_s(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
 
 
 @njit(**JIT_INLINE)
