@@ -109,7 +109,8 @@ def rzyx_s(cf, sf, ct, st, cp, sp):
 @njit(**JIT_INLINE)
 def tzyx_s(cf, sf, ct, tt):
     """Euler-rate map T(Theta) (row-major 9-tuple): Theta_dot = T omega (needs cos theta != 0)."""
-    return (1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf / ct, cf / ct)
+    ict = 1.0 / ct
+    return (1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf * ict, cf * ict)
 
 
 @njit(**JIT_INLINE)
@@ -168,13 +169,14 @@ def j_dot_s(cf, sf, ct, st, tt, R, p, q, r):
     nonzero entries of dT/dphi phi_dot + dT/dtheta theta_dot (T33 = 0, 6-tuple: T34 T35 T44 T45 T54 T55)."""
     phi_dot = p + sf * tt * q + cf * tt * r
     theta_dot = cf * q - sf * r
-    ct2 = ct * ct
+    ict = 1.0 / ct
+    ict2 = ict * ict
     rs = (R[1] * r - R[2] * q, -R[0] * r + R[2] * p, R[0] * q - R[1] * p,   # S(omega) = [[0,-r,q],[r,0,-p],[-q,p,0]]
           R[4] * r - R[5] * q, -R[3] * r + R[5] * p, R[3] * q - R[4] * p,
           R[7] * r - R[8] * q, -R[6] * r + R[8] * p, R[6] * q - R[7] * p)
-    td = (cf * tt * phi_dot + sf / ct2 * theta_dot, -sf * tt * phi_dot + cf / ct2 * theta_dot,
+    td = (cf * tt * phi_dot + sf * ict2 * theta_dot, -sf * tt * phi_dot + cf * ict2 * theta_dot,
           -sf * phi_dot, -cf * phi_dot,
-          cf / ct * phi_dot + sf * st / ct2 * theta_dot, -sf / ct * phi_dot + cf * st / ct2 * theta_dot)
+          cf * ict * phi_dot + sf * st * ict2 * theta_dot, -sf * ict * phi_dot + cf * st * ict2 * theta_dot)
     return rs, td
 
 
@@ -223,11 +225,18 @@ def euler_from_quat_into(q, out):
 
 
 @njit(**JIT_INLINE)
+def rotation_scaled_s(w, x, y, z, s):
+    """Rotation matrix body -> NED (row-major 9-tuple) of the quaternion w + xi + yj + zk of
+    any norm, given s = 2 / |q|^2 (one division, no square root, for the RK4 stages)."""
+    return (1 - s * (y * y + z * z), s * (x * y - z * w), s * (x * z + y * w),
+            s * (x * y + z * w), 1 - s * (x * x + z * z), s * (y * z - x * w),
+            s * (x * z - y * w), s * (y * z + x * w), 1 - s * (x * x + y * y))
+
+
+@njit(**JIT_INLINE)
 def rotation_wxyz_s(w, x, y, z):
     """Rotation matrix body -> NED (row-major 9-tuple) of the unit quaternion w + xi + yj + zk."""
-    return (1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
-            2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
-            2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y))
+    return rotation_scaled_s(w, x, y, z, 2.0)
 
 
 @njit(**JIT_INLINE)
@@ -405,8 +414,7 @@ def nu_dot_into(pv, R, nu, tau, v_c, v_c_dot, out):
 def dynamics_s(pv, tau, v_c, v_c_dot, l, L, px, py, pz, qw, qx, qy, qz, u, v, w, p, q, r):
     """x_dot (13-tuple) of the plant state [p, q, nu] of vehicle l  [P eqs. 1-2]; tau (6 L),
     v_c, v_c_dot (3 L) lane arrays."""
-    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-    R = rotation_wxyz_s(qw / n, qx / n, qy / n, qz / n)
+    R = rotation_scaled_s(qw, qx, qy, qz, 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz))
     qd = quat_rate_s(qw, qx, qy, qz, p, q, r)                               # [P eq. 2], angular part
     nd = nu_dot_s(pv, tau, v_c, v_c_dot, l, L, R, u, v, w, p, q, r)         # [P eq. 1]
     return (R[0] * u + R[1] * v + R[2] * w, R[3] * u + R[4] * v + R[5] * w,  # [P eq. 2]: p_dot = R v
@@ -468,8 +476,8 @@ def plant_step_t(x, pv, tau, h, v_c, v_c_dot, out, K, L):
                                                          + 2.0 * K[(26 + c) * L + l] + K[(39 + c) * L + l])
     for l in range(L):
         q0, q1, q2, q3 = out[3 * L + l], out[4 * L + l], out[5 * L + l], out[6 * L + l]
-        n = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
-        out[3 * L + l], out[4 * L + l], out[5 * L + l], out[6 * L + l] = q0 / n, q1 / n, q2 / n, q3 / n
+        g = 1.0 / math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+        out[3 * L + l], out[4 * L + l], out[5 * L + l], out[6 * L + l] = q0 * g, q1 * g, q2 * g, q3 * g
 
 
 @njit(**JIT)
