@@ -116,8 +116,7 @@ def lambda_rate_k(s, k2, mu1, mu2):
 
 @njit(**JIT_INLINE)
 def euler_trig_t(eta, trig, L):
-    """trig (7 L) = `euler_trig_s` of the angles of eta (6 L). A loop of its own: the calls of
-    the trigonometric functions keep it scalar, the arithmetic that uses them is not."""
+    """trig (7 L) = `euler_trig_s` of the angles of eta (6 L)."""
     for l in range(L):
         (trig[l], trig[L + l], trig[2 * L + l], trig[3 * L + l], trig[4 * L + l], trig[5 * L + l],
          trig[6 * L + l]) = euler_trig_s(eta[3 * L + l], eta[4 * L + l], eta[5 * L + l])
