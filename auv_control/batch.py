@@ -47,7 +47,7 @@ __all__ = ['BatchCase', 'BatchResult', 'simulate_batch']
 
 GIMBAL_TOL_K = GIMBAL_TOL
 SAT_TOL_K = SAT_TOL
-TILE = 16  # vehicles per lane array: 4 SIMD words of 4 doubles; 8 lanes defeat LLVM's vectorizer
+TILE = 16  # vehicles per lane array: 2 SIMD words of 8 doubles, or 4 of 4; 8 lanes defeat LLVM's vectorizer
 # The lane count reaches the kernels as the length of a tuple `lanes`, so that it is a
 # compile-time constant there (one compiled kernel per lane count: 1 and TILE).
 

@@ -139,12 +139,12 @@ def model_wrench_t(pv, eta, eta_dot, a, out, trig, trig_ready, L):
         euler_trig_t(eta, trig, L)
     for l in range(L):
         cf, sf, ct, st = trig[l], trig[L + l], trig[2 * L + l], trig[3 * L + l]
-        cp, sp, tt = trig[4 * L + l], trig[5 * L + l], trig[6 * L + l]
+        cp, sp, ict = trig[4 * L + l], trig[5 * L + l], trig[6 * L + l]
         R = rzyx_s(cf, sf, ct, st, cp, sp)
         Ti = t_inv_s(cf, sf, ct, st)
         nu = _j_inv_s(R, Ti, eta_dot[l], eta_dot[L + l], eta_dot[2 * L + l], eta_dot[3 * L + l],
                       eta_dot[4 * L + l], eta_dot[5 * L + l])
-        rs, td = j_dot_s(cf, sf, ct, st, tt, R, nu[3], nu[4], nu[5])
+        rs, td = j_dot_s(cf, sf, st, ict, R, nu[3], nu[4], nu[5])
         y0 = a[l] - (0.0 + rs[0] * nu[0] + rs[1] * nu[1] + rs[2] * nu[2])    # a - J_dot nu
         y1 = a[L + l] - (0.0 + rs[3] * nu[0] + rs[4] * nu[1] + rs[5] * nu[2])
         y2 = a[2 * L + l] - (0.0 + rs[6] * nu[0] + rs[7] * nu[1] + rs[8] * nu[2])
@@ -247,7 +247,7 @@ def control_step_t(G, mask, limit, ct, pv, eta_d, eta_d_dot, eta_d_ddot, eta, et
         if ct[l] == 3:  # tau = J^T a
             cf, sf, ctt, st = trig[l], trig[L + l], trig[2 * L + l], trig[3 * L + l]
             R = rzyx_s(cf, sf, ctt, st, trig[4 * L + l], trig[5 * L + l])
-            T = tzyx_s(cf, sf, ctt, trig[6 * L + l])
+            T = tzyx_s(cf, sf, st, trig[6 * L + l])
             a0, a1, a2, a3, a4, a5 = a[l], a[L + l], a[2 * L + l], a[3 * L + l], a[4 * L + l], a[5 * L + l]
             tau[l] = 0.0 + R[0] * a0 + R[3] * a1 + R[6] * a2
             tau[L + l] = 0.0 + R[1] * a0 + R[4] * a1 + R[7] * a2
@@ -282,10 +282,10 @@ def eta_from_sensors_l(depth, depth_rate, q, omega, eta, eta_dot, trig, l, L):
     phi, theta, psi = euler_s(q[l], q[L + l], q[2 * L + l], q[3 * L + l])
     eta[l], eta[L + l], eta[2 * L + l] = 0.0, 0.0, depth
     eta[3 * L + l], eta[4 * L + l], eta[5 * L + l] = phi, theta, psi
-    cf, sf, ct, st, cp, sp, tt = euler_trig_s(phi, theta, psi)
+    cf, sf, ct, st, cp, sp, ict = euler_trig_s(phi, theta, psi)
     trig[l], trig[L + l], trig[2 * L + l], trig[3 * L + l] = cf, sf, ct, st
-    trig[4 * L + l], trig[5 * L + l], trig[6 * L + l] = cp, sp, tt
-    T = tzyx_s(cf, sf, ct, tt)
+    trig[4 * L + l], trig[5 * L + l], trig[6 * L + l] = cp, sp, ict
+    T = tzyx_s(cf, sf, st, ict)
     p, qq, r = omega[l], omega[L + l], omega[2 * L + l]
     eta_dot[l], eta_dot[L + l], eta_dot[2 * L + l] = 0.0, 0.0, depth_rate
     eta_dot[3 * L + l] = T[0] * p + T[1] * qq + T[2] * r

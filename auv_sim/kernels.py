@@ -91,11 +91,12 @@ def sgn(s):
 
 @njit(**JIT_INLINE)
 def euler_trig_s(phi, theta, psi):
-    """(cos phi, sin phi, cos theta, sin theta, cos psi, sin psi, tan theta)."""
+    """(cos phi, sin phi, cos theta, sin theta, cos psi, sin psi, 1 / cos theta): the one
+    division the Euler-rate maps need (`tzyx_s`, `j_dot_s`)."""
     sf, cf = sincos_s(phi)
     st, ct = sincos_s(theta)
     sp, cp = sincos_s(psi)
-    return cf, sf, ct, st, cp, sp, st / ct
+    return cf, sf, ct, st, cp, sp, 1.0 / ct
 
 
 @njit(**JIT_INLINE)
@@ -107,9 +108,9 @@ def rzyx_s(cf, sf, ct, st, cp, sp):
 
 
 @njit(**JIT_INLINE)
-def tzyx_s(cf, sf, ct, tt):
-    """Euler-rate map T(Theta) (row-major 9-tuple): Theta_dot = T omega (needs cos theta != 0)."""
-    ict = 1.0 / ct
+def tzyx_s(cf, sf, st, ict):
+    """Euler-rate map T(Theta) (row-major 9-tuple): Theta_dot = T omega; ict = 1 / cos theta."""
+    tt = st * ict
     return (1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf * ict, cf * ict)
 
 
@@ -133,7 +134,7 @@ def tzyx_into(phi, theta, T):
     """Euler-rate map Theta_dot = T(Theta) omega (caller checks cos(theta) != 0)."""
     sf, cf = sincos_s(phi)
     st, ct = sincos_s(theta)
-    _put9(T, tzyx_s(cf, sf, ct, st / ct))
+    _put9(T, tzyx_s(cf, sf, st, 1.0 / ct))
 
 
 @njit(**JIT_INLINE)
@@ -164,12 +165,12 @@ def j_inv_into(eta, out):
 
 
 @njit(**JIT_INLINE)
-def j_dot_s(cf, sf, ct, st, tt, R, p, q, r):
+def j_dot_s(cf, sf, st, ict, R, p, q, r):
     """dJ/dt along eta_dot = J(eta) nu for body rates (p, q, r): R S(omega) (9-tuple) and the
     nonzero entries of dT/dphi phi_dot + dT/dtheta theta_dot (T33 = 0, 6-tuple: T34 T35 T44 T45 T54 T55)."""
+    tt = st * ict
     phi_dot = p + sf * tt * q + cf * tt * r
     theta_dot = cf * q - sf * r
-    ict = 1.0 / ct
     ict2 = ict * ict
     rs = (R[1] * r - R[2] * q, -R[0] * r + R[2] * p, R[0] * q - R[1] * p,   # S(omega) = [[0,-r,q],[r,0,-p],[-q,p,0]]
           R[4] * r - R[5] * q, -R[3] * r + R[5] * p, R[3] * q - R[4] * p,
@@ -183,8 +184,8 @@ def j_dot_s(cf, sf, ct, st, tt, R, p, q, r):
 @njit(**JIT_INLINE)
 def j_dot_into(eta, nu, out):
     """dJ/dt along eta_dot = J(eta) nu: R S(omega) and dT/dphi phi_dot + dT/dtheta theta_dot."""
-    cf, sf, ct, st, cp, sp, tt = euler_trig_s(eta[3], eta[4], eta[5])
-    rs, td = j_dot_s(cf, sf, ct, st, tt, rzyx_s(cf, sf, ct, st, cp, sp), nu[3], nu[4], nu[5])
+    cf, sf, ct, st, cp, sp, ict = euler_trig_s(eta[3], eta[4], eta[5])
+    rs, td = j_dot_s(cf, sf, st, ict, rzyx_s(cf, sf, ct, st, cp, sp), nu[3], nu[4], nu[5])
     out[:, :] = 0.0
     for i in range(3):
         for j in range(3):

@@ -25,7 +25,7 @@ from auv_sim.plant import plant_step  # noqa: E402
 from auv_sim.vehicle import load_vehicle  # noqa: E402
 
 
-@njit(cache=True)
+@njit  # not cached: a cache here would not see edits of the kernels it calls
 def _plant_loop(n, x, pv, tau, h):
     out, K, z = np.empty(13), np.empty(52), np.zeros(3)
     for _ in range(n):
@@ -33,7 +33,7 @@ def _plant_loop(n, x, pv, tau, h):
     return out
 
 
-@njit(cache=True)
+@njit  # not cached: a cache here would not see edits of the kernels it calls
 def _ctrl_loop(n, G, mask, lim, pv, ref, eta, eta_dot):
     k1, lam, ig = np.ones(6), np.zeros(6), np.zeros(6)
     tau, a, b, c, inner, w = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty((6, 6)), np.empty(13)

@@ -14,33 +14,21 @@ from auv_sim import vecmath as V
 
 
 @njit(**dict(K.JIT, cache=False))
-def _apply(code, a, b):
-    out = np.empty((2, a.size))
+def _eval(code, a, b):
+    """(ours, glibc's), each (2, n): 0 sin and cos of a, 1 atan2(a, b), 2 asin a, 3 log a."""
+    ours, libm = np.zeros((2, a.size)), np.zeros((2, a.size))
     for i in range(a.size):
+        x, y = a[i], b[i]
         if code == 0:
-            out[0, i], out[1, i] = V.sincos_s(a[i])
+            ours[0, i], ours[1, i] = V.sincos_s(x)
+            libm[0, i], libm[1, i] = math.sin(x), math.cos(x)
         elif code == 1:
-            out[0, i], out[1, i] = V.atan2_s(a[i], b[i]), 0.0
+            ours[0, i], libm[0, i] = V.atan2_s(x, y), math.atan2(x, y)
         elif code == 2:
-            out[0, i], out[1, i] = V.asin_s(a[i]), 0.0
+            ours[0, i], libm[0, i] = V.asin_s(x), math.asin(x)
         else:
-            out[0, i], out[1, i] = V.log_s(a[i]), 0.0
-    return out
-
-
-@njit(**dict(K.JIT, cache=False))
-def _libm(code, a, b):
-    out = np.empty((2, a.size))
-    for i in range(a.size):
-        if code == 0:
-            out[0, i], out[1, i] = math.sin(a[i]), math.cos(a[i])
-        elif code == 1:
-            out[0, i], out[1, i] = math.atan2(a[i], b[i]), 0.0
-        elif code == 2:
-            out[0, i], out[1, i] = math.asin(a[i]), 0.0
-        else:
-            out[0, i], out[1, i] = math.log(a[i]), 0.0
-    return out
+            ours[0, i], libm[0, i] = V.log_s(x), math.log(x)
+    return ours, libm
 
 
 def _ulps(got, want):
@@ -66,14 +54,15 @@ def _signed(lo, hi):
 def test_sincos_within_1_ulp():
     x = np.concatenate([RNG.uniform(-4, 4, N), RNG.uniform(-1e5, 1e5, N), _signed(-60, 20),
                         np.arange(-200, 200) * (np.pi / 4), [0.0, -0.0, 5e-324, np.nan, np.inf, -np.inf]])
-    got, want = _apply(0, x, x), _libm(0, x, x)
+    got, want = _eval(0, x, x)
     assert _ulps(got[0], want[0]) <= 1.0
     assert _ulps(got[1], want[1]) <= 1.0
 
 
 def test_sincos_of_huge_angles_keeps_the_rounding_of_the_angle():
     x = RNG.uniform(-1e9, 1e9, N)
-    assert np.abs(_apply(0, x, x) - _libm(0, x, x)).max() < 1e-15
+    got, want = _eval(0, x, x)
+    assert np.abs(got - want).max() < 1e-15
 
 
 def test_atan2_within_2_ulp_with_the_special_values():
@@ -82,18 +71,21 @@ def test_atan2_within_2_ulp_with_the_special_values():
     special_ = [0.0, -0.0, 1.0, -1.0, np.inf, -np.inf, np.nan]
     ys, xs = (np.array(v, dtype=float) for v in zip(*[(a, b) for a in special_ for b in special_]))
     y, x = np.concatenate([y, ys]), np.concatenate([x, xs])
-    assert _ulps(_apply(1, y, x)[0], _libm(1, y, x)[0]) <= 2.0
+    got, want = _eval(1, y, x)
+    assert _ulps(got[0], want[0]) <= 2.0
 
 
 def test_asin_within_1_ulp():
     x = np.concatenate([RNG.uniform(-1, 1, N), 1 - 2.0 ** RNG.uniform(-53, -1, N), _signed(-60, -1),
                         [1.0, -1.0, 0.0, -0.0, 0.5, -0.5, 0.975, 1.0 + 1e-15, -2.0, np.nan]])
-    assert _ulps(_apply(2, x, x)[0], _libm(2, x, x)[0]) <= 1.0
+    got, want = _eval(2, x, x)
+    assert _ulps(got[0], want[0]) <= 1.0
 
 
 def test_log_within_1_ulp_on_positive_normals():
     x = np.concatenate([2.0 ** RNG.uniform(-1022, 1023, N), RNG.uniform(0.5, 2.0, N), [1.0, 2.0 ** -1022, 2.0 ** -54]])
-    assert _ulps(_apply(3, x, x)[0], _libm(3, x, x)[0]) <= 1.0
+    got, want = _eval(3, x, x)
+    assert _ulps(got[0], want[0]) <= 1.0
 
 
 @njit(**dict(K.JIT, cache=False))
