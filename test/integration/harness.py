@@ -12,13 +12,20 @@ from contextlib import contextmanager
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+#: Added to every test's domain id, so that two checkouts can run their suites side by side.
+DOMAIN_OFFSET = int(os.environ.get('AUV_TEST_DOMAIN_OFFSET', '0'))
+
+
+def domain(domain_id: int) -> int:
+    """The ROS domain a test's nominal id maps to (see DOMAIN_OFFSET)."""
+    return domain_id + DOMAIN_OFFSET
 
 
 def ros_env(domain_id: int) -> dict[str, str]:
     """The environment for ROS processes of one test: own domain, localhost discovery."""
     env = dict(os.environ)
     venv = Path(sys.executable).resolve().parent.parent
-    env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+    env.update(ROS_DOMAIN_ID=str(domain(domain_id)), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONPATH=str(ROOT) + os.pathsep + env.get('PYTHONPATH', ''))
     if 'AMENT_PREFIX_PATH' not in env:
         env['AMENT_PREFIX_PATH'] = str(venv)

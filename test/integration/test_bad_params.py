@@ -14,7 +14,7 @@ import time
 
 import pytest
 
-from harness import ROOT, ros_env, use_domain
+from harness import domain, ROOT, ros_env, use_domain
 
 DOMAIN = 94
 TIMEOUT = 20.0
@@ -54,7 +54,7 @@ def nodes(tmp_path_factory):
     from rclpy.executors import SingleThreadedExecutor
     use_domain(DOMAIN)
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=DOMAIN)
+    rclpy.init(context=ctx, domain_id=domain(DOMAIN))
     node = rclpy.create_node('param_prober', context=ctx)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)

@@ -18,7 +18,9 @@ from pathlib import Path
 
 import pytest
 
-DOMAIN_ID = 71
+from harness import domain  # noqa: E402
+
+DOMAIN_ID = domain(71)
 os.environ['ROS_DOMAIN_ID'] = str(DOMAIN_ID)  # before rclpy.init in this process
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 

@@ -14,7 +14,7 @@ import time
 import pytest
 import yaml
 
-from harness import ROOT, ros_env
+from harness import domain, ROOT, ros_env
 
 DOMAIN = 96
 RATE = float(os.environ.get('AUV_BURST_RATE', '1000'))  # Hz per topic (>= 10x the suite's 100 Hz)
@@ -45,7 +45,7 @@ def test_a_1000_hz_burst_on_three_topics_is_recorded_without_drops(tmp_path, cap
                              f'output:={bag}', '-p', 'discover:=false'],
                             env=ros_env(DOMAIN), cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=DOMAIN)
+    rclpy.init(context=ctx, domain_id=domain(DOMAIN))
     node = rclpy.create_node('burst_publisher', context=ctx)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
