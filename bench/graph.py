@@ -1,8 +1,13 @@
-"""Graph benchmarks: the full node suite through `auv_control.cli.bringup`.
+"""Graph benchmarks: the full node suite.
 
 Figures (each run `--repeat` times, median reported with every run's value):
 * lockstep real-time factor at 100 Hz, every node a separate process (from the simulator's
-  "finished: ... real-time factor X, watchdog fired N times" line in DIR/simulator.log);
+  "finished: ... real-time factor X, watchdog fired N times" line), with the suite's
+  executor (rclpy's EventsExecutor) and, as the baseline in the same run, with
+  SingleThreadedExecutor (AUV_EXECUTOR=single);
+* CPU time per simulated second of each node (separate processes): the difference of each
+  process's CPU time (os.wait4) between a run of `--duration` and one of a fifth of it, over
+  the difference in simulated time, so start-up does not count;
 * the same with `--compose` (all nodes in one process; the line is on its stdout/stderr);
 * sensor-to-thrust latency p50/p99 in real-time mode: a listener node here records the wall
   receive time of each sensors/imu sample and of the thrusters/command with the same header
@@ -15,6 +20,7 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import subprocess
 import sys
 import tempfile
@@ -67,6 +73,53 @@ def _bringup(args: list[str], domain: int, compose: bool = False) -> dict:
             'process_wall_s': wall, 'unclean_exit': int(res.returncode != 0)}
 
 
+def separate_run(duration: float, domain: int, executor: str = 'events') -> dict:
+    """One lockstep run with every node a process started here (bringup's plan, as launch
+    starts them); the simulator's figures and each process's CPU seconds."""
+    from auv_control.cli.bringup import parser as bringup_parser
+    from auv_control.cli.bringup import plan
+    ros_args = plan(bringup_parser().parse_args(['--scenario', 'nominal', '--duration', str(duration)])).ros_args
+    env = ros_env(domain)
+    if executor == 'single':
+        env['AUV_EXECUTOR'] = 'single'
+    with tempfile.TemporaryDirectory(prefix='bench_graph_') as tmp:
+        procs = {}
+        for exe in ('trajectory', 'disturbance', 'controller', 'allocator', 'simulator'):
+            if exe in ros_args:
+                out = open(Path(tmp) / f'{exe}.log', 'w')
+                procs[exe] = subprocess.Popen([sys.executable, '-m', 'auv_control.entry', exe, '--ros-args',
+                                               *ros_args[exe]], env=env, cwd=ROOT, stdout=out,
+                                              stderr=subprocess.STDOUT)
+                out.close()
+        cpu = {}
+        try:
+            _, status, ru = os.wait4(procs['simulator'].pid, 0)
+            procs['simulator'].returncode = os.waitstatus_to_exitcode(status)
+            cpu['simulator'] = ru.ru_utime + ru.ru_stime
+            for exe, p in procs.items():
+                if exe != 'simulator':
+                    p.send_signal(signal.SIGINT)
+                    _, status, ru = os.wait4(p.pid, 0)
+                    p.returncode = os.waitstatus_to_exitcode(status)
+                    cpu[exe] = ru.ru_utime + ru.ru_stime
+        finally:
+            for p in procs.values():
+                if p.returncode is None:
+                    p.kill()
+                    p.wait()
+        text = (Path(tmp) / 'simulator.log').read_text()
+    m = FINISHED.search(text)
+    if m is None:
+        raise RuntimeError(f'simulator failed:\n{text[-3000:]}')
+    return {'rtf': float(m.group(2)), 'steps': int(m.group(1)), 'watchdog_fired': int(m.group(3)), 'cpu_s': cpu}
+
+
+def cpu_per_sim_second(duration: float, domain: int) -> dict[str, float]:
+    """CPU s per simulated s of each node, start-up removed (see the module docstring)."""
+    short, long = separate_run(duration / 5, domain), separate_run(duration, domain)
+    return {exe: (long['cpu_s'][exe] - short['cpu_s'][exe]) / (0.8 * duration) for exe in long['cpu_s']}
+
+
 def lockstep_rtf(duration: float, domain: int, compose: bool) -> dict:
     """One lockstep run; the simulator's own figures."""
     return _bringup([str(duration)], domain, compose)
@@ -76,11 +129,10 @@ def realtime_latency(duration: float, domain: int) -> dict:
     """One real-time run with a listener node in this process; latencies in ms."""
     os.environ.update(ros_env(domain))
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from sensor_msgs.msg import Imu, JointState
 
-    from auv_control.nodes.common import QOS_DATA_IN, stamp_to_ns
+    from auv_control.nodes.common import make_executor, QOS_DATA_IN, stamp_to_ns
 
     rclpy.init()
     node = Node(LISTENER)
@@ -90,7 +142,7 @@ def realtime_latency(duration: float, domain: int) -> dict:
                                                                               time.perf_counter()), QOS_DATA_IN)
     node.create_subscription(JointState, 'thrusters/command',
                              lambda m: cmd_t.setdefault(stamp_to_ns(m.header.stamp), time.perf_counter()), QOS_DATA_IN)
-    ex = SingleThreadedExecutor()
+    ex = make_executor()
     ex.add_node(node)
     stop = threading.Event()
 
@@ -122,18 +174,24 @@ def main() -> None:
     ap.add_argument('--repeat', type=int, default=3)
     ap.add_argument('--domain', type=int, default=100 + os.getpid() % 20, help='ROS_DOMAIN_ID (100-119)')
     args = ap.parse_args()
-    runs: dict[str, list[dict]] = {'separate': [], 'compose': [], 'latency': []}
+    runs: dict[str, list[dict]] = {'separate': [], 'single': [], 'compose': [], 'latency': []}
+    cpu: list[dict[str, float]] = []
     for _ in range(args.repeat):  # interleaved, so machine load hits the figures alike
-        runs['separate'].append(lockstep_rtf(args.duration, args.domain, compose=False))
+        runs['separate'].append(separate_run(args.duration, args.domain))
+        runs['single'].append(separate_run(args.duration, args.domain, executor='single'))
         runs['compose'].append(lockstep_rtf(args.duration, args.domain, compose=True))
         runs['latency'].append(realtime_latency(args.duration, args.domain))
+        cpu.append(cpu_per_sim_second(args.duration, args.domain))
     figs = {}
     for key, name in (('separate', 'lockstep RTF 100 Hz, nodes as separate processes'),
+                      ('single', 'baseline: the same with SingleThreadedExecutor'),
                       ('compose', 'lockstep RTF 100 Hz, composed in one process')):
         rtf = [r['rtf'] for r in runs[key]]
         figs[name] = {'median_rtf': float(np.median(rtf)), 'runs': rtf,
                       'watchdog_fired': sum(r['watchdog_fired'] for r in runs[key]),
-                      'unclean_exits': sum(r['unclean_exit'] for r in runs[key]), 'sim_s': args.duration}
+                      'unclean_exits': sum(r.get('unclean_exit', 0) for r in runs[key]), 'sim_s': args.duration}
+    figs['CPU s per simulated s, separate processes (median)'] = {
+        exe: float(np.median([c[exe] for c in cpu])) for exe in cpu[0]}
     lat = runs['latency']
     figs['sensor-to-thrust latency, realtime mode'] = {
         'median_p50_ms': float(np.median([r['p50_ms'] for r in lat])),

@@ -5,44 +5,40 @@ import importlib
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
+from rclpy.signals import SignalHandlerOptions
 
 from auv_control.errors import ConfigError
-
-
-def _nodes():
-    from auv_control.cli.bringup import NODES
-    return NODES
-
-
+from auv_control.nodes.common import close_nodes, make_executor, spin
+from auv_control.stop import STOP
 
 def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
-    """Create every node with cli_args and spin them until the simulator is done."""
-    rclpy.init()
-    nodes = []
+    """Create every node with cli_args and spin them until the simulator is done; SIGINT or
+    SIGTERM end the run cleanly (exit 130), the recorder (first created) closes last."""
+    STOP.install()
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    nodes: list = []
+    executor = None
     code = 0
     try:
         for exe in order:
-            module, _, cls = _nodes()[exe]
+            from auv_control.cli.bringup import NODES
+            module, _, cls = NODES[exe]
             node_cls = getattr(importlib.import_module(module), cls)
             nodes.append(node_cls(cli_args=['--ros-args', *ros_args[exe]]))
         sim = nodes[order.index('simulator')]
-        executor = SingleThreadedExecutor()
-        for n in nodes:
-            executor.add_node(n)
-        while rclpy.ok() and not sim.done:
-            executor.spin_once(timeout_sec=0.1)
-        code = sim.exit_code
-        for n in reversed(nodes):  # recorder (first created) closes last
-            n.destroy_node()
-        nodes = []
+        executor = make_executor()
+        spin(executor, nodes, lambda: sim.done)
+        code = 130 if STOP.requested else sim.exit_code
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 130
     except ConfigError as err:
         print(f'bringup --compose: {err}', file=sys.stderr)
         code = 2
     finally:
-        for n in reversed(nodes):
-            n.destroy_node()
+        STOP.spinning = STOP.requested = True
+        close_nodes(list(reversed(nodes)))
+        if executor is not None:
+            executor.shutdown()
         rclpy.try_shutdown()
     return code

@@ -8,23 +8,35 @@ from typing import Callable
 
 import rclpy
 from rclpy.exceptions import InvalidParameterException, InvalidParameterValueException, ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from auv_control.errors import ConfigError
+from auv_control.stop import STOP
 from auv_control.paths import config_dir, yaml_error_line  # noqa: F401 (config_dir re-exported)
 
-# Data publishers: reliable, and transient-local with 10 s of history at 100 Hz, so a recorder
-# whose subscription matches a publisher late still gets the start of the run.
+# Data publishers: live data, reliable and volatile (``ros2 topic echo`` shows the present,
+# not a replay of old samples). Late joiners are handled by the simulator's start-up
+# handshake (it steps only once every subscriber has matched); the depth gives a slow
+# reader 10 s of slack at 100 Hz before the history overwrites what it has not taken.
 QOS_DATA = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# Data subscriptions of the nodes: live samples only (a restarted controller must not get old
-# sensors), deep enough that nothing is dropped at lockstep rates.
+                      durability=DurabilityPolicy.VOLATILE)
+# Data subscriptions of the nodes: live samples only, deep enough that nothing is dropped at
+# lockstep rates.
 QOS_DATA_IN = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
-# Latched: the last sample is delivered to late joiners (reference windows).
+# Latched: the last sample is delivered to late joiners (reference windows, run status).
 QOS_LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
+# /clock as Gazebo's bridge publishes it (reliable, volatile, keep last 10); rclpy's and
+# rclcpp's time sources subscribe best-effort depth 1, which matches.
+QOS_CLOCK = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                       durability=DurabilityPolicy.VOLATILE)
+# diagnostics as diagnostic_updater publishes them (reliable, volatile); depth 10 so that a
+# burst of status changes is not overwritten before a monitor takes it.
+QOS_DIAGNOSTICS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                             durability=DurabilityPolicy.VOLATILE)
 
 NS = 1_000_000_000
 
@@ -111,10 +123,52 @@ def _error_line(err: Exception, files: list[str]) -> str:
     return ' '.join(text.split())  # one line
 
 
+def make_executor(context=None):
+    """The suite's executor: rclpy's EventsExecutor (C++ event queue: no wait-set rebuild per
+    callback; a two-process ping-pong runs about 3x faster than SingleThreadedExecutor)."""
+    if os.environ.get('AUV_EXECUTOR') == 'single':  # for comparisons (bench/graph.py)
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor(context=context)
+    from rclpy.experimental import EventsExecutor
+    return EventsExecutor(context=context)
+
+
+def spin(executor, nodes: list[Node], until: Callable[[], bool]) -> None:
+    """Spin ``nodes`` until ``until()``, SIGINT/SIGTERM (:data:`auv_control.stop.STOP`), or
+    the end of the context; returns at once when a signal came before."""
+    STOP.executor = executor
+    STOP.spinning = True
+    for n in nodes:
+        executor.add_node(n)
+    while not STOP.requested and rclpy.ok() and not until():
+        executor.spin_once(timeout_sec=0.1)
+
+
+def close_nodes(nodes: list[Node]) -> None:
+    """``close()`` (drain, write files; context still valid) then ``destroy_node`` for each
+    node, in the given order; a failure in one is logged and the others still close."""
+    for n in nodes:
+        close = getattr(n, 'close', None)
+        try:
+            if close is not None:
+                close()
+        except Exception as err:  # noqa: BLE001 - every node must still be destroyed
+            print(f'{n.get_name()}: close failed: {err}', file=sys.stderr)
+    for n in nodes:
+        try:
+            n.destroy_node()
+        except Exception as err:  # noqa: BLE001
+            print(f'{n.get_name()}: destroy failed: {err}', file=sys.stderr)
+
+
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
-    """Standard entry point: init, spin, clean exit on SIGINT/SIGTERM (no traceback),
-    one clear line and exit code 2 for configuration errors (parameters, params files,
-    presets, scenarios, bag paths)."""
+    """Standard entry point: init, spin, clean exit 0 on SIGINT/SIGTERM at any moment (no
+    traceback), one clear line and exit code 2 for configuration errors (parameters, params
+    files, presets, scenarios, bag paths). A node ends the loop itself with ``done = True``
+    and sets its ``exit_code``."""
+    STOP.install()
+    if STOP.requested:  # signalled while the node's modules were imported
+        return 0
     argv = args if args is not None else sys.argv
     prog = os.path.basename(sys.argv[0])
     files = params_files(list(argv))
@@ -125,18 +179,17 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         print(f'{prog}: {err}', file=sys.stderr)
         return 2
     try:
-        rclpy.init(args=argv)
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except RuntimeError as err:  # rcl's argument parser (RCLError): a params file it rejects
         print(f'{prog}: bad ROS arguments: {" ".join(str(err).split())}', file=sys.stderr)
         return 2
     node = None
+    executor = None
     code = 0
     try:
         node = factory()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and not getattr(node, 'done', False):
-            executor.spin_once(timeout_sec=0.1)
+        executor = make_executor()
+        spin(executor, [node], lambda: getattr(node, 'done', False))
         code = getattr(node, 'exit_code', 0)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -144,8 +197,12 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         print(f'{prog}: {_error_line(err, files)}', file=sys.stderr)
         code = 2
     finally:
+        STOP.spinning = True  # from here a signal changes nothing: closing is bounded
+        STOP.requested = True
         if node is not None:
-            node.destroy_node()
+            close_nodes([node])
+        if executor is not None:
+            executor.shutdown()
         rclpy.try_shutdown()
     return code
 

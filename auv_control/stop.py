@@ -1,0 +1,46 @@
+"""SIGINT/SIGTERM handled by the process (standard library only: imported first).
+
+rclpy's own handlers shut the context down from the signal, so callbacks still running
+fail ("context is not valid", "publisher's context is invalid") with tracebacks. Here a
+signal sets :attr:`Stop.requested`. While the executor spins, that is all it does (the spin
+loop ends, nodes close while the context is valid, then the context is shut down). Before
+(imports, node construction, kernel compilation) it also raises ``SystemExit(0)``; where
+that cannot propagate (numba's compiler calls back into Python through ctypes, which
+swallows it) the flag is still set and the spin loop never starts.
+"""
+from __future__ import annotations
+
+import signal
+import sys
+from typing import Any
+
+
+class Stop:
+    """The process's stop request; one instance, :data:`STOP`."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self.spinning = False
+        self.executor: Any = None
+
+    def install(self) -> None:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_signal)
+        sys.unraisablehook = _quiet_unraisable
+
+    def _on_signal(self, _signum: int, _frame: Any) -> None:
+        self.requested = True
+        if not self.spinning:
+            raise SystemExit(0)  # nothing to close yet
+        if self.executor is not None:
+            self.executor.wake()
+
+
+def _quiet_unraisable(info: Any) -> None:
+    """A SystemExit from the handler above inside a ctypes callback is expected: no report."""
+    if isinstance(info.exc_value, SystemExit):
+        return
+    sys.__unraisablehook__(info)
+
+
+STOP = Stop()

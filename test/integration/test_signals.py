@@ -1,0 +1,124 @@
+"""SIGINT / SIGTERM at random moments (issue 12, point 2): every node of the suite exits 0
+with no traceback, whatever it was doing (importing, compiling, waiting for the graph,
+stepping, finished), and the recorder leaves a complete bag.
+
+The nodes are started as `ros2 launch` starts them: one process per node, all in one
+process group, and the signal goes to the whole group at once. The moments are drawn from
+the time a first, unsignalled run takes to finish on this machine, so a slow machine moves
+them, not the phases they cover.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from harness import ROOT, ros_env
+
+DOMAINS = (86, 87)  # two trials at a time
+TRIALS = 20
+DURATION = '4.0'  # s of sim time: the run ends inside the window of moments
+BAD = ('Traceback', 'context is not valid', "publisher's context is invalid", 'Failed to publish')
+SHUTDOWN_LIMIT = 20.0  # s: safety net only; the measured figures are printed
+
+
+def _plan(bag: Path) -> dict[str, list[str]]:
+    from auv_control.cli.bringup import parser, plan
+    args = parser().parse_args(['--scenario', 'pushes', '--duration', DURATION, '--record', str(bag)])
+    return plan(args).ros_args
+
+
+def _start(ros_args: dict[str, list[str]], domain: int, log_dir: Path) -> dict[str, subprocess.Popen]:
+    env = ros_env(domain)
+    procs: dict[str, subprocess.Popen] = {}
+    pgid = 0
+    for exe in ('recorder', 'trajectory', 'disturbance', 'controller', 'allocator', 'simulator'):
+        if exe not in ros_args:
+            continue
+        out = (log_dir / f'{exe}.log').open('w')
+        group = pgid
+        procs[exe] = subprocess.Popen(
+            [sys.executable, '-m', 'auv_control.entry', exe, '--ros-args', *ros_args[exe]],
+            env=env, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT,
+            preexec_fn=lambda g=group: os.setpgid(0, g))
+        pgid = pgid or procs[exe].pid
+        out.close()
+    return procs
+
+
+def _trial(i: int, moment: float | None, sig: int, tmp: Path) -> dict:
+    """Start the suite, signal its process group after ``moment`` s (None: when the simulator
+    has finished), wait for every process; what happened."""
+    log_dir = tmp / f'trial{i}'
+    log_dir.mkdir()
+    bag = log_dir / 'bag'
+    procs = _start(_plan(bag), DOMAINS[i % 2], log_dir)
+    t0 = time.monotonic()
+    if moment is None:
+        procs['simulator'].wait(timeout=300)
+    else:
+        time.sleep(moment)
+    finished = procs['simulator'].poll() is not None
+    os.killpg(procs['recorder'].pid, sig)
+    t_sig = time.monotonic()
+    codes, exit_s = {}, {}
+    for exe, p in procs.items():
+        try:
+            codes[exe] = p.wait(timeout=max(0.1, SHUTDOWN_LIMIT - (time.monotonic() - t_sig)))
+        except subprocess.TimeoutExpired:
+            p.kill()
+            codes[exe] = 'hung'
+        exit_s[exe] = time.monotonic() - t_sig
+    logs = {exe: (log_dir / f'{exe}.log').read_text(errors='replace') for exe in procs}
+    return {'i': i, 'signal': signal.Signals(sig).name, 'at': t_sig - t0, 'sim_finished': finished,
+            'codes': codes, 'exit_s': exit_s, 'bad': {e: [b for b in BAD if b in text] for e, text in logs.items()},
+            'bag': bag, 'logs': logs}
+
+
+def _bag_complete(bag: Path) -> str:
+    """'' when the bag is complete (or was never created: the signal came first), else why not."""
+    if not bag.exists():
+        return ''
+    meta = bag / 'metadata.yaml'
+    if not meta.is_file():
+        return 'no metadata.yaml'
+    info = yaml.safe_load(meta.read_text())['rosbag2_bagfile_information']
+    from rosbags.rosbag2 import Reader
+    with Reader(bag) as reader:
+        n = sum(1 for _ in reader.messages())
+    if n != info['message_count']:
+        return f'{n} messages read, metadata says {info["message_count"]}'
+    return ''
+
+
+def test_sigint_and_sigterm_at_random_moments_end_every_node_cleanly(tmp_path, capsys):
+    first = _trial(0, None, signal.SIGINT, tmp_path)  # end of run, and the time scale
+    assert first['sim_finished'] and first['codes']['simulator'] == 0, first['logs']['simulator'][-2000:]
+    t_end = first['at']
+    rng = np.random.default_rng(20261216)
+    moments = rng.uniform(0.0, 1.1 * t_end, TRIALS - 1)
+    sigs = [signal.SIGINT if k % 2 else signal.SIGTERM for k in range(TRIALS - 1)]
+    with ThreadPoolExecutor(max_workers=len(DOMAINS)) as pool:
+        rest = list(pool.map(lambda a: _trial(*a, tmp_path), zip(range(1, TRIALS), moments, sigs)))
+    trials = [first, *rest]
+    with capsys.disabled():
+        print(f'\nsignals: first run finished after {t_end:.1f} s; {TRIALS} trials')
+        print('| trial | signal | at (s) | sim finished | slowest exit (s) | exit codes |')
+        print('|---|---|---|---|---|---|')
+        for t in trials:
+            slow = max(t['exit_s'].values())
+            print(f"| {t['i']} | {t['signal']} | {t['at']:.2f} | {t['sim_finished']} | {slow:.2f} | "
+                  f"{sorted(set(t['codes'].values()), key=str)} |")
+    for t in trials:
+        where = f"trial {t['i']} ({t['signal']} at {t['at']:.2f} s)"
+        for exe, code in t['codes'].items():
+            assert code == 0, f"{where}: {exe} exited {code}:\n{t['logs'][exe][-3000:]}"
+            assert not t['bad'][exe], f"{where}: {exe} printed {t['bad'][exe]}:\n{t['logs'][exe][-3000:]}"
+        assert _bag_complete(t['bag']) == '', f"{where}: bag {_bag_complete(t['bag'])}"
