@@ -1,61 +1,81 @@
 """recorder: every topic of the suite, written unchanged into an MCAP rosbag2 directory.
 
-Subscriptions are raw (serialized CDR bytes) and the bytes go unchanged through rosbags'
-``Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)``, which writes ``ros2msg``
-schemas (Foxglove, mcap-ros2-support and rosbags' Reader decode the bag) and, on a clean
-close, ``metadata.yaml``.
+Receive path (issue 18): raw subscriptions (serialized CDR bytes) whose callback only appends
+``(topic, (bytes, MessageInfo))`` to a deque; the standalone process spins rclpy's C++
+``EventsExecutor``. A writer thread takes the deque in batches and does everything else: the
+log time, rosbags' ``Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)`` (``ros2msg``
+schemas: Foxglove, mcap-ros2-support, rosbags' Reader and ``read_run`` decode the bag;
+``metadata.yaml`` on a clean close), sequence-number bookkeeping and the chunk flushes.
 
 * Log time = the ``header.stamp`` of messages that have a header (sim time; read straight
-  from the CDR bytes), the clock of ``rosgraph_msgs/Clock``, else the node clock
-  (``use_sim_time`` is true in the suite, so also sim time).
+  from the CDR bytes), the clock of ``rosgraph_msgs/Clock``, else the last recorded
+  ``/clock`` when the node uses sim time (the queue keeps arrival order), else the node clock.
+* QoS (issue 12.7): contract data topics are subscribed reliable and volatile, latched ones
+  (``reference``, ``simulator/status``) reliable and transient-local: both compatible with
+  the suite's publishers whether they are volatile or transient-local. Discovered topics take
+  a profile compatible with every publisher offering them (best-effort if one is,
+  transient-local only if all are). Each topic is stored in the bag with the QoS its
+  publishers offer (``get_publishers_info_by_topic`` when its first message is written; DDS
+  does not tell a publisher's history depth, which is stored as the middleware reports it).
+  A QoS mismatch found later is fixed by resubscribing, logged at info level.
+* History: reliable subscriptions are KEEP_ALL, so the middleware keeps what the recorder
+  has not taken yet instead of overwriting it.
+* No silent loss (issue 18): per topic, messages lost = the middleware's message-lost events
+  + gaps in the publishers' sequence numbers (:mod:`auv_control.analysis.sequence`; e.g. a
+  publisher's KEEP_LAST history overrun, which the middleware does not report on reliable
+  topics). Losses are logged (throttled, and as an error at close) and stored in
+  ``counts.json`` and the bag's ``auv_control.counts`` custom data (``metadata.yaml`` and the
+  MCAP ``rosbag2`` metadata record): ``{"received", "lost", "lost_events", "sequence_gaps",
+  "before_start", "unnumbered", "lost_events_supported"}``, one mapping topic -> count each.
+* Run status: the last ``simulator/status`` (JSON) is stored as custom data
+  ``auv_control.run_status``.
 * Provenance (the launcher's JSON: scenario file, node parameters, vehicle preset, controller
-  type, package version, git revision): rosbags' Writer exposes neither MCAP metadata
-  records nor attachments, so it is stored three ways: ``provenance.json`` in the bag
+  type, package version, git revision) is stored three ways: ``provenance.json`` in the bag
   directory (written at start), a latched ``std_msgs/String`` topic
   ``/auv_control/provenance`` in the bag (the first message, so it survives a kill once the
-  first chunk is flushed), and the Writer's ``custom_data`` (``metadata.yaml`` and the MCAP
-  ``rosbag2`` metadata record, on a clean close only).
-* Chunks: rosbags' MCAP writer closes a chunk only at 1 MiB and has no knob for it, so a
-  wall timer closes the pending chunk and flushes the file every ``flush_period`` s (see
+  first chunk is flushed), and the Writer's ``custom_data``.
+* Chunks: rosbags' MCAP writer closes a chunk only at 1 MiB and has no knob for it, so the
+  writer thread closes the pending chunk and flushes the file every ``flush_period`` s (see
   :func:`flush_chunk`). After a SIGKILL the ``.mcap`` lacks its summary and metadata.yaml is
   missing; ``auv_control.analysis.bag.read_run`` still reads every flushed chunk.
-* SIGINT/SIGTERM: the messages already received are drained, the writer is closed
-  (metadata.yaml), the per-topic counts are logged and written to ``counts.json``.
-* Bursts: reliable topics are subscribed KEEP_ALL, so the middleware keeps what the recorder
-  has not taken yet instead of overwriting it (a 1000 Hz burst on three topics is recorded
-  whole: test/integration/test_recorder_burst.py). Messages the middleware reports lost
-  (a publisher's KEEP_LAST history overrun, far beyond 10x the suite's rate) are counted per
-  topic, logged (throttled, and as an error at close) and stored with the received counts in
-  the ``auv_control.counts`` custom data of metadata.yaml and the MCAP metadata record.
+* SIGINT/SIGTERM: the messages already received are drained, the writer thread empties the
+  queue, the writer is closed (metadata.yaml), the per-topic counts are logged and written
+  to ``counts.json``.
 """
 from __future__ import annotations
 
 import importlib
+import inspect
 import json
 import signal
 import struct
 import sys
+import threading
 import time
+from collections import deque
+from collections.abc import Callable
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks, UnsupportedEventTypeError
-from rclpy.exceptions import InvalidParameterValueException
+from rclpy.exceptions import InvalidParameterException, ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import uninstall_signal_handlers
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
+from auv_control.analysis.sequence import SequenceTracker
 from auv_control.errors import BagError, ConfigError
-from auv_control.nodes.common import declare_read_only, QOS_DATA, QOS_LATCHED, run_node
+from auv_control.nodes.common import _error_line, check_params_file, declare_read_only, params_files, QOS_LATCHED
 
-__all__ = ['CONTRACT_TOPICS', 'PROVENANCE_TOPIC', 'Recorder', 'flush_chunk', 'main', 'message_class',
-           'provenance_arg']
+__all__ = ['CONTRACT_TOPICS', 'COUNTS_KEY', 'PROVENANCE_TOPIC', 'RUN_STATUS_KEY', 'Recorder', 'flush_chunk',
+           'main', 'make_executor', 'message_class', 'provenance_arg']
 
 #: docs/interfaces.md (relative names resolve in the node's namespace) plus the ROS topics.
 CONTRACT_TOPICS: dict[str, str] = {
@@ -71,24 +91,34 @@ CONTRACT_TOPICS: dict[str, str] = {
     'controller/wrench': 'geometry_msgs/msg/WrenchStamped',
     'controller/internals': 'sensor_msgs/msg/JointState',
     'allocator/unmet': 'geometry_msgs/msg/WrenchStamped',
+    'simulator/status': 'std_msgs/msg/String',
     'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
     '/parameter_events': 'rcl_interfaces/msg/ParameterEvent',
     '/rosout': 'rcl_interfaces/msg/Log',
 }
 #: Latched topics of the contract: subscribed transient-local to get the last sample.
-LATCHED = frozenset({'reference'})
+LATCHED = frozenset({'reference', 'simulator/status'})
+STATUS_TOPIC = 'simulator/status'
 PROVENANCE_TOPIC = '/auv_control/provenance'
 PROVENANCE_TYPE = 'std_msgs/msg/String'
 PROVENANCE_KEY = 'auv_control.provenance'
-COUNTS_KEY = 'auv_control.counts'  # custom_data: {"received": {topic: n}, "lost": {topic: n}}
+COUNTS_KEY = 'auv_control.counts'  # custom_data: see the module docstring
+RUN_STATUS_KEY = 'auv_control.run_status'  # custom_data: the last simulator/status (JSON text)
 DISCOVERY_PERIOD = 1.0  # s of wall time between graph checks
 DRAIN_TIMEOUT = 1.0  # s of wall time spent at most on taking in-flight messages at shutdown
-DEPTH = 1000  # subscription history: the recorder must not drop at lockstep rates
+WRITER_POLL = 0.005  # s the writer thread sleeps when the queue is empty
+DEPTH = 1000  # history depth of KEEP_LAST subscriptions (best-effort) and of transient-local ones
 
 _QOS_REL = {ReliabilityPolicy.RELIABLE: QosReliability.RELIABLE,
             ReliabilityPolicy.BEST_EFFORT: QosReliability.BEST_EFFORT}
 _QOS_DUR = {DurabilityPolicy.TRANSIENT_LOCAL: QosDurability.TRANSIENT_LOCAL,
             DurabilityPolicy.VOLATILE: QosDurability.VOLATILE}
+_QOS_HIST = {HistoryPolicy.KEEP_LAST: QosHistory.KEEP_LAST, HistoryPolicy.KEEP_ALL: QosHistory.KEEP_ALL}
+_QOS_LIVE = {LivelinessPolicy.AUTOMATIC: QosLiveliness.AUTOMATIC,
+             LivelinessPolicy.MANUAL_BY_TOPIC: QosLiveliness.MANUAL_BY_TOPIC}
+# rclpy picks "message and info" for a callback that binds two arguments; the Python
+# executors then call it with (msg, info), rclpy 7.1's EventsExecutor with ((msg, info),).
+_TWO_ARGS = inspect.Signature([inspect.Parameter(n, inspect.Parameter.POSITIONAL_ONLY) for n in ('msg', 'info')])
 
 
 def _profile(reliability: ReliabilityPolicy, durability: DurabilityPolicy) -> QoSProfile:
@@ -98,12 +128,32 @@ def _profile(reliability: ReliabilityPolicy, durability: DurabilityPolicy) -> Qo
     return QoSProfile(depth=DEPTH, history=history, reliability=reliability, durability=durability)
 
 
-def _bag_qos(p: QoSProfile) -> Qos:
-    """rclpy profile -> rosbags' Qos (stored as the topic's offered_qos_profiles)."""
-    zero = QosTime(0, 0)
-    return Qos(QosHistory.KEEP_LAST, int(p.depth), _QOS_REL.get(p.reliability, QosReliability.RELIABLE),
-               _QOS_DUR.get(p.durability, QosDurability.VOLATILE), zero, zero,
-               QosLiveliness.AUTOMATIC, zero, False)
+def _qos_time(d: Any) -> QosTime:
+    ns = int(getattr(d, 'nanoseconds', 0))
+    if ns <= 0 or ns >= 2**63 - 1:  # rmw's "infinite"/"default"
+        return QosTime(0, 0)
+    return QosTime(ns // 1_000_000_000, ns % 1_000_000_000)
+
+
+def bag_qos(p: QoSProfile) -> Qos:
+    """rclpy profile (ours or a publisher's offered one) -> rosbags' Qos for the bag."""
+    return Qos(_QOS_HIST.get(p.history, QosHistory.UNKNOWN), int(p.depth),
+               _QOS_REL.get(p.reliability, QosReliability.RELIABLE),
+               _QOS_DUR.get(p.durability, QosDurability.VOLATILE), _qos_time(p.deadline), _qos_time(p.lifespan),
+               _QOS_LIVE.get(p.liveliness, QosLiveliness.AUTOMATIC), _qos_time(p.liveliness_lease_duration),
+               False)
+
+
+def compatible_profile(offered: list[QoSProfile], base: QoSProfile) -> QoSProfile:
+    """A subscription profile compatible with every offered one: ``base`` with reliability
+    lowered to best-effort if any publisher is best-effort and durability lowered to volatile
+    if any publisher is volatile (never raised: a volatile request matches transient-local)."""
+    rel, dur = base.reliability, base.durability
+    if any(q.reliability == ReliabilityPolicy.BEST_EFFORT for q in offered):
+        rel = ReliabilityPolicy.BEST_EFFORT
+    if any(q.durability == DurabilityPolicy.VOLATILE for q in offered):
+        dur = DurabilityPolicy.VOLATILE
+    return _profile(rel, dur)
 
 
 def message_class(msgtype: str) -> type:
@@ -166,8 +216,33 @@ def _supports_flush(writer: Writer) -> bool:
     return all(hasattr(s, a) for a in ('close_chunk', 'chunk', 'bio')) and hasattr(s.chunk, 'msgs')
 
 
+def _string_data(cdr: bytes) -> str:
+    """std_msgs/String CDR -> its text (4-byte encapsulation, uint32 length incl. NUL)."""
+    (n,) = struct.unpack_from('<I' if cdr[1] == 1 else '>I', cdr, 4)
+    return cdr[8:8 + max(0, n - 1)].decode('utf-8', errors='replace')
+
+
+def _receiver(append: Callable[[Any], None], key: str) -> Callable[..., None]:
+    """The whole per-message Python work of the receive path: one deque append."""
+    def on_message(*args: Any) -> None:
+        append((key, args))
+    on_message.__signature__ = _TWO_ARGS  # type: ignore[attr-defined]
+    return on_message
+
+
+class _Topic:
+    """Writer-thread state of one recorded topic."""
+
+    __slots__ = ('conn', 'msgtype', 'name', 'seq', 'stamped', 'status')
+
+    def __init__(self, name: str, msgtype: str, stamped: bool, seq: SequenceTracker, status: bool) -> None:
+        self.name, self.msgtype, self.stamped, self.seq, self.status = name, msgtype, stamped, seq, status
+        self.conn: Any = None
+
+
 class Recorder(Node):
-    """Raw subscriptions -> rosbags MCAP Writer; see the module docstring."""
+    """Raw subscriptions -> a deque -> writer thread -> rosbags MCAP Writer; see the module
+    docstring."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('recorder', **kwargs)
@@ -175,6 +250,7 @@ class Recorder(Node):
         self.exit_code = 0
         self._closed = False
         self._writer: Writer | None = None
+        self._thread: threading.Thread | None = None
         stamp = datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%S')
         output = self._declare('output', f'bags/run_{stamp}',
                                'Bag directory to create (must not exist); one per run')
@@ -184,10 +260,10 @@ class Recorder(Node):
                                       'Also record new topics appearing in the namespace (1 s wall checks)')
         prov_text = self._declare('provenance', '{}',
                                   'JSON object: scenario, parameters, vehicle, controller, version, git')
-        flush_period = self._declare('flush_period', 0.5,
-                                     'Wall seconds between MCAP chunk flushes (bounds the loss on a kill)',
-                                     lo=0.01, hi=60.0)
-        self.provenance = self._provenance(prov_text, output, flush_period)
+        self.flush_period = self._declare('flush_period', 0.5,
+                                          'Wall seconds between MCAP chunk flushes (bounds the loss on a kill)',
+                                          lo=0.01, hi=60.0)
+        self.provenance = self._provenance(prov_text, output, self.flush_period)
         self.path = Path(output)
         if self.path.exists():
             raise ConfigError(f"parameter 'output'={output!r} exists already: a bag directory is "
@@ -209,30 +285,47 @@ class Recorder(Node):
                                       'written every 1 MiB only, a kill loses more')
         self._prov_conn = self._writer.add_connection(
             PROVENANCE_TOPIC, PROVENANCE_TYPE, typestore=self.typestore,
-            offered_qos_profiles=[_bag_qos(QOS_LATCHED)])
+            offered_qos_profiles=[bag_qos(QOS_LATCHED)])
         self._prov_data = bytes(self.typestore.serialize_cdr(
             self.typestore.types[PROVENANCE_TYPE](data=text), PROVENANCE_TYPE))
         self._prov_written = False
 
+        # shared between the executor thread (appends, events) and the writer thread
+        self._queue: deque[tuple[str, tuple[Any, ...]]] = deque()
+        self._lock = threading.Lock()  # the rosbags Writer
+        self._stop = threading.Event()
+        self._sim_time = bool(self.get_parameter('use_sim_time').value)
+        self._last_clock: int | None = None
+        self.run_status: str | None = None
+        self.peak_queue = 0
+        self.writer_error: str | None = None
+
         self.counts: dict[str, int] = {}
-        self.lost: dict[str, int] = {}  # the RMW's message-lost events (samples it dropped)
+        self.lost_events: dict[str, int] = {}  # the RMW's message-lost events (samples it dropped)
         self._lost_supported = True
+        self._topics: dict[str, _Topic] = {}
         self._subs: dict[str, tuple[Any, QoSProfile]] = {}
-        self._conns: dict[str, Any] = {}
+        self._mismatch: set[str] = set()  # topics with a QoS mismatch event: resubscribe
         self._skipped: set[str] = set()
         self._wanted: dict[str, str | None] = {}  # resolved name -> type (None: from the graph)
+        self._clock_topic = self.resolve_topic_name('/clock')
+        self._status_topic = self.resolve_topic_name(STATUS_TOPIC)
         for name in topics:
             resolved = self.resolve_topic_name(name)
             self._wanted[resolved] = CONTRACT_TOPICS.get(name)
-            if self._wanted[resolved] is not None:
-                qos = QOS_LATCHED if name in LATCHED else QOS_DATA
-                self._subscribe(resolved, self._wanted[resolved], _profile(qos.reliability, qos.durability))
+            msgtype = self._wanted[resolved]
+            if msgtype is not None:
+                dur = DurabilityPolicy.TRANSIENT_LOCAL if name in LATCHED else DurabilityPolicy.VOLATILE
+                base = _profile(ReliabilityPolicy.RELIABLE, dur)
+                offered = [i.qos_profile for i in self.get_publishers_info_by_topic(resolved)]
+                self._subscribe(resolved, msgtype, compatible_profile(offered, base))
 
+        self._thread = threading.Thread(target=self._write_loop, name='recorder-writer', daemon=True)
+        self._thread.start()
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(DISCOVERY_PERIOD, self._discover, clock=wall)
-        self.create_timer(flush_period, self._flush, clock=wall)
         self.get_logger().info(f'recording {len(self._subs)} topics into {self.path} '
-                               f'(discover={self.discover}, flush every {flush_period} s)')
+                               f'(discover={self.discover}, flush every {self.flush_period} s)')
 
     # --- parameters ------------------------------------------------------------------------
     def _declare(self, name: str, default, description: str, **limits):
@@ -252,10 +345,10 @@ class Recorder(Node):
 
     # --- signals ---------------------------------------------------------------------------
     def install_signal_handlers(self) -> None:
-        """Standalone process only: SIGINT/SIGTERM end the spin loop (run_node checks
-        ``done``) while the context is still valid, so in-flight messages are drained before
-        the writer closes. (A composed process keeps rclpy's handlers; ``destroy_node`` then
-        drains while the context is still up.)"""
+        """Standalone process only: SIGINT/SIGTERM end the spin loop (``done``) while the
+        context is still valid, so in-flight messages are drained before the writer closes.
+        (A composed process keeps rclpy's handlers; ``destroy_node`` then drains while the
+        context is still up.)"""
         uninstall_signal_handlers()
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
@@ -263,7 +356,7 @@ class Recorder(Node):
     def _on_signal(self, _signum: int, _frame: Any) -> None:
         self.done = True  # a second signal changes nothing: the drain is bounded anyway
 
-    # --- subscriptions ---------------------------------------------------------------------
+    # --- subscriptions (executor thread) ---------------------------------------------------
     def _subscribe(self, topic: str, msgtype: str, qos: QoSProfile) -> None:
         if msgtype not in self.typestore.fielddefs:
             if topic not in self._skipped:
@@ -278,41 +371,32 @@ class Recorder(Node):
                 self._skipped.add(topic)
                 self.get_logger().warning(f'not recording {topic}: cannot import {msgtype}')
             return
-        if topic not in self._conns:
-            self._conns[topic] = self._writer.add_connection(
-                topic, msgtype, typestore=self.typestore, offered_qos_profiles=[_bag_qos(qos)])
+        if topic not in self._topics:
+            seq = SequenceTracker(lambda t=topic: self.count_publishers(t))
+            self._topics[topic] = _Topic(topic, msgtype, _has_leading_stamp(cls), seq,
+                                         topic == self._status_topic)
             self.counts[topic] = 0
-        conn = self._conns[topic]
-        stamped = _has_leading_stamp(cls)
-        callback = (lambda data, c=conn, s=stamped: self._on_message(c, s, data))
-        events = SubscriptionEventCallbacks(message_lost=lambda info, t=topic: self._on_lost(t, info))
+        callback = _receiver(self._queue.append, topic)
+        events = SubscriptionEventCallbacks(message_lost=lambda info, t=topic: self._on_lost(t, info),
+                                            incompatible_qos=lambda _info, t=topic: self._on_mismatch(t))
         try:
             sub = self.create_subscription(cls, topic, callback, qos, raw=True,
                                            event_callbacks=events if self._lost_supported else None)
         except UnsupportedEventTypeError:
             self._lost_supported = False
             self.get_logger().warning('this RMW reports no message-lost events: drops are visible only '
-                                      'by comparing the counts with what was published')
+                                      'in the publishers\' sequence numbers')
             sub = self.create_subscription(cls, topic, callback, qos, raw=True)
         self._subs[topic] = (sub, qos)
 
     def _on_lost(self, topic: str, info: Any) -> None:
         n = int(getattr(info, 'total_count_change', 0) or 0) or 1
-        self.lost[topic] = self.lost.get(topic, 0) + n
+        self.lost_events[topic] = self.lost_events.get(topic, 0) + n
         self.get_logger().warning(f'{topic}: the middleware lost {n} message(s) before the recorder took '
-                                  f'them ({self.lost[topic]} so far)', throttle_duration_sec=1.0)
+                                  f'them ({self.lost_events[topic]} so far)', throttle_duration_sec=1.0)
 
-    def _publisher_qos(self, topic: str, base: QoSProfile) -> QoSProfile:
-        """A profile compatible with every current publisher (reliable and transient-local
-        only when all of them offer it; transient-local only where ``base`` asks for it or
-        for newly discovered latched topics)."""
-        infos = self.get_publishers_info_by_topic(topic)
-        rel, dur = base.reliability, base.durability
-        if any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos):
-            rel = ReliabilityPolicy.BEST_EFFORT
-        if infos and any(i.qos_profile.durability == DurabilityPolicy.VOLATILE for i in infos):
-            dur = DurabilityPolicy.VOLATILE
-        return _profile(rel, dur)
+    def _on_mismatch(self, topic: str) -> None:
+        self._mismatch.add(topic)  # fixed at the next discovery check (no warning: it is handled)
 
     def _discover(self) -> None:
         ns = self.get_namespace().rstrip('/')
@@ -321,12 +405,15 @@ class Recorder(Node):
                 continue
             if topic in self._subs:
                 sub, qos = self._subs[topic]
-                fit = self._publisher_qos(topic, qos)
+                offered = [i.qos_profile for i in self.get_publishers_info_by_topic(topic)]
+                fit = compatible_profile(offered, qos)
                 if (fit.reliability, fit.durability) != (qos.reliability, qos.durability):
-                    self.get_logger().warning(f'{topic}: a publisher is incompatible with '
-                                              f'{qos.reliability.name}/{qos.durability.name}: resubscribing')
+                    self.get_logger().info(f'{topic}: a publisher offers less than '
+                                           f'{qos.reliability.name}/{qos.durability.name}: resubscribing '
+                                           f'{fit.reliability.name}/{fit.durability.name}')
                     self.destroy_subscription(sub)
-                    self._subscribe(topic, self._conns[topic].msgtype, fit)
+                    self._subscribe(topic, self._topics[topic].msgtype, fit)
+                self._mismatch.discard(topic)
                 continue
             if topic in self._skipped:
                 continue
@@ -334,23 +421,70 @@ class Recorder(Node):
                 if len(types) > 1:
                     self.get_logger().warning(f'{topic} has several types {types}: recording {types[0]}')
                 latched = _profile(ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL)
-                self._subscribe(topic, self._wanted.get(topic) or types[0],
-                                self._publisher_qos(topic, latched))
+                offered = [i.qos_profile for i in self.get_publishers_info_by_topic(topic)]
+                self._subscribe(topic, self._wanted.get(topic) or types[0], compatible_profile(offered, latched))
                 if topic in self._subs:
                     self.get_logger().info(f'recording {topic} ({types[0]})')
 
-    # --- writing ---------------------------------------------------------------------------
-    def _on_message(self, conn: Any, stamped: bool, data: bytes) -> None:
-        t_ns = cdr_stamp_ns(data) if stamped else self.get_clock().now().nanoseconds
-        if not self._prov_written:
-            self._writer.write(self._prov_conn, t_ns, self._prov_data)
-            self._prov_written = True
-        self._writer.write(conn, t_ns, data)
-        self.counts[conn.topic] += 1
+    # --- writing (writer thread) -----------------------------------------------------------
+    def _connection(self, t: _Topic) -> Any:
+        """The bag connection of a topic, added at its first message with the QoS profiles
+        its publishers offer (the subscription's own profile when none is visible)."""
+        offered = [bag_qos(i.qos_profile) for i in self.get_publishers_info_by_topic(t.name)]
+        if not offered:
+            offered = [bag_qos(self._subs[t.name][1])]
+        t.conn = self._writer.add_connection(t.name, t.msgtype, typestore=self.typestore,  # type: ignore[union-attr]
+                                             offered_qos_profiles=offered)
+        return t.conn
 
-    def _flush(self) -> None:
-        if self._can_flush and self._writer is not None:
-            flush_chunk(self._writer)
+    def _write_batch(self) -> int:
+        """Write what is queued now; returns the number of messages written."""
+        q, topics, writer, n = self._queue, self._topics, self._writer, 0
+        assert writer is not None
+        with self._lock:
+            while q:
+                key, args = q.popleft()
+                data, info = args[0] if len(args) == 1 else args
+                t = topics[key]
+                if t.stamped:
+                    t_ns = cdr_stamp_ns(data)
+                    if key == self._clock_topic:
+                        self._last_clock = t_ns
+                elif self._sim_time and self._last_clock is not None:
+                    t_ns = self._last_clock
+                else:
+                    t_ns = self.get_clock().now().nanoseconds
+                if not self._prov_written:
+                    writer.write(self._prov_conn, t_ns, self._prov_data)
+                    self._prov_written = True
+                writer.write(t.conn or self._connection(t), t_ns, data)
+                self.counts[key] += 1
+                n += 1
+                if t.seq.add(info.get('publication_sequence_number') if info else None):
+                    self.get_logger().warning(f'{key}: {t.seq.lost} message(s) lost so far (gaps in the '
+                                              'publisher\'s sequence numbers)', throttle_duration_sec=1.0)
+                if t.status:
+                    self.run_status = _string_data(data)
+        return n
+
+    def _write_loop(self) -> None:
+        next_flush = time.monotonic() + self.flush_period
+        try:
+            while True:
+                stopping = self._stop.is_set()
+                self.peak_queue = max(self.peak_queue, len(self._queue))
+                if not self._write_batch():
+                    if stopping:
+                        return
+                    time.sleep(WRITER_POLL)
+                if self._can_flush and time.monotonic() >= next_flush:
+                    with self._lock:
+                        flush_chunk(self._writer)  # type: ignore[arg-type]
+                    next_flush = time.monotonic() + self.flush_period
+        except Exception as err:  # noqa: BLE001 - reported at close, and the process ends non-zero
+            self.writer_error = f'{type(err).__name__}: {err}'
+            self.exit_code = 1
+            self.done = True
 
     def _drain(self) -> None:
         """Take what has already arrived (SIGINT/SIGTERM path: the context is still valid)."""
@@ -360,12 +494,22 @@ class Recorder(Node):
         deadline = time.monotonic() + DRAIN_TIMEOUT
         idle = 0
         while idle < 3 and time.monotonic() < deadline:
-            before = sum(self.counts.values())
+            before = len(self._queue) + sum(self.counts.values())
             executor.spin_once(timeout_sec=0.02)
-            idle = idle + 1 if sum(self.counts.values()) == before else 0
+            idle = idle + 1 if len(self._queue) + sum(self.counts.values()) == before else 0
+
+    def tally(self) -> dict[str, Any]:
+        """Per-topic counts: received, lost (events + sequence gaps) and their parts."""
+        gaps = {t: s.seq.lost for t, s in self._topics.items()}
+        lost = {t: gaps.get(t, 0) + self.lost_events.get(t, 0) for t in self.counts}
+        return {'received': dict(self.counts), 'lost': lost, 'lost_events': dict(self.lost_events),
+                'sequence_gaps': gaps, 'before_start': {t: s.seq.before_start for t, s in self._topics.items()},
+                'unnumbered': {t: s.seq.unnumbered for t, s in self._topics.items()},
+                'lost_events_supported': self._lost_supported, 'peak_queue': self.peak_queue}
 
     def close(self) -> None:
-        """Drain, close the writer (metadata.yaml), log and write the counts. Idempotent."""
+        """Drain, stop the writer thread, close the writer (metadata.yaml), log and write the
+        counts. Idempotent."""
         if self._closed or self._writer is None:
             return
         self._closed = True
@@ -373,27 +517,50 @@ class Recorder(Node):
             self._drain()
         except Exception as err:  # noqa: BLE001 - closing the bag matters more
             self.get_logger().warning(f'drain at shutdown stopped: {err}')
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+        if self.writer_error is None and self._queue:  # the thread died: write the rest here
+            self._write_batch()
+        if self.writer_error:
+            self.get_logger().error(f'{self.path}: writing the bag failed: {self.writer_error}')
         if not self._prov_written:
             self._writer.write(self._prov_conn, self.get_clock().now().nanoseconds, self._prov_data)
-        tally = json.dumps({'received': self.counts, 'lost': self.lost,
-                            'lost_events_supported': self._lost_supported}, sort_keys=True)
-        self._writer.set_custom_data(COUNTS_KEY, tally)  # metadata.yaml and the MCAP metadata record
+        tally = self.tally()
+        self._writer.set_custom_data(COUNTS_KEY, json.dumps(tally, sort_keys=True))
+        if self.run_status is not None:
+            self._writer.set_custom_data(RUN_STATUS_KEY, self.run_status)
         try:
             self._writer.close()
         except Exception as err:  # noqa: BLE001
             raise BagError(f'{self.path}: closing the bag failed: {err}') from None
         finally:
-            (self.path / 'counts.json').write_text(
-                json.dumps(self.counts, indent=2, sort_keys=True) + '\n', encoding='utf-8')
+            (self.path / 'counts.json').write_text(json.dumps(tally, indent=2, sort_keys=True) + '\n',
+                                                   encoding='utf-8')
         lines = ', '.join(f'{t}: {n}' for t, n in sorted(self.counts.items()))
-        self.get_logger().info(f'closed {self.path} ({sum(self.counts.values())} messages; {lines})')
-        if any(self.lost.values()):
-            self.get_logger().error(f'{self.path}: the middleware lost messages before the recorder took '
-                                    f'them: {dict(sorted(self.lost.items()))}')
+        self.get_logger().info(f'closed {self.path} ({sum(self.counts.values())} messages; {lines}; '
+                               f'peak queue {self.peak_queue})')
+        lost = {t: n for t, n in sorted(tally['lost'].items()) if n}
+        if lost:
+            self.get_logger().error(f'{self.path}: messages lost before the recorder took them: {lost} '
+                                    f'(middleware events {tally["lost_events"]}, sequence gaps '
+                                    f'{ {t: n for t, n in tally["sequence_gaps"].items() if n} })')
+        else:
+            self.get_logger().info(f'{self.path}: lost 0 messages')
 
     def destroy_node(self) -> None:
         self.close()
         super().destroy_node()
+
+
+def make_executor(context: Any = None) -> Any:
+    """rclpy's C++ EventsExecutor (no wait set rebuilt per callback), else the
+    SingleThreadedExecutor when this rclpy lacks it."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:
+        return SingleThreadedExecutor(context=context)
+    return EventsExecutor(context=context)
 
 
 def _standalone() -> Recorder:
@@ -403,8 +570,42 @@ def _standalone() -> Recorder:
 
 
 def main(args: list[str] | None = None) -> int:
-    """Entry point ``recorder``: record until SIGINT/SIGTERM; exit code 2 on a bad parameter."""
-    return run_node(_standalone, args)
+    """Entry point ``recorder``: record until SIGINT/SIGTERM; exit code 2 on a bad parameter.
+
+    The same contract as ``common.run_node``, spun on :func:`make_executor`."""
+    argv = args if args is not None else sys.argv
+    prog = 'recorder'
+    files = params_files(list(argv))
+    try:
+        for f in files:
+            check_params_file(f)
+    except ConfigError as err:
+        print(f'{prog}: {err}', file=sys.stderr)
+        return 2
+    try:
+        rclpy.init(args=argv)
+    except RuntimeError as err:
+        print(f'{prog}: bad ROS arguments: {" ".join(str(err).split())}', file=sys.stderr)
+        return 2
+    node: Recorder | None = None
+    code = 0
+    try:
+        node = _standalone()
+        executor = make_executor()
+        executor.add_node(node)
+        while rclpy.ok() and not node.done:
+            executor.spin_once(timeout_sec=0.1)
+        code = node.exit_code
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ConfigError, ParameterException, InvalidParameterException) as err:
+        print(f'{prog}: {_error_line(err, files)}', file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
 
 
 if __name__ == '__main__':

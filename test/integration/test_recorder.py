@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 from harness import domain  # noqa: E402
 
@@ -26,6 +27,7 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 import rclpy  # noqa: E402
 from builtin_interfaces.msg import Time  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from geometry_msgs.msg import WrenchStamped  # noqa: E402
 from mcap_ros2.reader import read_ros2_messages  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
@@ -33,7 +35,8 @@ from rcl_interfaces.msg import ParameterEvent  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.duration import Duration  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from rosbags.interfaces import QosDurability  # noqa: E402
 from rosbags.rosbag2 import Reader  # noqa: E402
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
@@ -45,7 +48,11 @@ from auv_control.nodes.recorder import CONTRACT_TOPICS, PROVENANCE_TOPIC, proven
 
 ROOT = Path(__file__).resolve().parents[2]
 DEADLINE = 10.0  # s of wall time for discovery and acknowledgements
-QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)  # volatile, as the suite's QOS_DATA
+QOS_TL = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,  # the suite's former QOS_DATA
+                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
+QOS_STATUS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+QOS_DIAG = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)  # as diagnostic_updater
 PROVENANCE = {'scenario': {'name': 'nominal', 'duration': 60.0}, 'controller_type': 'iagsta',
               'vehicle_preset': {'name': 'leonard'}, 'package_version': '0.1.0',
               'git_revision': "deadbeef (it's dirty)"}
@@ -141,7 +148,11 @@ def test_the_recorders_topic_list_is_the_interface_contract():
     documented = {m.group(1): m.group(2).replace('/', '/msg/', 1)
                   for m in re.finditer(r'^\| `([^`]+)` \| (\w+/\w+) \|', text, re.MULTILINE)}
     ours = {k: v for k, v in CONTRACT_TOPICS.items() if k not in ('/parameter_events', '/rosout')}
-    assert ours == documented
+    assert {k: ours.get(k) for k in documented} == documented
+    # simulator/status is the agreed interface of the simulator (a row of its own in the
+    # simulator's part of docs/interfaces.md); every other recorded topic is documented
+    assert set(ours) - set(documented) <= {'simulator/status'}
+    assert ours['simulator/status'] == 'std_msgs/msg/String'
 
 
 def test_the_recorder_refuses_an_existing_output_directory(tmp_path, recorder):
@@ -156,15 +167,17 @@ def test_the_recorder_refuses_an_existing_output_directory(tmp_path, recorder):
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
-def test_everything_published_is_in_the_bag_after_a_signal(ros, recorder, sig):
+def test_everything_published_is_in_the_bag_after_a_signal(ros, recorder, sig, capfd):
     node, executor = ros
     n = 50
     pubs = {
         '/clock': node.create_publisher(Clock, '/clock', QOS),
         '/controller/wrench': node.create_publisher(WrenchStamped, 'controller/wrench', QOS),
-        '/odometry/ground_truth': node.create_publisher(Odometry, 'odometry/ground_truth', QOS),
+        '/odometry/ground_truth': node.create_publisher(Odometry, 'odometry/ground_truth', QOS_TL),
         '/controller/internals': node.create_publisher(JointState, 'controller/internals', QOS),
         '/parameter_events': node.create_publisher(ParameterEvent, '/parameter_events', QOS),
+        '/simulator/status': node.create_publisher(String, 'simulator/status', QOS_STATUS),
+        '/diagnostics': node.create_publisher(DiagnosticArray, 'diagnostics', QOS_DIAG),
     }
     proc = recorder('-p', 'use_sim_time:=true')
     # /clock has two subscriptions in the recorder: its time source and the raw one
@@ -187,6 +200,10 @@ def test_everything_published_is_in_the_bag_after_a_signal(ros, recorder, sig):
         j = JointState(name=['e.z', 'k1.z'], position=[0.01, 1.0 + k])
         j.header.stamp = stamp(ns)
         pubs['/controller/internals'].publish(j)
+        if k in (0, n - 1):
+            status = {'reproducible': k == 0, 'faults': k, 'steps': k + 1}
+            pubs['/simulator/status'].publish(String(data=json.dumps(status)))
+            pubs['/diagnostics'].publish(DiagnosticArray())
     wait_acked({'/clock': pubs['/clock']})  # the recorder's sim clock is at the last tick ...
     for k in range(3):  # ... when these unstamped messages arrive
         pubs['/parameter_events'].publish(ParameterEvent(node='/fake_node'))
@@ -197,14 +214,29 @@ def test_everything_published_is_in_the_bag_after_a_signal(ros, recorder, sig):
     bag = proc.bag
     assert (bag / 'metadata.yaml').is_file()
     expected = {'/clock': n, '/controller/wrench': n, '/odometry/ground_truth': n,
-                '/controller/internals': n, '/extra/status': 3}
+                '/controller/internals': n, '/extra/status': 3, '/simulator/status': 2, '/diagnostics': 2}
     counts = json.loads((bag / 'counts.json').read_text())
-    assert {t: counts[t] for t in expected} == expected
+    assert {t: counts['received'][t] for t in expected} == expected
+    assert set(counts['lost'].values()) == {0} and set(counts['sequence_gaps'].values()) == {0}
     assert 'closed' in proc.output() and "/controller/wrench: 50" in proc.output()
+    assert 'lost 0 messages' in proc.output()
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert json.loads(meta['custom_data']['auv_control.counts']) == counts
+    last_status = {'reproducible': False, 'faults': n - 1, 'steps': n}
+    assert json.loads(meta['custom_data']['auv_control.run_status']) == last_status
+    # no QoS warning on either side (the recorder's log, this process's publishers)
+    out = proc.output() + ''.join(capfd.readouterr())
+    assert 'incompatible' not in out.lower(), out
 
     with Reader(bag) as reader:  # rosbags
         by_topic = {c.topic: c.msgcount for c in reader.connections}
         assert {t: by_topic[t] for t in expected} == expected
+        # each topic with the QoS its publisher offers
+        durability = {c.topic: [q.durability for q in c.ext.offered_qos_profiles] for c in reader.connections}
+        assert durability['/odometry/ground_truth'] == [QosDurability.TRANSIENT_LOCAL]
+        assert durability['/simulator/status'] == [QosDurability.TRANSIENT_LOCAL]
+        assert durability['/controller/wrench'] == [QosDurability.VOLATILE]
+        assert durability['/diagnostics'] == [QosDurability.VOLATILE]
         typestore = get_typestore(Stores.ROS2_JAZZY)
         prov = [typestore.deserialize_cdr(raw, c.msgtype)
                 for c, _, raw in reader.messages() if c.topic == PROVENANCE_TOPIC]
