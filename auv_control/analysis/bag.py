@@ -9,7 +9,21 @@ first broken record, keeps what came before and says so in ``Run.warnings`` and
 All times come from message stamps (sim time): ``Series.stamp_ns`` in integer ns,
 ``Series.t`` in s. Samples of a topic are sorted by stamp and de-duplicated (the
 controller answers the lockstep handshake again with the same wrench: one control sample
-per stamp; the last copy wins).
+per stamp; the last copy wins). A stamp of ``controller/wrench`` or ``thrusters/command``
+answered twice with *different* contents (issue 12.1: e.g. a timeout's zeros, then the real
+command) is not silent: ``Run.answered_twice`` lists those stamps and a warning gives their
+times. Failsafe messages (``header.frame_id == 'failsafe'``) are listed in ``Run.failsafe``.
+
+Run facts beyond the signals (issues 12 and 18):
+
+* ``Run.run_status``: the simulator's last ``simulator/status`` JSON (the topic in the bag,
+  else the ``auv_control.run_status`` custom data); ``reproducible: false`` is a warning.
+* ``Run.lost``: the recorder's per-topic lost counts (``auv_control.counts`` custom data of
+  ``metadata.yaml`` or of the MCAP ``rosbag2`` metadata record, else ``counts.json``); a
+  non-zero count is a warning.
+* ``Run.controller`` follows the recorded ``/parameter_events``: the ``controller_type``
+  values in effect over the control samples, joined by ``+`` when it was switched during
+  the run; ``Run.controller_switches`` gives the switch times (provenance: the initial value).
 
 Provenance is taken from the ``/auv_control/provenance`` topic, else ``provenance.json`` in
 the bag directory, else ``metadata.yaml``'s custom_data. Keys read here: ``scenario`` (the
@@ -28,7 +42,7 @@ from typing import Any, TypeAlias
 
 import numpy as np
 import yaml
-from mcap.records import Channel, Footer, Message, Schema
+from mcap.records import Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from numpy.typing import NDArray
 from rosbags.typesys import Stores, get_typestore
@@ -37,7 +51,8 @@ from auv_control.errors import BagError
 from auv_control.reference_window import ReferenceWindows
 from auv_sim.kinematics import euler_from_quat
 
-__all__ = ['TOPICS', 'BagMessage', 'Run', 'Series', 'Window', 'provenance_of', 'read_messages', 'read_run', 'sample_reference']
+__all__ = ['TOPICS', 'BagMessage', 'Run', 'Series', 'Window', 'answered_twice', 'controller_events', 'controller_label',
+           'failsafe_stamps', 'format_times', 'provenance_of', 'read_messages', 'read_run', 'sample_reference']
 
 Vec: TypeAlias = NDArray[np.float64]
 Mat: TypeAlias = NDArray[np.float64]
@@ -57,6 +72,15 @@ TOPICS = {
 REQUIRED = ('odometry', 'reference', 'wrench', 'internals', 'thrust')
 PROVENANCE_TOPIC = '/auv_control/provenance'
 PROVENANCE_KEY = 'auv_control.provenance'
+COUNTS_KEY = 'auv_control.counts'
+RUN_STATUS_KEY = 'auv_control.run_status'
+STATUS_TOPIC = 'simulator/status'
+PARAMETER_EVENTS = 'parameter_events'
+FAILSAFE_FRAME = 'failsafe'
+#: Topics whose stamps answer a sensor sample: a stamp answered twice differently is a warning.
+ANSWERS = ('wrench', 'thrust')
+#: At most this many times are spelled out in one warning.
+MAX_TIMES = 12
 AXES = ('x', 'y', 'z', 'phi', 'theta', 'psi')
 NS = 1_000_000_000
 
@@ -130,6 +154,12 @@ class Run:
         counts: Messages read per topic.
         warnings: What was missing or damaged, one sentence each.
         truncated: True when the ``.mcap`` ended before its footer (recorder killed).
+        run_status: The simulator's last status mapping (None when not recorded).
+        lost: The recorder's lost count per topic (None when the bag does not say).
+        answered_twice: Relative topic -> stamps (s) answered twice with different contents.
+        failsafe: Relative topic -> stamps (s) of failsafe messages.
+        controller_switches: (time s, old type, new type) of each run-time switch of
+            ``controller_type`` found in ``/parameter_events``.
     """
 
     path: Path
@@ -151,6 +181,17 @@ class Run:
     counts: dict[str, int]
     warnings: list[str] = field(default_factory=list)
     truncated: bool = False
+    run_status: dict[str, Any] | None = None
+    lost: dict[str, int] | None = None
+    answered_twice: dict[str, list[float]] = field(default_factory=dict)
+    failsafe: dict[str, list[float]] = field(default_factory=dict)
+    controller_switches: list[tuple[float, str, str]] = field(default_factory=list)
+
+    @property
+    def reproducible(self) -> bool | None:
+        """The simulator's verdict (None when the bag has no run status)."""
+        v = (self.run_status or {}).get('reproducible')
+        return v if isinstance(v, bool) else None
 
     @property
     def axes(self) -> tuple[str, ...]:
@@ -171,6 +212,7 @@ class _Raw:
     truncated: bool = False
     error: str = ''
     size: int = 0
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)  # MCAP metadata records
 
 
 def _read_mcap(path: Path) -> _Raw:
@@ -197,6 +239,8 @@ def _read_mcap(path: Path) -> _Raw:
                     data = bytes(rec.data)
                     raw.messages.setdefault(topic, []).append((rec.log_time, msgtype, data))
                     raw.order.append((rec.log_time, topic, msgtype, data))
+                elif isinstance(rec, Metadata):
+                    raw.metadata[rec.name] = dict(rec.metadata)
                 elif isinstance(rec, Footer):
                     complete = True
         except Exception as err:  # noqa: BLE001 - any broken record ends the readable part
@@ -451,6 +495,137 @@ def _name(prov: Mapping[str, Any], keys: tuple[str, ...]) -> str | None:
     return None
 
 
+def format_times(times: Sequence[float]) -> str:
+    """'1.230, 4.560 s' (at most MAX_TIMES, then '... (N in all)')."""
+    shown = ', '.join(f'{t:.3f}' for t in times[:MAX_TIMES])
+    more = f', ... ({len(times)} in all)' if len(times) > MAX_TIMES else ''
+    return f'{shown}{more} s'
+
+
+def _custom_data(bag: Path, metadata: Mapping[str, Mapping[str, str]]) -> dict[str, str]:
+    """custom_data of metadata.yaml, else of the MCAP ``rosbag2`` metadata record."""
+    root = bag if bag.is_dir() else bag.parent
+    texts = []
+    meta = root / 'metadata.yaml'
+    if meta.is_file():
+        texts.append(meta.read_text(encoding='utf-8'))
+    if 'serialized_metadata' in metadata.get('rosbag2', {}):
+        texts.append(metadata['rosbag2']['serialized_metadata'])
+    for text in texts:
+        try:
+            info = yaml.safe_load(text)
+            info = info.get('rosbag2_bagfile_information', info)  # the MCAP record holds the inner mapping
+            custom = info.get('custom_data') or {}
+        except (yaml.YAMLError, KeyError, TypeError, AttributeError):
+            continue
+        if isinstance(custom, dict):
+            return {str(k): str(v) for k, v in custom.items()}
+    return {}
+
+
+def _json_object(text: str | None, what: str, warnings: list[str]) -> dict[str, Any] | None:
+    if text is None:
+        return None
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError:
+        warnings.append(f'{what} is not JSON: ignored')
+        return None
+    if not isinstance(value, dict):
+        warnings.append(f'{what} is not a JSON object: ignored')
+        return None
+    return value
+
+
+def _lost_counts(bag: Path, custom: Mapping[str, str], warnings: list[str]) -> dict[str, int] | None:
+    """The recorder's per-topic lost counts (custom data, else counts.json)."""
+    tally = _json_object(custom.get(COUNTS_KEY), f'custom data {COUNTS_KEY}', warnings)
+    counts_json = (bag if bag.is_dir() else bag.parent) / 'counts.json'
+    if tally is None and counts_json.is_file():
+        tally = _json_object(counts_json.read_text(encoding='utf-8'), 'counts.json', warnings)
+    if tally is None or not isinstance(tally.get('lost'), dict):
+        return None
+    return {str(t): int(n) for t, n in tally['lost'].items()}
+
+
+def _run_status(rows: list[tuple[int, str, bytes]] | None, custom: Mapping[str, str],
+                warnings: list[str]) -> dict[str, Any] | None:
+    """The last simulator/status message of the bag, else the run_status custom data."""
+    if rows:
+        last = max(rows, key=lambda r: r[0])
+        status = _json_object(str(_decode([last])[0].data), STATUS_TOPIC, warnings)
+        if status is not None:
+            return status
+    return _json_object(custom.get(RUN_STATUS_KEY), f'custom data {RUN_STATUS_KEY}', warnings)
+
+
+def answered_twice(msgs: Sequence[Any], rows: Sequence[tuple[int, str, bytes]]) -> Stamps:
+    """Stamps (sorted, int ns) that occur in several messages with different serialized contents.
+
+    Args:
+        msgs: Decoded messages with a header.
+        rows: Their (log_time, msgtype, CDR bytes), in the same order.
+    """
+    payloads: dict[int, set[bytes]] = {}
+    for m, row in zip(msgs, rows, strict=True):
+        payloads.setdefault(_stamp(m), set()).add(row[2])
+    return np.array(sorted(k for k, v in payloads.items() if len(v) > 1), dtype=np.int64)
+
+
+def failsafe_stamps(msgs: Sequence[Any]) -> Stamps:
+    """Sorted distinct stamps (int ns) of messages whose ``header.frame_id`` is 'failsafe'."""
+    return np.array(sorted({_stamp(m) for m in msgs if m.header.frame_id == FAILSAFE_FRAME}), dtype=np.int64)
+
+
+def controller_events(msgs: Sequence[Any], rows: Sequence[tuple[int, str, bytes]]) -> list[tuple[int, str]]:
+    """(time ns, value) of every ``controller_type`` declared or set in ParameterEvents, in
+    time order; the time is the event's stamp (the node clock: sim time in the suite), else
+    its log time."""
+    out = []
+    for m, row in zip(msgs, rows, strict=True):
+        t = int(m.stamp.sec) * NS + int(m.stamp.nanosec) or row[0]
+        for p in list(m.new_parameters) + list(m.changed_parameters):
+            if p.name == 'controller_type' and p.value.type == 4:  # PARAMETER_STRING
+                out.append((t, str(p.value.string_value)))
+    out.sort(key=lambda e: e[0])
+    return out
+
+
+def controller_label(initial: str | None, events: Sequence[tuple[int, str]], t0_ns: int | None,
+                     t1_ns: int | None) -> tuple[str | None, list[tuple[float, str, str]]]:
+    """The controller types in effect over the control samples [t0, t1] and the switches.
+
+    Args:
+        initial: The type before any event (provenance), or None.
+        events: From :func:`controller_events`.
+        t0_ns: First control sample stamp (None: no samples, then every event counts).
+        t1_ns: Last control sample stamp.
+
+    Returns:
+        (label, switches): types joined by '+' in the order they ran (None when nothing is
+        known), and (time s, old, new) per change of value.
+
+    Examples:
+        >>> controller_label('iagsta', [(5 * NS, 'agsta')], 0, 10 * NS)
+        ('iagsta+agsta', [(5.0, 'iagsta', 'agsta')])
+        >>> controller_label('iagsta', [(0, 'iagsta'), (5 * NS, 'agsta')], 6 * NS, 10 * NS)[0]
+        'agsta'
+    """
+    current = initial
+    ran: list[str] = []
+    switches: list[tuple[float, str, str]] = []
+    for t, value in events:
+        if current is not None and value != current:
+            switches.append((t / NS, current, value))
+        if t0_ns is not None and t > t0_ns and current is not None and current not in ran:
+            ran.append(current)
+        if t1_ns is None or t <= t1_ns:
+            current = value
+    if current is not None and current not in ran:
+        ran.append(current)
+    return ('+'.join(ran) if ran else None), switches
+
+
 def read_run(bag_dir: str | Path) -> Run:
     """Read one recorded run.
 
@@ -469,9 +644,11 @@ def read_run(bag_dir: str | Path) -> Run:
     warnings: list[str] = []
     files = _mcap_files(bag, warnings)
     messages: dict[str, list[tuple[int, str, bytes]]] = {}
+    mcap_metadata: dict[str, dict[str, str]] = {}
     truncated = False
     for path in files:
         raw = _read_mcap(path)
+        mcap_metadata.update(raw.metadata)
         for topic, rows in raw.messages.items():
             messages.setdefault(topic, []).extend(rows)
         if raw.truncated:
@@ -486,17 +663,51 @@ def read_run(bag_dir: str | Path) -> Run:
         raise BagError(msg)
 
     counts = {topic: len(rows) for topic, rows in sorted(messages.items())}
+    custom = _custom_data(bag, mcap_metadata)
     try:
         decoded: dict[str, list[Any]] = {}
+        found: dict[str, str] = {}
         for key, rel in TOPICS.items():
             topic = _find_topic(messages, rel, warnings)
             decoded[key] = _decode(messages[topic]) if topic else []
+            if topic:
+                found[key] = topic
             if not topic and key in REQUIRED:
                 warnings.append(f'no {rel!r} messages in the bag')
         prov = _provenance(bag, messages.get(PROVENANCE_TOPIC), warnings)
+        status_topic = _find_topic(messages, STATUS_TOPIC, warnings)
+        run_status = _run_status(messages.get(status_topic) if status_topic else None, custom, warnings)
+        events_topic = _find_topic(messages, PARAMETER_EVENTS, warnings)
+        event_rows = messages[events_topic] if events_topic else []
+        ctrl_events = controller_events(_decode(event_rows), event_rows)
     except (KeyError, ValueError, IndexError, AttributeError, TypeError, struct.error) as err:
         msg = f'{bag}: cannot decode the messages ({type(err).__name__}: {err})'
         raise BagError(msg) from None
+
+    twice: dict[str, list[float]] = {}
+    failsafe: dict[str, list[float]] = {}
+    for key in ANSWERS:
+        if key not in found:
+            continue
+        rel = TOPICS[key]
+        dup = answered_twice(decoded[key], messages[found[key]])
+        if dup.size:
+            twice[rel] = (dup / NS).tolist()
+            warnings.append(f'{rel}: {dup.size} stamps answered twice with different contents (the '
+                            f'last copy is analysed) at {format_times(twice[rel])}')
+        fs = failsafe_stamps(decoded[key])
+        if fs.size:
+            failsafe[rel] = (fs / NS).tolist()
+            warnings.append(f'{rel}: {fs.size} failsafe messages (frame_id {FAILSAFE_FRAME!r}) at '
+                            f'{format_times(failsafe[rel])}')
+    lost = _lost_counts(bag, custom, warnings)
+    if lost and any(lost.values()):
+        nonzero = {t: n for t, n in sorted(lost.items()) if n}
+        warnings.append(f'the recorder lost {sum(nonzero.values())} messages before writing them: {nonzero}')
+    if run_status is not None and run_status.get('reproducible') is False:
+        warnings.append('the run is NOT reproducible (simulator/status: reproducible=false; '
+                        f'faults {run_status.get("faults")}, failsafe commands '
+                        f'{run_status.get("failsafe_commands")}, watchdog steps {run_status.get("watchdog_steps")})')
 
     odom = decoded['odometry']
     if odom:
@@ -519,11 +730,16 @@ def read_run(bag_dir: str | Path) -> Run:
         return _xyz(m.wrench.force) + _xyz(m.wrench.torque)
 
     name = bag.name if bag.is_dir() else bag.stem
+    wrench_ns = [_stamp(m) for m in decoded['wrench']]
+    label, switches = controller_label(_name(prov, ('controller_type', 'controller')), ctrl_events,
+                                       min(wrench_ns, default=None), max(wrench_ns, default=None))
+    for t, old, new in switches:
+        warnings.append(f'controller_type switched from {old} to {new} at {t:.3f} s (/parameter_events)')
     return Run(
         path=bag,
         name=name,
         scenario=_name(prov, ('scenario', 'scenario_name')) or name,
-        controller=_name(prov, ('controller_type', 'controller')) or name,
+        controller=label or name,
         t=t_ns.astype(np.float64) / NS,
         t_ns=t_ns,
         eta=eta,
@@ -539,4 +755,9 @@ def read_run(bag_dir: str | Path) -> Run:
         counts=counts,
         warnings=warnings,
         truncated=truncated,
+        run_status=run_status,
+        lost=lost,
+        answered_twice=twice,
+        failsafe=failsafe,
+        controller_switches=switches,
     )

@@ -21,7 +21,7 @@ import json
 import math
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from typing import Any, TypeAlias
 
 import numpy as np
@@ -29,7 +29,7 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from auv_control.analysis import metrics, plots
-from auv_control.analysis.bag import AXES, Run, sample_reference
+from auv_control.analysis.bag import AXES, format_times, Run, sample_reference
 from auv_control.errors import ConfigError
 from auv_sim.kinematics import wrap_angle
 
@@ -116,6 +116,12 @@ class RunResult:
         duration: Span of the control samples, s.
         truncated: The bag was cut (recorder killed).
         warnings: Everything that was missing, damaged or not computable.
+        reproducible: The simulator's verdict from its run status (None: not recorded).
+        run_status: The simulator's last status mapping (None: not recorded).
+        lost: Messages the recorder lost, per topic (None: the bag does not say).
+        answered_twice: Topic -> stamps (s) answered twice with different contents.
+        failsafe: Topic -> stamps (s) of failsafe messages.
+        controller_switches: (time s, old, new) run-time switches of controller_type.
     """
 
     name: str
@@ -128,6 +134,12 @@ class RunResult:
     duration: float
     truncated: bool
     warnings: tuple[str, ...]
+    reproducible: bool | None = None
+    run_status: dict[str, Any] | None = None
+    lost: dict[str, int] | None = None
+    answered_twice: dict[str, list[float]] = field(default_factory=dict)
+    failsafe: dict[str, list[float]] = field(default_factory=dict)
+    controller_switches: tuple[tuple[float, str, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -347,6 +359,12 @@ def analyze_run(run: Run, settle: float | None = None) -> RunResult:
         duration=span,
         truncated=run.truncated,
         warnings=tuple(warnings),
+        reproducible=run.reproducible,
+        run_status=run.run_status,
+        lost=run.lost,
+        answered_twice=dict(run.answered_twice),
+        failsafe=dict(run.failsafe),
+        controller_switches=tuple(run.controller_switches),
     )
 
 
@@ -494,6 +512,7 @@ def markdown(tables: Sequence[Table], results: Sequence[RunResult],
                      for g in (x.k1, x.k2)]
             rows.append([f'{x.label} ({x.unit}; tau {x.tau_unit})', *vals, *gains, x.error_source or '-'])
         lines += _md_table(header, rows) + ['']
+        lines += _run_facts(r)
         if r.warnings:
             lines += ['Warnings:', ''] + [f'- {w}' for w in r.warnings] + ['']
     for t in tables:
@@ -503,6 +522,25 @@ def markdown(tables: Sequence[Table], results: Sequence[RunResult],
         lines += _md_table(['Scenario', *t.columns], [[s, *(_fmt(v) for v in vals)] for s, vals in t.rows])
         lines.append('')
     return '\n'.join(lines)
+
+
+def _run_facts(r: RunResult) -> list[str]:
+    """The run's status, losses, switches, duplicate answers and failsafe messages."""
+    out = []
+    if r.reproducible is False:
+        out.append('**NOT REPRODUCIBLE**: the simulator marked this run reproducible=false.')
+    if r.run_status is not None:
+        out.append('Run status: ' + ', '.join(f'{k} {v}' for k, v in sorted(r.run_status.items())) + '.')
+    if r.lost is not None:
+        lost = {t: n for t, n in sorted(r.lost.items()) if n}
+        out.append(f'**Recorder lost messages**: {lost}.' if lost else 'Recorder: 0 messages lost.')
+    for t, old, new in r.controller_switches:
+        out.append(f'controller_type switched from {old} to {new} at {t:.3f} s.')
+    for topic, times in sorted(r.answered_twice.items()):
+        out.append(f'{topic}: stamps answered twice with different contents at {format_times(times)}.')
+    for topic, times in sorted(r.failsafe.items()):
+        out.append(f'{topic}: failsafe messages at {format_times(times)}.')
+    return [*(f'- {x}' for x in out), ''] if out else []
 
 
 def csv_text(table: Table) -> str:

@@ -20,8 +20,8 @@ schemas: Foxglove, mcap-ros2-support, rosbags' Reader and ``read_run`` decode th
   A QoS mismatch found later is fixed by resubscribing, logged at info level.
 * History: reliable subscriptions are KEEP_ALL, so the middleware keeps what the recorder
   has not taken yet instead of overwriting it.
-* No silent loss (issue 18): per topic, messages lost = the middleware's message-lost events
-  + gaps in the publishers' sequence numbers (:mod:`auv_control.analysis.sequence`; e.g. a
+* No silent loss (issue 18): per topic, messages lost = the larger of the middleware's
+  message-lost events and the gaps in the publishers' sequence numbers (a loss shows up in both) (:mod:`auv_control.analysis.sequence`; e.g. a
   publisher's KEEP_LAST history overrun, which the middleware does not report on reliable
   topics). Losses are logged (throttled, and as an error at close) and stored in
   ``counts.json`` and the bag's ``auv_control.counts`` custom data (``metadata.yaml`` and the
@@ -44,6 +44,7 @@ schemas: Foxglove, mcap-ros2-support, rosbags' Reader and ``read_run`` decode th
 """
 from __future__ import annotations
 
+import faulthandler
 import importlib
 import inspect
 import json
@@ -501,7 +502,9 @@ class Recorder(Node):
     def tally(self) -> dict[str, Any]:
         """Per-topic counts: received, lost (events + sequence gaps) and their parts."""
         gaps = {t: s.seq.lost for t, s in self._topics.items()}
-        lost = {t: gaps.get(t, 0) + self.lost_events.get(t, 0) for t in self.counts}
+        # a sample the middleware reports lost never arrives, so it is a sequence gap too
+        # (unless no later message came): the larger of the two counts it once
+        lost = {t: max(gaps.get(t, 0), self.lost_events.get(t, 0)) for t in self.counts}
         return {'received': dict(self.counts), 'lost': lost, 'lost_events': dict(self.lost_events),
                 'sequence_gaps': gaps, 'before_start': {t: s.seq.before_start for t, s in self._topics.items()},
                 'unnumbered': {t: s.seq.unnumbered for t, s in self._topics.items()},
@@ -587,6 +590,7 @@ def main(args: list[str] | None = None) -> int:
     except RuntimeError as err:
         print(f'{prog}: bad ROS arguments: {" ".join(str(err).split())}', file=sys.stderr)
         return 2
+    faulthandler.register(signal.SIGUSR1, all_threads=True)  # `kill -USR1`: where is it stuck?
     node: Recorder | None = None
     code = 0
     try:

@@ -85,9 +85,11 @@ def window(t0_ns, n_points, eta):
         header=_header(t0_ns), joint_names=['base_link_fsd'], points=points)
 
 
-def write_bag(path, messages, provenance=None):
-    """messages: list of (topic, msgtype, log_ns, msg)."""
+def write_bag(path, messages, provenance=None, custom=None):
+    """messages: list of (topic, msgtype, log_ns, msg); custom: the custom_data to store."""
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        for key, value in (custom or {}).items():
+            w.set_custom_data(key, value)
         conns = {}
         if provenance is not None:
             c = w.add_connection('/auv_control/provenance', 'std_msgs/msg/String', typestore=TS)
@@ -101,7 +103,7 @@ def write_bag(path, messages, provenance=None):
 
 
 def synthetic_run(path, *, controller='iagsta', scenario='nominal', e_z=0.02, e_psi_deg=1.0,
-                  z_d=0.5, psi_d=0.2, ns='/leonard'):
+                  z_d=0.5, psi_d=0.2, ns='/leonard', extra=(), custom=None):
     """Constant errors e_z (m) and e_psi (deg); tau_z = 10 N, tau_psi = +-1 N m alternating;
     k1.z = 1 + t (growing), k1.psi = 2 (settled); thruster t1 at its 30 N limit for t in [1, 2)."""
     eta = [0.0, 0.0, z_d - e_z, 0.0, 0.0, psi_d - math.radians(e_psi_deg)]
@@ -124,7 +126,22 @@ def synthetic_run(path, *, controller='iagsta', scenario='nominal', e_z=0.02, e_
                      joint_state(s, ['t1', 't2'], effort=[u1, 0.0])))
     provenance = {'scenario': {'name': scenario, 'duration': 5.0}, 'controller_type': controller,
                   'vehicle_preset': {'name': 'tiny', 'thrusters': LIMITS}, 'git_revision': 'abc123'}
-    return write_bag(path, msgs, provenance)
+    return write_bag(path, msgs + list(extra), provenance, custom)
+
+
+def status(ns, **fields):
+    return ('/leonard/simulator/status', 'std_msgs/msg/String', ns, T['std_msgs/msg/String'](data=json.dumps(fields)))
+
+
+def parameter_event(ns, value, *, new=False):
+    p = T['rcl_interfaces/msg/Parameter'](name='controller_type', value=T['rcl_interfaces/msg/ParameterValue'](
+        type=4, bool_value=False, integer_value=0, double_value=0.0, string_value=value,
+        byte_array_value=np.zeros(0, np.uint8), bool_array_value=np.zeros(0, bool),
+        integer_array_value=np.zeros(0, np.int64), double_array_value=np.zeros(0), string_array_value=[]))
+    ev = T['rcl_interfaces/msg/ParameterEvent'](stamp=_time(ns), node='/leonard/controller',
+                                                new_parameters=[p] if new else [],
+                                                changed_parameters=[] if new else [p], deleted_parameters=[])
+    return ('/parameter_events', 'rcl_interfaces/msg/ParameterEvent', ns, ev)
 
 
 @pytest.fixture
@@ -154,6 +171,101 @@ def test_read_run_decodes_odometry_reference_wrench_internals_and_thrust(bag):
     assert run.thrust.values.shape == (N, 2)
     assert run.provenance['git_revision'] == 'abc123'
     assert run.counts['/leonard/controller/wrench'] == N + 1
+    # the identical re-sent wrench is no double answer; nothing else to report
+    assert run.answered_twice == {} and run.failsafe == {} and run.controller_switches == []
+    assert run.run_status is None and run.reproducible is None and run.lost is None
+
+
+# --------------------------------------------------------------------------- run facts (issues 12, 18)
+
+
+def test_a_stamp_answered_twice_with_different_contents_is_a_warning_with_its_time(tmp_path, capsys):
+    s = 14 * DT_NS  # first a failsafe's zeros, then the real command (as issue 12.1 saw)
+    extra = [('/leonard/thrusters/command', 'sensor_msgs/msg/JointState', s,
+              joint_state(s, ['t1', 't2'], effort=[0.0, 0.0])),
+             ('/leonard/thrusters/command', 'sensor_msgs/msg/JointState', s,
+              joint_state(s, ['t1', 't2'], effort=[30.0, 0.0]))]
+    extra[0][3].header.frame_id = 'failsafe'
+    run = read_run(synthetic_run(tmp_path / 'twice', extra=extra))
+    assert run.answered_twice == {'thrusters/command': [pytest.approx(1.4)]}
+    assert run.failsafe == {'thrusters/command': [pytest.approx(1.4)]}
+    assert any('answered twice with different contents' in w and '1.400 s' in w for w in run.warnings)
+    assert any('1 failsafe messages' in w and '1.400 s' in w for w in run.warnings)
+    res = report.analyze_run(run)
+    text = report.markdown(report.paper_tables([res]), [res])
+    assert 'thrusters/command: stamps answered twice with different contents at 1.400 s' in text
+    assert 'thrusters/command: failsafe messages at 1.400 s' in text
+    assert analyze.main([str(run.path), '--out', str(tmp_path / 'out')]) == 0
+    assert 'answered twice' in capsys.readouterr().err
+
+
+def test_a_run_marked_not_reproducible_is_flagged_from_its_last_status_message(tmp_path):
+    extra = [status(0, reproducible=True, faults=0), status(40 * DT_NS, reproducible=False, faults=2,
+                                                           failsafe_commands=3, watchdog_steps=1)]
+    run = read_run(synthetic_run(tmp_path / 'status', extra=extra))
+    assert run.reproducible is False and run.run_status['faults'] == 2
+    assert any('NOT reproducible' in w and 'failsafe commands 3' in w for w in run.warnings)
+    res = report.analyze_run(run)
+    assert res.reproducible is False
+    text = report.markdown(report.paper_tables([res]), [res])
+    assert '**NOT REPRODUCIBLE**' in text and 'faults 2' in text
+    assert json.loads(report.json_text([res], []))['runs'][0]['reproducible'] is False
+
+
+def test_the_run_status_and_lost_counts_come_from_custom_data_also_without_metadata_yaml(tmp_path):
+    custom = {'auv_control.run_status': json.dumps({'reproducible': True, 'faults': 0}),
+              'auv_control.counts': json.dumps({'received': {'/leonard/odometry/ground_truth': N},
+                                                'lost': {'/leonard/odometry/ground_truth': 0}})}
+    bag = synthetic_run(tmp_path / 'custom', custom=custom)
+    (bag / 'metadata.yaml').unlink()  # the MCAP 'rosbag2' metadata record holds the same
+    run = read_run(bag)
+    assert run.reproducible is True and run.lost == {'/leonard/odometry/ground_truth': 0}
+    assert not any('lost' in w or 'reproducible' in w for w in run.warnings)
+    res = report.analyze_run(run)
+    assert 'Recorder: 0 messages lost.' in report.markdown(report.paper_tables([res]), [res])
+
+
+def test_analyze_warns_when_the_recorder_lost_messages(tmp_path, capsys):
+    counts = {'received': {'/leonard/odometry/ground_truth': N - 3}, 'lost': {'/leonard/odometry/ground_truth': 3,
+                                                                              '/leonard/controller/wrench': 0}}
+    bag = synthetic_run(tmp_path / 'lossy', custom={'auv_control.counts': json.dumps(counts)})
+    run = read_run(bag)
+    assert run.lost == {'/leonard/odometry/ground_truth': 3, '/leonard/controller/wrench': 0}
+    assert any('the recorder lost 3 messages' in w for w in run.warnings)
+    assert analyze.main([str(bag), '--out', str(tmp_path / 'out')]) == 0
+    assert 'the recorder lost 3 messages' in capsys.readouterr().err
+    assert '**Recorder lost messages**' in (tmp_path / 'out' / 'tables.md').read_text()
+
+
+def test_lost_counts_fall_back_to_counts_json(tmp_path):
+    bag = synthetic_run(tmp_path / 'killed')
+    (bag / 'counts.json').write_text(json.dumps({'received': {}, 'lost': {'/leonard/reference': 2}}))
+    assert read_run(bag).lost == {'/leonard/reference': 2}
+
+
+def test_a_controller_switched_at_run_time_is_labelled_by_both_types_with_the_switch_time(tmp_path):
+    extra = [parameter_event(0, 'iagsta', new=True), parameter_event(25 * DT_NS, 'agsta')]
+    run = read_run(synthetic_run(tmp_path / 'switched', controller='iagsta', extra=extra))
+    assert run.controller == 'iagsta+agsta'
+    assert run.controller_switches == [(pytest.approx(2.5), 'iagsta', 'agsta')]
+    assert any('switched from iagsta to agsta at 2.500 s' in w for w in run.warnings)
+    res = report.analyze_run(run)
+    assert res.controller == 'IAGSTA+AGSTA'
+    assert 'controller_type switched from iagsta to agsta at 2.500 s.' in report.markdown(
+        report.paper_tables([res]), [res])
+
+
+def test_a_switch_before_the_first_control_sample_labels_the_run_by_the_new_type(tmp_path):
+    extra = [parameter_event(0, 'agsta')]  # provenance says iagsta, but agsta ran throughout
+    run = read_run(synthetic_run(tmp_path / 'early', controller='iagsta', extra=extra))
+    assert run.controller == 'agsta'
+    assert run.controller_switches == [(0.0, 'iagsta', 'agsta')]
+
+
+def test_parameter_events_that_keep_the_type_do_not_relabel_the_run(tmp_path):
+    extra = [parameter_event(0, 'iagsta', new=True), parameter_event(30 * DT_NS, 'iagsta')]
+    run = read_run(synthetic_run(tmp_path / 'same', controller='iagsta', extra=extra))
+    assert (run.controller, run.controller_switches) == ('iagsta', [])
 
 
 def test_reference_takes_the_latest_window_covering_the_stamp_on_its_exact_grid():
