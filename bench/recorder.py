@@ -110,7 +110,8 @@ def _step(node, ex, pub, msg, rate: float, n: int, mode: str, domain: int, tmp: 
         end = time.monotonic() + DEADLINE
         while pub.get_subscription_count() < 1:
             if proc.poll() is not None or time.monotonic() > end:
-                raise RuntimeError(f'{mode} did not subscribe: {log.name}')
+                log.seek(0)
+                raise RuntimeError(f'{mode} did not subscribe (exit {proc.poll()}):\n{log.read()[-8000:]}')
             ex.spin_once(timeout_sec=0.05)
         time.sleep(0.5)  # let the subscriber finish starting (its own graph checks)
         start = time.monotonic()

@@ -35,8 +35,8 @@ class SequenceTracker:
 
     Examples:
         >>> t = SequenceTracker(lambda: 1)
-        >>> for s in (5, 6, 7, 10, 11):
-        ...     t.add(s)
+        >>> [t.add(s) for s in (5, 6, 7, 10, 11)]
+        [0, 0, 0, 2, 0]
         >>> (t.lost, t.before_start, t.received)
         (2, 4, 5)
     """

@@ -20,8 +20,9 @@ schemas: Foxglove, mcap-ros2-support, rosbags' Reader and ``read_run`` decode th
   A QoS mismatch found later is fixed by resubscribing, logged at info level.
 * History: reliable subscriptions are KEEP_ALL, so the middleware keeps what the recorder
   has not taken yet instead of overwriting it.
-* No silent loss (issue 18): per topic, messages lost = the larger of the middleware's
-  message-lost events and the gaps in the publishers' sequence numbers (a loss shows up in both) (:mod:`auv_control.analysis.sequence`; e.g. a
+* No silent loss (issue 18): per topic, messages lost = the gaps in the publishers' sequence
+  numbers where messages carry them (exact; the middleware's message-lost events overcount
+  slightly), else the middleware's message-lost events (:mod:`auv_control.analysis.sequence`; e.g. a
   publisher's KEEP_LAST history overrun, which the middleware does not report on reliable
   topics). Losses are logged (throttled, and as an error at close) and stored in
   ``counts.json`` and the bag's ``auv_control.counts`` custom data (``metadata.yaml`` and the
@@ -502,9 +503,11 @@ class Recorder(Node):
     def tally(self) -> dict[str, Any]:
         """Per-topic counts: received, lost (events + sequence gaps) and their parts."""
         gaps = {t: s.seq.lost for t, s in self._topics.items()}
-        # a sample the middleware reports lost never arrives, so it is a sequence gap too
-        # (unless no later message came): the larger of the two counts it once
-        lost = {t: max(gaps.get(t, 0), self.lost_events.get(t, 0)) for t in self.counts}
+        # sequence gaps are exact where the publishers number every message (the middleware's
+        # events can count a sample twice: 1946 events for 1938 missing messages was seen);
+        # the events count where no message carried a number
+        numbered = {t for t, s in self._topics.items() if s.seq.received > s.seq.unnumbered}
+        lost = {t: gaps.get(t, 0) if t in numbered else self.lost_events.get(t, 0) for t in self.counts}
         return {'received': dict(self.counts), 'lost': lost, 'lost_events': dict(self.lost_events),
                 'sequence_gaps': gaps, 'before_start': {t: s.seq.before_start for t, s in self._topics.items()},
                 'unnumbered': {t: s.seq.unnumbered for t, s in self._topics.items()},
@@ -566,8 +569,10 @@ def make_executor(context: Any = None) -> Any:
     return EventsExecutor(context=context)
 
 
-def _standalone() -> Recorder:
+def _standalone(stop: threading.Event) -> Recorder:
     node = Recorder()
+    if stop.is_set():  # a signal during start-up: record nothing more, close a complete bag
+        node.done = True
     node.install_signal_handlers()
     return node
 
@@ -591,10 +596,14 @@ def main(args: list[str] | None = None) -> int:
         print(f'{prog}: bad ROS arguments: {" ".join(str(err).split())}', file=sys.stderr)
         return 2
     faulthandler.register(signal.SIGUSR1, all_threads=True)  # `kill -USR1`: where is it stuck?
+    stop = threading.Event()
+    uninstall_signal_handlers()  # SIGINT/SIGTERM during start-up only mark the stop
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
     node: Recorder | None = None
     code = 0
     try:
-        node = _standalone()
+        node = _standalone(stop)
         executor = make_executor()
         executor.add_node(node)
         while rclpy.ok() and not node.done:
