@@ -12,9 +12,9 @@ subscriber is a separate process, either
   messages received and lost (message-lost events + sequence gaps).
 
 A step passes when the subscriber received every message and reports no loss. The
-sustainable rate is the highest passing step (the ladder stops at the first failure, or when
-the publisher itself cannot reach 90% of the rate asked: then the figure is publisher-bound
-and says so). MB/s = rate x the serialized message size.
+sustainable rate is the highest rate achieved in a passing step (the ladder stops at the
+first failure; when the publisher itself could not reach 90% of the rate asked, the figure is
+publisher-bound and says so). MB/s = rate x the serialized message size.
 
 ``--burners 2`` starts two ``python -c 'while 1: pass'`` processes for the whole run (killed at
 the end), as issue 18 asks. Target: >= 10x the suite's own rate at 100 Hz (the suite
@@ -182,10 +182,10 @@ def ladder(kind: str, mode: str, seconds: float, domain: int, tmp: Path) -> dict
                   f'acked {step["acked"]} {extra or ""}', flush=True)
             if not step['ok']:
                 break
-            best = step
-            if step['published_rate'] < 0.9 * rate:
-                bound = 'publisher-bound'
-                break
+            if best is None or step['published_rate'] > best['published_rate']:
+                best = step
+        if best is not None and best['published_rate'] < 0.9 * best['asked']:
+            bound = 'publisher-bound'
     finally:
         ex.shutdown()
         node.destroy_node()
