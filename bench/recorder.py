@@ -9,7 +9,7 @@ subscriber is a separate process, either
 * the baseline: a do-nothing raw subscriber (the same EventsExecutor, a callback that only
   counts), or
 * the recorder (``python -m auv_control.nodes.recorder``), whose ``counts.json`` gives the
-  messages received and lost (message-lost events + sequence gaps).
+  messages received and lost (gaps in the publisher's sequence numbers).
 
 A step passes when the subscriber received every message and reports no loss. The
 sustainable rate is the highest rate achieved in a passing step (the ladder stops at the
@@ -142,7 +142,7 @@ def _step(node, ex, pub, msg, rate: float, n: int, mode: str, domain: int, tmp: 
     if mode == 'recorder':
         counts = json.loads((out / 'counts.json').read_text())
         received, lost = counts['received'].get(topic, 0), counts['lost'].get(topic, 0)
-        detail = {k: counts[k].get(topic, 0) for k in ('lost_events', 'sequence_gaps', 'before_start')}
+        detail = {k: counts[k].get(topic, 0) for k in ('sequence_gaps', 'before_start')}
         detail['peak_queue'] = counts['peak_queue']
     else:
         res = json.loads(text.strip().splitlines()[-1])
@@ -175,7 +175,7 @@ def ladder(kind: str, mode: str, seconds: float, domain: int, tmp: Path) -> dict
             pub = node.create_publisher(type(msg), topic_of(kind), qos)  # a new writer per step: fresh numbers
             step = _step(node, ex, pub, msg, rate, int(rate * seconds), mode, domain, tmp)
             node.destroy_publisher(pub)
-            extra = {k: v for k, v in step.items() if k in ('lost_events', 'sequence_gaps', 'peak_queue')}
+            extra = {k: v for k, v in step.items() if k in ('sequence_gaps', 'peak_queue')}
             steps.append(step)
             print(f'  {kind} {mode}: asked {rate} msg/s, published {step["published_rate"]:.0f} msg/s, '
                   f'received {step["received"]}/{step["published"]}, lost {step["lost"]}, '

@@ -21,13 +21,17 @@ schemas: Foxglove, mcap-ros2-support, rosbags' Reader and ``read_run`` decode th
 * History: reliable subscriptions are KEEP_ALL, so the middleware keeps what the recorder
   has not taken yet instead of overwriting it.
 * No silent loss (issue 18): per topic, messages lost = the gaps in the publishers' sequence
-  numbers where messages carry them (exact; the middleware's message-lost events overcount
-  slightly), else the middleware's message-lost events (:mod:`auv_control.analysis.sequence`; e.g. a
+  numbers (exact; they also show a publisher's KEEP_LAST overrun, which the middleware does
+  not report on reliable topics). The middleware's message-lost QoS event is not used: rclpy
+  7.1.6's EventsExecutor spins on it after the first loss (seen: a recorder that never
+  returned from spin_once after SIGINT), and it overcounts (1946 events for 1938 missing
+  messages). A topic whose messages carry no sequence number is named in the log at close
+  (its losses cannot be counted) (:mod:`auv_control.analysis.sequence`; e.g. a
   publisher's KEEP_LAST history overrun, which the middleware does not report on reliable
   topics). Losses are logged (throttled, and as an error at close) and stored in
   ``counts.json`` and the bag's ``auv_control.counts`` custom data (``metadata.yaml`` and the
-  MCAP ``rosbag2`` metadata record): ``{"received", "lost", "lost_events", "sequence_gaps",
-  "before_start", "unnumbered", "lost_events_supported"}``, one mapping topic -> count each.
+  MCAP ``rosbag2`` metadata record): ``{"received", "lost", "sequence_gaps", "before_start",
+  "unnumbered"}``, one mapping topic -> count each, and ``peak_queue``.
 * Run status: the last ``simulator/status`` (JSON) is stored as custom data
   ``auv_control.run_status``.
 * Provenance (the launcher's JSON: scenario file, node parameters, vehicle preset, controller
@@ -62,7 +66,7 @@ from typing import Any
 
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.event_handler import SubscriptionEventCallbacks, UnsupportedEventTypeError
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import InvalidParameterException, ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -303,8 +307,6 @@ class Recorder(Node):
         self.writer_error: str | None = None
 
         self.counts: dict[str, int] = {}
-        self.lost_events: dict[str, int] = {}  # the RMW's message-lost events (samples it dropped)
-        self._lost_supported = True
         self._topics: dict[str, _Topic] = {}
         self._subs: dict[str, tuple[Any, QoSProfile]] = {}
         self._mismatch: set[str] = set()  # topics with a QoS mismatch event: resubscribe
@@ -379,23 +381,9 @@ class Recorder(Node):
                                          topic == self._status_topic)
             self.counts[topic] = 0
         callback = _receiver(self._queue.append, topic)
-        events = SubscriptionEventCallbacks(message_lost=lambda info, t=topic: self._on_lost(t, info),
-                                            incompatible_qos=lambda _info, t=topic: self._on_mismatch(t))
-        try:
-            sub = self.create_subscription(cls, topic, callback, qos, raw=True,
-                                           event_callbacks=events if self._lost_supported else None)
-        except UnsupportedEventTypeError:
-            self._lost_supported = False
-            self.get_logger().warning('this RMW reports no message-lost events: drops are visible only '
-                                      'in the publishers\' sequence numbers')
-            sub = self.create_subscription(cls, topic, callback, qos, raw=True)
+        events = SubscriptionEventCallbacks(incompatible_qos=lambda _info, t=topic: self._on_mismatch(t))
+        sub = self.create_subscription(cls, topic, callback, qos, raw=True, event_callbacks=events)
         self._subs[topic] = (sub, qos)
-
-    def _on_lost(self, topic: str, info: Any) -> None:
-        n = int(getattr(info, 'total_count_change', 0) or 0) or 1
-        self.lost_events[topic] = self.lost_events.get(topic, 0) + n
-        self.get_logger().warning(f'{topic}: the middleware lost {n} message(s) before the recorder took '
-                                  f'them ({self.lost_events[topic]} so far)', throttle_duration_sec=1.0)
 
     def _on_mismatch(self, topic: str) -> None:
         self._mismatch.add(topic)  # fixed at the next discovery check (no warning: it is handled)
@@ -503,15 +491,11 @@ class Recorder(Node):
     def tally(self) -> dict[str, Any]:
         """Per-topic counts: received, lost (events + sequence gaps) and their parts."""
         gaps = {t: s.seq.lost for t, s in self._topics.items()}
-        # sequence gaps are exact where the publishers number every message (the middleware's
-        # events can count a sample twice: 1946 events for 1938 missing messages was seen);
-        # the events count where no message carried a number
-        numbered = {t for t, s in self._topics.items() if s.seq.received > s.seq.unnumbered}
-        lost = {t: gaps.get(t, 0) if t in numbered else self.lost_events.get(t, 0) for t in self.counts}
-        return {'received': dict(self.counts), 'lost': lost, 'lost_events': dict(self.lost_events),
+        lost = {t: gaps.get(t, 0) for t in self.counts}
+        return {'received': dict(self.counts), 'lost': lost,
                 'sequence_gaps': gaps, 'before_start': {t: s.seq.before_start for t, s in self._topics.items()},
                 'unnumbered': {t: s.seq.unnumbered for t, s in self._topics.items()},
-                'lost_events_supported': self._lost_supported, 'peak_queue': self.peak_queue}
+                'peak_queue': self.peak_queue}
 
     def close(self) -> None:
         """Drain, stop the writer thread, close the writer (metadata.yaml), log and write the
@@ -548,11 +532,14 @@ class Recorder(Node):
                                f'peak queue {self.peak_queue})')
         lost = {t: n for t, n in sorted(tally['lost'].items()) if n}
         if lost:
-            self.get_logger().error(f'{self.path}: messages lost before the recorder took them: {lost} '
-                                    f'(middleware events {tally["lost_events"]}, sequence gaps '
-                                    f'{ {t: n for t, n in tally["sequence_gaps"].items() if n} })')
+            self.get_logger().error(f'{self.path}: messages lost before the recorder took them (gaps in the '
+                                    f"publishers' sequence numbers): {lost}")
         else:
             self.get_logger().info(f'{self.path}: lost 0 messages')
+        blind = sorted(t for t, n in tally['unnumbered'].items() if n)
+        if blind:
+            self.get_logger().warning(f'{self.path}: messages without sequence numbers on {blind}: losses '
+                                      'there cannot be counted')
 
     def destroy_node(self) -> None:
         self.close()

@@ -208,7 +208,7 @@ def test_messages_the_middleware_overwrites_while_the_recorder_is_frozen_are_cou
     counts = json.loads((bag / 'counts.json').read_text())
     received, lost = counts['received'][topic], counts['lost'][topic]
     assert lost > 0 and received + lost == published, counts  # exact: the publisher's own numbering
-    assert counts['sequence_gaps'][topic] == lost and counts['lost_events'].get(topic, 0) > 0
+    assert counts['sequence_gaps'][topic] == lost
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     assert json.loads(meta['custom_data']['auv_control.counts'])['lost'][topic] == lost
     assert 'messages lost before the recorder took them' in out and str(lost) in out
