@@ -9,6 +9,12 @@ figures (``<run>/<run>_<axis>_tracking.png``, ``..._gains.png``, and
 degrees; INT [P eq. 48] is summed over the control samples (the controller/wrench rate,
 given with it).
 
+Each run's section also reports (and stderr gets a warning line for): stamps of
+controller/wrench or thrusters/command answered twice with different contents and failsafe
+messages (with their times), the recorder's lost counts when not zero, a run status with
+reproducible=false, and run-time switches of controller_type (the run is labelled by the
+types in effect, from /parameter_events). See docs/recording.md.
+
 Exit codes: 0 (also for a truncated bag: a warning line on stderr, the readable part is
 analysed), 2 when a bag cannot be read at all (one line on stderr) or an argument is bad.
 """

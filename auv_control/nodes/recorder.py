@@ -53,6 +53,7 @@ import faulthandler
 import importlib
 import inspect
 import json
+import os
 import signal
 import struct
 import sys
@@ -569,7 +570,7 @@ def main(args: list[str] | None = None) -> int:
 
     The same contract as ``common.run_node``, spun on :func:`make_executor`."""
     argv = args if args is not None else sys.argv
-    prog = 'recorder'
+    prog = os.path.basename(sys.argv[0])  # as common.run_node
     files = params_files(list(argv))
     try:
         for f in files:
