@@ -97,14 +97,15 @@ def sink(kind: str) -> int:
 
 def _step(node, ex, pub, msg, rate: float, n: int, mode: str, domain: int, tmp: Path) -> dict:
     from rclpy.duration import Duration
-    out = tmp / f'{mode}_{rate}'
-    topic = topic_of(msg_kind(msg))
+    kind = msg_kind(msg)
+    out = tmp / f'{kind}_{mode}_{rate}'  # one bag directory per step
+    topic = topic_of(kind)
     if mode == 'recorder':
         cmd = [sys.executable, '-m', 'auv_control.nodes.recorder', '--ros-args', '-p', f'output:={out}',
                '-p', f'topics:=["{topic}"]', '-p', 'discover:=false', '-p', 'use_sim_time:=false']
     else:
-        cmd = [sys.executable, str(Path(__file__).resolve()), '--sink', msg_kind(msg)]
-    log = (tmp / f'{mode}_{rate}.log').open('w+')
+        cmd = [sys.executable, str(Path(__file__).resolve()), '--sink', kind]
+    log = (tmp / f'{kind}_{mode}_{rate}.log').open('w+')
     proc = subprocess.Popen(cmd, env=ros_env(domain), cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
     try:
         end = time.monotonic() + DEADLINE
