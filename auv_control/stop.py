@@ -21,6 +21,7 @@ class Stop:
     def __init__(self) -> None:
         self.requested = False
         self.spinning = False
+        self.defer = False  # True: before the spin a signal only sets the flag (the recorder)
         self.executor: Any = None
 
     def install(self) -> None:
@@ -30,7 +31,7 @@ class Stop:
 
     def _on_signal(self, _signum: int, _frame: Any) -> None:
         self.requested = True
-        if not self.spinning:
+        if not (self.spinning or self.defer):
             raise SystemExit(0)  # nothing to close yet
         if self.executor is not None:
             self.executor.wake()

@@ -14,8 +14,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 
 from auv_control.errors import ConfigError
-from auv_control.stop import STOP
 from auv_control.paths import config_dir, yaml_error_line  # noqa: F401 (config_dir re-exported)
+from auv_control.stop import STOP
 
 # Data publishers: live data, reliable and volatile (``ros2 topic echo`` shows the present,
 # not a replay of old samples). Late joiners are handled by the simulator's start-up
@@ -161,11 +161,15 @@ def close_nodes(nodes: list[Node]) -> None:
             print(f'{n.get_name()}: destroy failed: {err}', file=sys.stderr)
 
 
-def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
+def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defer_signals: bool = False) -> int:
     """Standard entry point: init, spin, clean exit 0 on SIGINT/SIGTERM at any moment (no
     traceback), one clear line and exit code 2 for configuration errors (parameters, params
     files, presets, scenarios, bag paths). A node ends the loop itself with ``done = True``
-    and sets its ``exit_code``."""
+    and sets its ``exit_code``; ``close()``, if it has one, runs before ``destroy_node``.
+
+    ``defer_signals``: a signal while ``factory`` runs does not interrupt it; the node is
+    built, then closed at once (the recorder: its bag is always complete)."""
+    STOP.defer = defer_signals
     STOP.install()
     if STOP.requested:  # signalled while the node's modules were imported
         return 0

@@ -53,7 +53,6 @@ import faulthandler
 import importlib
 import inspect
 import json
-import os
 import signal
 import struct
 import sys
@@ -65,24 +64,20 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.exceptions import InvalidParameterException, ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import uninstall_signal_handlers
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from auv_control.analysis.sequence import SequenceTracker
 from auv_control.errors import BagError, ConfigError
-from auv_control.nodes.common import _error_line, check_params_file, declare_read_only, params_files, QOS_LATCHED
+from auv_control.nodes.common import declare_read_only, QOS_LATCHED, run_node
 
 __all__ = ['CONTRACT_TOPICS', 'COUNTS_KEY', 'PROVENANCE_TOPIC', 'RUN_STATUS_KEY', 'Recorder', 'flush_chunk',
-           'main', 'make_executor', 'message_class', 'provenance_arg']
+           'main', 'message_class', 'provenance_arg']
 
 #: docs/interfaces.md (relative names resolve in the node's namespace) plus the ROS topics.
 CONTRACT_TOPICS: dict[str, str] = {
@@ -348,19 +343,6 @@ class Recorder(Node):
             'started_wall': datetime.now(timezone.utc).isoformat(timespec='seconds')})
         return prov
 
-    # --- signals ---------------------------------------------------------------------------
-    def install_signal_handlers(self) -> None:
-        """Standalone process only: SIGINT/SIGTERM end the spin loop (``done``) while the
-        context is still valid, so in-flight messages are drained before the writer closes.
-        (A composed process keeps rclpy's handlers; ``destroy_node`` then drains while the
-        context is still up.)"""
-        uninstall_signal_handlers()
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, self._on_signal)
-
-    def _on_signal(self, _signum: int, _frame: Any) -> None:
-        self.done = True  # a second signal changes nothing: the drain is bounded anyway
-
     # --- subscriptions (executor thread) ---------------------------------------------------
     def _subscribe(self, topic: str, msgtype: str, qos: QoSProfile) -> None:
         if msgtype not in self.typestore.fielddefs:
@@ -547,66 +529,11 @@ class Recorder(Node):
         super().destroy_node()
 
 
-def make_executor(context: Any = None) -> Any:
-    """rclpy's C++ EventsExecutor (no wait set rebuilt per callback), else the
-    SingleThreadedExecutor when this rclpy lacks it."""
-    try:
-        from rclpy.experimental import EventsExecutor
-    except ImportError:
-        return SingleThreadedExecutor(context=context)
-    return EventsExecutor(context=context)
-
-
-def _standalone(stop: threading.Event) -> Recorder:
-    node = Recorder()
-    if stop.is_set():  # a signal during start-up: record nothing more, close a complete bag
-        node.done = True
-    node.install_signal_handlers()
-    return node
-
-
 def main(args: list[str] | None = None) -> int:
     """Entry point ``recorder``: record until SIGINT/SIGTERM; exit code 2 on a bad parameter.
-
-    The same contract as ``common.run_node``, spun on :func:`make_executor`."""
-    argv = args if args is not None else sys.argv
-    prog = os.path.basename(sys.argv[0])  # as common.run_node
-    files = params_files(list(argv))
-    try:
-        for f in files:
-            check_params_file(f)
-    except ConfigError as err:
-        print(f'{prog}: {err}', file=sys.stderr)
-        return 2
-    try:
-        rclpy.init(args=argv)
-    except RuntimeError as err:
-        print(f'{prog}: bad ROS arguments: {" ".join(str(err).split())}', file=sys.stderr)
-        return 2
+    A signal during start-up still leaves a complete (empty) bag."""
     faulthandler.register(signal.SIGUSR1, all_threads=True)  # `kill -USR1`: where is it stuck?
-    stop = threading.Event()
-    uninstall_signal_handlers()  # SIGINT/SIGTERM during start-up only mark the stop
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
-    node: Recorder | None = None
-    code = 0
-    try:
-        node = _standalone(stop)
-        executor = make_executor()
-        executor.add_node(node)
-        while rclpy.ok() and not node.done:
-            executor.spin_once(timeout_sec=0.1)
-        code = node.exit_code
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ConfigError, ParameterException, InvalidParameterException) as err:
-        print(f'{prog}: {_error_line(err, files)}', file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node(Recorder, args, defer_signals=True)
 
 
 if __name__ == '__main__':
