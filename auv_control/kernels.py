@@ -12,6 +12,7 @@ import math
 import numpy as np
 from numba import njit, vectorize
 
+from auv_sim.jit import node_called, node_entries
 from auv_sim.kernels import (JIT, JIT_INLINE, PV_M, coriolis_force_s, damping_s, euler_s, euler_trig_s, j_dot_s,
                              mat_row_s, restoring_s, rotation_wxyz_s, rzyx_s, sgn, t_inv_s, tzyx_s, wrap_in_range_s,
                              wrap_s, wraps_plainly_s)
@@ -130,6 +131,7 @@ def _j_inv_s(R, Ti, y0, y1, y2, y3, y4, y5):
             y3 + Ti[2] * y5, Ti[4] * y4 + Ti[5] * y5, Ti[7] * y4 + Ti[8] * y5)
 
 
+@node_called
 @njit(**JIT_INLINE)
 def model_wrench_t(pv, eta, eta_dot, a, out, trig, trig_ready, L):
     """tau = M J^-1 (a - J_dot nu) + C(nu) nu + D(nu) nu + g(eta), nu = J^-1 eta_dot  [P eq. 11],
@@ -526,3 +528,8 @@ def allocate_into(P, WB, w, lo, hi, active, N, tau, u, sat_tol):
     allocate_fast_t(P, tau, u, lo, hi, sat_tol, need, 1)
     if need[0]:
         allocate_bounded_into(WB, w, lo, hi, active, N, tau, u)
+
+
+# --- node entry points: what the public core functions call from Python ------------------
+# (see `auv_sim.jit.node_entries`; the batch core calls the lane kernels above, inlined)
+node_entries(globals(), ('model_wrench_into', 'control_step_into', 'eta_from_sensors_into', 'vertical_acceleration_k'))

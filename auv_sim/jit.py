@@ -1,7 +1,22 @@
 """numba set-up shared by every kernel module; imported before anything is compiled.
 
 * JIT options: `JIT` for kernels, `JIT_INLINE` for the small helpers of their hot loops.
+* Node entry points (`node_entries`): the single-vehicle kernels that the public core
+  functions (and so the ROS nodes) call from Python are compiled without numba's IR-level
+  inlining of the big helpers marked `node_called`. `inline='always'` makes numba type the
+  whole call tree as one function, with a copy of a helper per call site (plant_step_into:
+  4 RK4 stages, each a copy of the dynamics); that took 15-46 s of numba front-end work per
+  node kernel, for 1-2 s of LLVM. On the node path a marked helper is compiled once per
+  signature and called. The batch core keeps the forced inlining everywhere (its lane loops
+  must be straight-line code for SIMD). A marked helper must be a clean rounding boundary:
+  it returns results of its own additions, selects or library calls, never a bare product
+  that a caller adds to (inlined, LLVM would fuse the two into one FMA; called, it cannot),
+  so the node path rounds exactly as with everything inlined (test_node_twins checks it).
 * 512-bit vectors on AVX-512 CPUs (`prefer_512_bit_vectors`).
+* Compile reports: the first kernel a process compiles (a cache miss: first run after an
+  install or a kernel edit) prints one line to stderr, so a node that compiles for seconds
+  says so; `compile_log` keeps the seconds per compiled kernel (`auv_control.warmup` prints
+  them per group).
 * Cache invalidation: numba's on-disk cache checks only the source file of the cached
   function, not the kernels and constants it takes from other files (numba issue #1833), so
   an edit of `auv_sim/kernels.py` would leave the cached batch core running the old maths.
@@ -12,9 +27,15 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import os
+import sys
+import time
+import types
+from collections.abc import Iterable
 from pathlib import Path
 
 from numba.core import caching, config
+from numba.core import event as numba_event
 
 # 'contract' lets LLVM fuse a * b + c into one FMA instruction (one rounding instead of two):
 # 1.2x on the batch core. No other fast-math flag: no reassociation, NaN and Inf kept.
@@ -87,5 +108,101 @@ def use_package_locators() -> None:
     config.CACHE_LOCATOR_CLASSES = ','.join(ours + numba_default)
 
 
+def _is_package_kernel(v) -> bool:
+    from numba.core.registry import CPUDispatcher
+    return isinstance(v, CPUDispatcher) and v.py_func.__module__.split('.')[0] in _PACKAGES
+
+
+_NODE_CALLED: set[int] = set()                 # ids of the helpers the node path calls, not inlines
+_TWINS: dict[int, object] = {}                 # id(original dispatcher) -> node twin
+_TWIN_GLOBALS: dict[str, dict] = {}            # module -> globals of its twins
+_ORIGINAL_GLOBALS: dict[str, dict] = {}        # module -> its globals before node_entries rebound names
+
+
+def node_called(dispatcher):
+    """Decorator (outside @njit): on the node path this helper is called, not inlined by numba
+    (`node_twin`); the batch core still inlines it. Returns the dispatcher unchanged."""
+    _NODE_CALLED.add(id(dispatcher))
+    return dispatcher
+
+
+def node_twin(dispatcher):
+    """The node twin of a package kernel: the same Python function (same code, defaults) in a
+    copy of its module's globals where every package kernel is a twin too, with the original's
+    options except that a `node_called` helper is not inlined (compiled once per signature
+    and called; LLVM may still inline it). Cached under the name `<name>__node`."""
+    twin = _TWINS.get(id(dispatcher))
+    if twin is not None:
+        return twin
+    f = dispatcher.py_func
+    module = f.__module__
+    g = _TWIN_GLOBALS.get(module)
+    fill = g is None
+    if g is None:
+        g = _TWIN_GLOBALS[module] = {}
+    fn = types.FunctionType(f.__code__, g, f.__name__, f.__defaults__, f.__closure__)
+    fn.__qualname__ = f'{f.__qualname__}__node'
+    fn.__module__ = module
+    fn.__doc__ = f.__doc__
+    from numba import njit
+    opts = dict(JIT, inline='never' if id(dispatcher) in _NODE_CALLED else dispatcher.targetoptions.get('inline', 'never'))
+    twin = _TWINS[id(dispatcher)] = njit(**opts)(fn)
+    if fill:
+        original = _ORIGINAL_GLOBALS.get(module, vars(sys.modules[module]))
+        g.update({k: node_twin(v) if _is_package_kernel(v) else v for k, v in original.items()})
+    return twin
+
+
+def is_node_twin(dispatcher) -> bool:
+    """True for a dispatcher made by `node_twin`."""
+    return any(t is dispatcher for t in _TWINS.values())
+
+
+def node_entries(namespace: dict, names: Iterable[str]) -> None:
+    """Rebind `names` in a kernel module's namespace (its globals()) to their `node_twin`, for
+    the callers from Python. A kernel of the module that stays as it is may not call one of
+    them (it would call the twin, not inline the original): checked here."""
+    names = tuple(names)
+    module = namespace['__name__']
+    _ORIGINAL_GLOBALS[module] = dict(namespace)
+    for k, v in namespace.items():
+        if _is_package_kernel(v) and k not in names:
+            used = set(names) & set(v.py_func.__code__.co_names)
+            if used:
+                raise RuntimeError(f'{module}.{k} calls {sorted(used)}: make it a node entry too, or keep those')
+    for name in names:
+        namespace[name] = node_twin(namespace[name])
+
+
+class CompileReporter(numba_event.Listener):
+    """numba "numba:compile" events (fired on a cache miss only, not on a cache load): one
+    stderr line at the first compile of the process, and (qualified name, seconds) of every
+    outermost compile in `log` (nested compiles count in their caller's seconds)."""
+
+    def __init__(self) -> None:
+        self.log: list[tuple[str, float]] = []
+        self.announce = os.environ.get('AUV_QUIET_COMPILE', '') == ''
+        self._started: list[float] = []
+
+    def on_start(self, event) -> None:
+        if not self._started and not self.log and self.announce:
+            name = _kernel_name(event.data['dispatcher'])
+            print(f'[{Path(sys.argv[0]).name or "python"}] compiling numba kernels ({name} first; once per '
+                  f'install or kernel edit, cached after) ...', file=sys.stderr, flush=True)
+        self._started.append(time.perf_counter())
+
+    def on_end(self, event) -> None:
+        t = time.perf_counter() - self._started.pop()
+        if not self._started:
+            self.log.append((_kernel_name(event.data['dispatcher']), t))
+
+
+def _kernel_name(dispatcher) -> str:
+    f = dispatcher.py_func
+    return f'{f.__module__}.{f.__qualname__}'
+
+
+compile_log = CompileReporter()
+numba_event.register('numba:compile', compile_log)
 prefer_512_bit_vectors()
 use_package_locators()

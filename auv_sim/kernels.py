@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numba import njit, vectorize
 
-from .jit import JIT, JIT_INLINE  # first: numba's set-up, before anything compiles
+from .jit import JIT, JIT_INLINE, node_called, node_entries  # first: numba's set-up, before anything compiles
 from .vecmath import asin_s, atan2_s, log_s, sincos_s
 
 # --- vehicle vector layout (VehicleParams -> pv) ----------------------------------------
@@ -211,6 +211,7 @@ def quat_from_euler_into(phi, theta, psi, out):
     out[0], out[1], out[2], out[3] = quat_from_euler_s(phi, theta, psi)
 
 
+@node_called
 @njit(**JIT_INLINE)
 def euler_s(w, x, y, z):
     """Zyx Euler angles (phi, theta, psi) of a unit quaternion w + xi + yj + zk."""
@@ -313,6 +314,7 @@ def _ms_row_s(pv, l, L, i, n0, n1, n2, n3, n4, n5):
     return mat_row_s(pv, PV_MS, l, L, i, n0, n1, n2, n3, n4, n5)
 
 
+@node_called
 @njit(**JIT_INLINE)
 def mat_row_s(pv, base, l, L, i, h0, h1, h2, h3, h4, h5):
     """Row i of the 6x6 matrix stored row-major at pv[base:] times h."""
@@ -411,6 +413,7 @@ def nu_dot_into(pv, R, nu, tau, v_c, v_c_dot, out):
                                                               nu[3], nu[4], nu[5])
 
 
+@node_called
 @njit(**JIT_INLINE)
 def dynamics_s(pv, tau, v_c, v_c_dot, l, L, px, py, pz, qw, qx, qy, qz, u, v, w, p, q, r):
     """x_dot (13-tuple) of the plant state [p, q, nu] of vehicle l  [P eqs. 1-2]; tau (6 L),
@@ -743,3 +746,12 @@ def wave_wrench_add(waves, t, R, depth, out):
     f2 = amp * heave
     for i in range(3):
         out[i] += R[0, i] * f0 + R[1, i] * f1 + R[2, i] * f2
+
+
+# --- node entry points: what the public core functions call from Python ------------------
+# (see `auv_sim.jit.node_entries`; the batch core calls the lane kernels above, inlined)
+node_entries(globals(), (
+    'rzyx_into', 'tzyx_into', 'j_into', 'j_inv_into', 'j_dot_into', 'quat_from_euler_into', 'euler_from_quat_into',
+    'rotation_from_quat_into', 'quat_multiply_into', 'quat_rate_into', 'coriolis_into', 'damping_diag_into',
+    'restoring_into', 'nu_dot_into', 'plant_dynamics_into', 'plant_step_into', 'specific_force_into', 'normals_into',
+    'imu_into', 'thruster_step_into', 'thrust_wrench_into'))

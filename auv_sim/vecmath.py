@@ -14,7 +14,7 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-from .jit import JIT_INLINE  # first: numba's set-up, before anything compiles
+from .jit import JIT_INLINE, node_called  # first: numba's set-up, before anything compiles
 
 
 @intrinsic
@@ -43,6 +43,7 @@ _HIDDEN = np.int64(0x0010000000000000)
 _SQRT2_ROUND = np.int64(0x00095f6400000000)  # mantissa + this carries into bit 52 iff mantissa >= sqrt(2)
 
 
+@node_called
 @njit(**JIT_INLINE)
 def log_s(x):
     """Natural log of a positive normal float64 x (no checks: 0, subnormals, Inf, NaN are
@@ -69,6 +70,7 @@ _INV_PIO2 = 6.36619772367581382433e-01
 _PIO2_1, _PIO2_2, _PIO2_2T = 1.57079632673412561417e+00, 6.07710050630396597660e-11, 2.02226624879595063154e-21
 
 
+@node_called
 @njit(**JIT_INLINE)
 def sincos_s(x):
     """(sin x, cos x), within 1 ulp of glibc for |x| < 2^20 pi/2 (the reduction by pi/2 is
@@ -123,6 +125,7 @@ def _atan01_s(t):
     return hi - ((x * (s1 + s2) - lo) - x)
 
 
+@node_called
 @njit(**JIT_INLINE)
 def atan2_s(y, x):
     """atan2(y, x), within 2 ulp of glibc, with its signed zeros and infinities."""
@@ -149,6 +152,7 @@ _QS = (-2.40339491173441421878e+00, 2.02094576023350569471e+00, -6.8828397160545
 _LOW32 = np.int64(-4294967296)                             # ~0xffffffff: clears the low 32 bits
 
 
+@node_called
 @njit(**JIT_INLINE)
 def asin_s(x):
     """asin x for |x| <= 1 (NaN beyond), within 1 ulp of glibc."""
