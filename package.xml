@@ -20,6 +20,10 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <!-- numba JIT-compiles the numeric core that every node imports. rosdep's key
+       python3-numba (apt python3-numba) brings llvmlite along (apt python3-llvmlite, a
+       dependency of that package); rosdep has no key of its own for llvmlite. -->
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
