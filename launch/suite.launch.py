@@ -5,6 +5,11 @@
 The same nodes with the same ROS arguments as `bringup` (it calls bringup's plan(), so
 the two cannot drift apart); the launch shuts down when the simulator exits.
 Unlike `bringup`, `ros2 launch` does not return the simulator's exit code: it is logged.
+
+Loading this file imports nothing of the package (bringup imports the numba kernels, about
+a second): `ros2 launch ... --show-args` stays fast, and bringup is imported when the
+launch runs. DEFAULTS repeats bringup's defaults for the shown arguments; a unit test
+(test/unit/test_launch_defaults.py) keeps the two equal.
 """
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, EmitEvent, LogInfo, OpaqueFunction, RegisterEventHandler
@@ -12,8 +17,6 @@ from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
-
-from auv_control.cli.bringup import NODES, parser, plan
 
 # launch argument -> bringup option; an empty value means "bringup's default"
 ARGUMENTS = {
@@ -25,6 +28,8 @@ ARGUMENTS = {
     'duration': ('--duration', 'override the scenario duration (s)'),
     'namespace': ('--namespace', 'e.g. /leonard'),
 }
+# bringup's defaults of the options above that have one (the others default to empty)
+DEFAULTS = {'scenario': 'nominal', 'controller': 'iagsta', 'mode': 'lockstep'}
 # bringup's start order (the simulator waits for the others through its wait_for parameter)
 ORDER = ('recorder', 'trajectory', 'disturbance', 'controller', 'allocator', 'simulator')
 RECORDER_SIGTERM_TIMEOUT = '20'  # the recorder finishes the bag after SIGINT (bringup waits 20 s)
@@ -32,6 +37,7 @@ RECORDER_SIGTERM_TIMEOUT = '20'  # the recorder finishes the bag after SIGINT (b
 
 def node_specs(values: dict[str, str]) -> list[tuple[str, str, list[str]]]:
     """(executable, node name, ROS arguments) per node, from launch-argument values."""
+    from auv_control.cli.bringup import NODES, parser, plan
     argv: list[str] = []
     for key, (option, _help) in ARGUMENTS.items():
         value = str(values.get(key, '') or '')
@@ -62,10 +68,6 @@ def _setup(context):
 
 
 def generate_launch_description() -> LaunchDescription:
-    defaults = parser()
-    declared = []
-    for key, (option, help_text) in ARGUMENTS.items():
-        default = defaults.get_default(option.lstrip('-').replace('-', '_'))
-        declared.append(DeclareLaunchArgument(key, default_value='' if default is None else str(default),
-                                              description=help_text))
+    declared = [DeclareLaunchArgument(key, default_value=DEFAULTS.get(key, ''), description=help_text)
+                for key, (_option, help_text) in ARGUMENTS.items()]
     return LaunchDescription([*declared, OpaqueFunction(function=_setup)])
