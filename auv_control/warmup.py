@@ -9,8 +9,12 @@ misses the discovery deadlines of the tests).
 Three passes: the headless loop over every scenario and controller; every public core
 function on node-like inputs; and, with ``--suite``, one short composed suite run per
 scenario over DDS (a private domain, localhost only), which takes the nodes' own code paths
-with their own argument types. A stamp (a hash of the package sources) in the venv skips the
-whole warm-up when nothing changed since the last one.
+with their own argument types. A stamp (a hash of the package sources, Python and numba
+versions) next to the cache skips the whole warm-up when nothing changed since the last one.
+
+It prints what it does: one line at the start, then one line per kernel group with the
+number of kernels compiled and their compile seconds (`auv_sim.jit.compile_log`), so that a
+first `./dev test` is never minutes of silence.
 """
 from __future__ import annotations
 
@@ -20,21 +24,72 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import defaultdict
 from pathlib import Path
 
-import numpy as np
+os.environ.setdefault('AUV_QUIET_COMPILE', '1')  # this module reports compiles itself, per group
 
-from auv_control.allocation import Allocator
-from auv_control.closed_loop import LoopConfig, simulate
-from auv_control.params import CONTROLLER_TYPES, params_from_flat
-from auv_sim.scenario import load_scenario
-from auv_sim.vehicle import load_vehicle
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
+
+from auv_control.allocation import Allocator  # noqa: E402
+from auv_control.closed_loop import LoopConfig, simulate  # noqa: E402
+from auv_control.params import CONTROLLER_TYPES, params_from_flat  # noqa: E402
+from auv_sim.jit import compile_log  # noqa: E402
+from auv_sim.scenario import load_scenario  # noqa: E402
+from auv_sim.vehicle import load_vehicle  # noqa: E402
+
+# kernel groups of the report: first match of a name fragment of the compiled kernel
+GROUPS = (('batch core', ('run_chunk_k', 'run_tile_k')),
+          ('control law', ('control_step', 'model_wrench', 'phi', 'k1_rate', 'k2_of_k1', 'gsta_output', 'lambda_rate')),
+          ('estimation', ('eta_from_sensors', 'vertical_acceleration', 'depth_observer', 'levant')),
+          ('allocation', ('allocate', 'bvls', 'nnls', 'least_norm', 'lstsq')),
+          ('sensors', ('imu', 'normals', 'stream_key', 'pressure')),
+          ('disturbance', ('push', 'wave', 'ou_step')),
+          ('plant', ('plant_', 'specific_force', 'thrust', 'nu_dot', 'coriolis', 'damping', 'restoring')),
+          ('kinematics', ('',)))
+
+
+def kernel_group(name: str) -> str:
+    """The report group of a compiled kernel (qualified name)."""
+    short = name.rsplit('.', 1)[-1]
+    return next(g for g, frags in GROUPS if any(f in short for f in frags))
+
+
+class Phase:
+    """Context manager: wall seconds of one warm-up phase, then one line per kernel group it compiled."""
+
+    def __init__(self, title: str) -> None:
+        self.title = title
+
+    def __enter__(self) -> Phase:
+        self.t0 = time.monotonic()
+        self.n0 = len(compile_log.log)
+        print(f'warmup: {self.title} ...', file=sys.stderr, flush=True)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        groups: dict[str, list[float]] = defaultdict(list)
+        for name, sec in compile_log.log[self.n0:]:
+            groups[kernel_group(name)].append(sec)
+        for g, secs in sorted(groups.items(), key=lambda kv: -sum(kv[1])):
+            print(f'warmup:   {g}: {len(secs)} kernel(s) compiled in {sum(secs):.1f} s', file=sys.stderr, flush=True)
+        print(f'warmup:   {self.title}: {time.monotonic() - self.t0:.1f} s', file=sys.stderr, flush=True)
 
 
 def warm(batch: bool = False) -> float:
     """Run every kernel path once on tiny inputs (all scenarios, controllers and estimators);
     returns the wall seconds taken."""
     t0 = time.monotonic()
+    with Phase('node path (closed loop over every scenario, controller and estimator)'):
+        warm_closed_loop()
+    if batch:
+        warm_batch()
+    return time.monotonic() - t0
+
+
+def warm_closed_loop() -> None:
+    """The headless loop over every scenario and controller: the nodes' kernels."""
     for name in ('nominal', 'pushes', 'current', 'parametric', 'thruster_failure'):
         sc = load_scenario(name)
         v = load_vehicle(sc.vehicle)
@@ -46,15 +101,19 @@ def warm(batch: bool = False) -> float:
                          cfg, disturbance=sc.disturbance())
         th = v.thrusters
         Allocator(th.positions, th.directions, th.f_min, th.f_max).allocate(np.full(6, 1e3))  # bounded path
-    if batch:
-        from auv_control.batch import BatchCase, simulate_batch
-        sc = load_scenario('nominal')
-        v = load_vehicle(sc.vehicle)
-        cases = [BatchCase(model=v, plant=v, params=params_from_flat({'controller_type': c}), seed=i,
-                           disturbance=sc.disturbance()) for i, c in enumerate(CONTROLLER_TYPES)]
-        simulate_batch(cases, sc.reference(), LoopConfig(duration=0.05))  # one lane per tile
-        simulate_batch(cases * 4, sc.reference(), LoopConfig(duration=0.05))  # full tiles
-    return time.monotonic() - t0
+
+
+def warm_batch() -> None:
+    """The batch core, once per lane count (1 and TILE)."""
+    from auv_control.batch import TILE, BatchCase, simulate_batch
+    sc = load_scenario('nominal')
+    v = load_vehicle(sc.vehicle)
+    cases = [BatchCase(model=v, plant=v, params=params_from_flat({'controller_type': c}), seed=i,
+                       disturbance=sc.disturbance()) for i, c in enumerate(CONTROLLER_TYPES)]
+    with Phase('batch core, one lane per tile (batches of fewer than 16)'):
+        simulate_batch(cases, sc.reference(), LoopConfig(duration=0.05))
+    with Phase(f'batch core, {TILE} lanes per tile'):
+        simulate_batch(cases * (-(-TILE // len(cases))), sc.reference(), LoopConfig(duration=0.05))
 
 
 def warm_api() -> None:
@@ -102,7 +161,7 @@ def warm_api() -> None:
 
 SUITE_RUNS = (('nominal', 'iagsta'), ('pushes', 'agsta'), ('current', 'gsta'), ('parametric', 'pid'),
               ('thruster_failure', 'iagsta'))
-SUITE_DOMAIN = 29
+SUITE_DOMAIN = 29 + int(os.environ.get('AUV_TEST_DOMAIN_OFFSET', '0') or 0)  # the test suite's offset
 
 
 def warm_suite() -> None:
@@ -119,11 +178,22 @@ def warm_suite() -> None:
 
 
 def _stamp_file() -> Path:
+    """Next to the cache it describes: NUMBA_CACHE_DIR, else the package's __pycache__ (numba's
+    in-tree cache) when writable, else the venv."""
+    if os.environ.get('NUMBA_CACHE_DIR'):
+        return Path(os.environ['NUMBA_CACHE_DIR']) / '.auv_control-warmup'
+    cache = Path(__file__).resolve().parent / '__pycache__'
+    try:
+        cache.mkdir(exist_ok=True)
+        if os.access(cache, os.W_OK):
+            return cache / '.auv_control-warmup'
+    except OSError:
+        pass
     return Path(sys.prefix) / '.auv_control-warmup'
 
 
 def _sources_hash() -> str:
-    h = hashlib.sha1()
+    h = hashlib.sha1(f'{sys.version} numba {numba.__version__}'.encode())
     for pkg in ('auv_sim', 'auv_control'):
         root = Path(__file__).resolve().parents[1] / pkg
         for f in sorted(root.rglob('*.py')):
@@ -133,17 +203,27 @@ def _sources_hash() -> str:
 
 def main() -> int:
     suite = '--suite' in sys.argv
-    key = _sources_hash() + (' suite' if suite else '')
+    batch = '--batch' in sys.argv
+    parts = {'batch'} if batch else set()
+    parts |= {'suite'} if suite else set()
+    key = _sources_hash()
     stamp = _stamp_file()
-    if stamp.is_file() and stamp.read_text() == key and '--force' not in sys.argv:
-        return 0
+    done = stamp.read_text().split() if stamp.is_file() else []
+    if done[:1] == [key] and parts <= set(done[1:]) and '--force' not in sys.argv:
+        return 0  # this cache holds every kernel already
+    print(f'warmup: compiling the numba kernels of {Path(__file__).resolve().parents[1]} into their cache '
+          '(once per install or kernel edit)', file=sys.stderr, flush=True)
     t0 = time.monotonic()
-    warm(batch='--batch' in sys.argv)
-    warm_api()
+    warm(batch=batch)
+    with Phase('public core functions on node argument types'):
+        warm_api()
     if suite:
-        warm_suite()
-    stamp.write_text(key)
-    print(f'warmup: numba kernels ready ({time.monotonic() - t0:.1f} s)', file=sys.stderr)
+        with Phase('one short composed suite run per scenario over DDS'):
+            warm_suite()
+    stamp.write_text(' '.join([key, *sorted(parts | (set(done[1:]) if done[:1] == [key] else set()))]))
+    total = sum(sec for _name, sec in compile_log.log)
+    print(f'warmup: numba kernels ready ({time.monotonic() - t0:.1f} s, {len(compile_log.log)} kernels compiled '
+          f'in {total:.1f} s)', file=sys.stderr)
     return 0
 
 

@@ -44,7 +44,7 @@ JIT_INLINE = dict(JIT, inline='always')  # numba IR-level inlining
 
 _ROOT = Path(__file__).resolve().parents[1]
 _PACKAGES = ('auv_sim', 'auv_control')
-_NOT_NUMERIC = ('nodes', 'cli', 'analysis')  # ROS shells, command lines, bag analysis: no kernels
+_NOT_NUMERIC = ('nodes', 'cli', 'analysis', 'warmup.py')  # ROS shells, command lines, bag analysis, warm-up
 
 
 def prefer_512_bit_vectors() -> None:
@@ -145,7 +145,8 @@ def node_twin(dispatcher):
     fn.__module__ = module
     fn.__doc__ = f.__doc__
     from numba import njit
-    opts = dict(JIT, inline='never' if id(dispatcher) in _NODE_CALLED else dispatcher.targetoptions.get('inline', 'never'))
+    inline = 'never' if id(dispatcher) in _NODE_CALLED else dispatcher.targetoptions.get('inline', 'never')
+    opts = dict(JIT, inline=inline)
     twin = _TWINS[id(dispatcher)] = njit(**opts)(fn)
     if fill:
         original = _ORIGINAL_GLOBALS.get(module, vars(sys.modules[module]))

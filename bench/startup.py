@@ -1,0 +1,200 @@
+"""Start-up figures (issue 12.3): importing the launch file, warm and cold start of the suite
+to the first control step, and the whole numba warm-up, in wall seconds.
+
+* launch file: a fresh interpreter loads launch/suite.launch.py and calls
+  generate_launch_description() (launch and launch_ros stubbed: they are not on PyPI, and
+  their own import time is not ours); the bare interpreter start is reported beside it.
+* warm start: `bringup` (every node a separate process, lockstep) with the kernel cache of
+  this tree filled (`python -m auv_control.warmup --suite` first), from the start of the
+  bringup process to the first wrench that a control step produced (not a failsafe one),
+  as seen by a probe node of this script that the simulator waits for.
+* cold start: the same with an empty numba cache (NUMBA_CACHE_DIR = a new directory), as
+  after a fresh install; the nodes' "compiling ..." lines are shown.
+* warm-up: `python -m auv_control.warmup --batch --suite` into an empty cache, with its
+  per-group compile times.
+
+Usage: .venv/bin/python bench/startup.py [--only launch warm cold warmup] [--repeat 3]
+                                         [--domain 180] [--json out.json]
+ROS processes run on --domain (default: $ROS_DOMAIN_ID or 0), localhost discovery only.
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import parser, report  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBE = 'bench_startup_probe'
+TARGETS = {'launch': 1.0, 'warm': 3.0, 'cold': 20.0, 'warmup': 60.0}  # issue 12.3, idle machine
+
+LAUNCH_SNIPPET = r'''
+import importlib.util, sys, time, types
+from unittest import mock
+for m in ('launch', 'launch.actions', 'launch.event_handlers', 'launch.events', 'launch.substitutions',
+          'launch_ros', 'launch_ros.actions'):
+    sys.modules[m] = mock.MagicMock()
+spec = importlib.util.spec_from_file_location('suite_launch', sys.argv[1])
+mod = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(mod)
+mod.generate_launch_description()
+print('numba imported' if 'numba' in sys.modules else 'numba not imported')
+'''
+
+
+def _env(domain: int, **extra: str) -> dict[str, str]:
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get('PYTHONPATH', ''), PYTHONDONTWRITEBYTECODE='1')
+    env.setdefault('AMENT_PREFIX_PATH', sys.prefix)
+    env.update(extra)
+    return env
+
+
+def _wall(cmd: list[str], env: dict[str, str]) -> tuple[float, subprocess.CompletedProcess]:
+    t0 = time.monotonic()
+    res = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True, timeout=3600)
+    return time.monotonic() - t0, res
+
+
+def launch_import(repeat: int, domain: int) -> dict:
+    """Fresh interpreter: load the launch file + generate_launch_description(), vs `pass`."""
+    env = _env(domain)
+    base = [_wall([sys.executable, '-c', 'pass'], env)[0] for _ in range(repeat)]
+    runs = []
+    for _ in range(repeat):
+        wall, res = _wall([sys.executable, '-c', LAUNCH_SNIPPET, str(ROOT / 'launch' / 'suite.launch.py')], env)
+        if res.returncode != 0:
+            raise RuntimeError(f'launch file failed: {res.stderr.strip()[-400:]}')
+        runs.append(wall)
+    return {'median_s': float(np.median(runs)), 'interpreter_s': float(np.median(base)),
+            'numba': res.stdout.strip(), 'target_s': TARGETS['launch']}
+
+
+def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path, timeout: float = 900.0) -> float:
+    """Seconds from starting `bringup` to the first non-failsafe wrench on controller/wrench."""
+    os.environ.update(_env(domain))  # this process's probe node, before rclpy.init
+    import rclpy
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    rclpy.init()
+    node = rclpy.create_node(PROBE)
+    got: list[float] = []
+
+    def on_wrench(msg) -> None:
+        if msg.header.frame_id != 'failsafe' and not got:
+            got.append(time.monotonic())
+
+    node.create_subscription(WrenchStamped, 'controller/wrench', on_wrench,
+                             QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    cmd = [sys.executable, '-m', 'auv_control.cli.bringup', '--duration', '2', '--log-dir', str(log_dir),
+           '--wait-for', PROBE]
+    t0 = time.monotonic()
+    proc = subprocess.Popen(cmd, env=_env(domain, **extra_env), cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        while not got and proc.poll() is None and time.monotonic() - t0 < timeout:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        node.destroy_node()
+        rclpy.shutdown()
+    if not got:
+        raise RuntimeError(f'no control step within {timeout} s (bringup exit {proc.returncode}): {err[-400:]}; '
+                           f'logs in {log_dir}')
+    return got[0] - t0
+
+
+def _compiling_lines(log_dir: Path) -> list[str]:
+    lines = []
+    for f in sorted(log_dir.glob('*.log')):
+        lines += [f'{f.stem}: {ln.strip()}' for ln in f.read_text(errors='replace').splitlines() if 'compil' in ln]
+    return lines
+
+
+def start(kind: str, repeat: int, domain: int) -> dict:
+    """Warm or cold start (median of `repeat` runs) to the first control step."""
+    runs, notes = [], []
+    for i in range(repeat):
+        with tempfile.TemporaryDirectory(prefix=f'auv_bench_{kind}_') as tmp:
+            extra = {'NUMBA_CACHE_DIR': str(Path(tmp) / 'numba_cache')} if kind == 'cold' else {}
+            log_dir = Path(tmp) / 'logs'
+            runs.append(_run_child(kind, domain, extra, log_dir))
+            if i == 0:
+                notes = _compiling_lines(log_dir)
+    for ln in notes:
+        print(f'  {kind} start, {ln}')
+    return {'median_s': float(np.median(runs)), 'max_s': float(np.max(runs)), 'runs': len(runs),
+            'target_s': TARGETS[kind]}
+
+
+def _run_child(kind: str, domain: int, extra: dict[str, str], log_dir: Path) -> float:
+    """One start in a child process (rclpy can be initialised once per process cleanly)."""
+    import json
+    cmd = [sys.executable, __file__, '--child', json.dumps({'domain': domain, 'env': extra, 'log_dir': str(log_dir)})]
+    res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=1800)
+    if res.returncode != 0:
+        raise RuntimeError(f'{kind} start failed: {res.stderr.strip()[-600:]}')
+    return float(res.stdout.strip().splitlines()[-1])
+
+
+def warmup(domain: int) -> dict:
+    """The whole warm-up into an empty cache."""
+    with tempfile.TemporaryDirectory(prefix='auv_bench_warmup_') as tmp:
+        env = _env(domain, NUMBA_CACHE_DIR=tmp)
+        wall, res = _wall([sys.executable, '-m', 'auv_control.warmup', '--batch', '--suite'], env)
+    if res.returncode != 0:
+        raise RuntimeError(f'warmup failed: {res.stderr.strip()[-600:]}')
+    for ln in res.stderr.strip().splitlines():
+        print(f'  {ln}')
+    return {'wall_s': wall, 'target_s': TARGETS['warmup']}
+
+
+def main() -> None:
+    ap = parser(__doc__)
+    ap.add_argument('--only', nargs='+', choices=('launch', 'warm', 'cold', 'warmup'),
+                    default=['launch', 'warm', 'cold', 'warmup'])
+    ap.add_argument('--repeat', type=int, default=3, help='runs per start figure (median)')
+    ap.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0')))
+    ap.add_argument('--child', default='', help=argparse_hidden())
+    args = ap.parse_args()
+    if args.child:
+        import json
+        c = json.loads(args.child)
+        print(first_control_step(c['domain'], c['env'], Path(c['log_dir'])))
+        return
+    print(f'load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}', flush=True)
+    figs = {}
+    if 'launch' in args.only:
+        figs['import launch file + generate_launch_description'] = launch_import(args.repeat, args.domain)
+    if 'warm' in args.only:
+        res = subprocess.run([sys.executable, '-m', 'auv_control.warmup', '--suite'], cwd=ROOT,
+                             env=_env(args.domain), capture_output=True, text=True)
+        if res.returncode != 0:
+            raise RuntimeError(f'warmup failed: {res.stderr.strip()[-600:]}')
+        figs['warm start to first control step'] = start('warm', args.repeat, args.domain)
+    if 'cold' in args.only:
+        figs['cold start (empty cache) to first control step'] = start('cold', max(1, args.repeat // 2),
+                                                                        args.domain)
+    if 'warmup' in args.only:
+        figs['warmup --batch --suite, empty cache'] = warmup(args.domain)
+    print(f'load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}')
+    report(figs, args.json)
+
+
+def argparse_hidden() -> str:
+    import argparse
+    return argparse.SUPPRESS
+
+
+if __name__ == '__main__':
+    main()
