@@ -27,17 +27,10 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
-os.environ.setdefault('AUV_QUIET_COMPILE', '1')  # this module reports compiles itself, per group
+import numba
+import numpy as np
 
-import numba  # noqa: E402
-import numpy as np  # noqa: E402
-
-from auv_control.allocation import Allocator  # noqa: E402
-from auv_control.closed_loop import LoopConfig, simulate  # noqa: E402
-from auv_control.params import CONTROLLER_TYPES, params_from_flat  # noqa: E402
-from auv_sim.jit import compile_log  # noqa: E402
-from auv_sim.scenario import load_scenario  # noqa: E402
-from auv_sim.vehicle import load_vehicle  # noqa: E402
+from auv_sim.jit import compile_log  # numba's set-up only: compiles nothing
 
 # kernel groups of the report: first match of a name fragment of the compiled kernel
 GROUPS = (('batch core', ('run_chunk_k', 'run_tile_k')),
@@ -62,11 +55,10 @@ class Phase:
     def __init__(self, title: str) -> None:
         self.title = title
 
-    def __enter__(self) -> Phase:
+    def __enter__(self) -> None:
         self.t0 = time.monotonic()
         self.n0 = len(compile_log.log)
         print(f'warmup: {self.title} ...', file=sys.stderr, flush=True)
-        return self
 
     def __exit__(self, *exc) -> None:
         groups: dict[str, list[float]] = defaultdict(list)
@@ -90,6 +82,11 @@ def warm(batch: bool = False) -> float:
 
 def warm_closed_loop() -> None:
     """The headless loop over every scenario and controller: the nodes' kernels."""
+    from auv_control.allocation import Allocator
+    from auv_control.closed_loop import LoopConfig, simulate
+    from auv_control.params import CONTROLLER_TYPES, params_from_flat
+    from auv_sim.scenario import load_scenario
+    from auv_sim.vehicle import load_vehicle
     for name in ('nominal', 'pushes', 'current', 'parametric', 'thruster_failure'):
         sc = load_scenario(name)
         v = load_vehicle(sc.vehicle)
@@ -106,6 +103,10 @@ def warm_closed_loop() -> None:
 def warm_batch() -> None:
     """The batch core, once per lane count (1 and TILE)."""
     from auv_control.batch import TILE, BatchCase, simulate_batch
+    from auv_control.closed_loop import LoopConfig
+    from auv_control.params import CONTROLLER_TYPES, params_from_flat
+    from auv_sim.scenario import load_scenario
+    from auv_sim.vehicle import load_vehicle
     sc = load_scenario('nominal')
     v = load_vehicle(sc.vehicle)
     cases = [BatchCase(model=v, plant=v, params=params_from_flat({'controller_type': c}), seed=i,
@@ -119,14 +120,27 @@ def warm_batch() -> None:
 def warm_api() -> None:
     """Every public core function once, on the argument types the nodes pass."""
     from auv_control import gsta
-    from auv_control.estimation import (DepthObserverState, depth_observer_step, differentiator_init,
-                                        eta_from_sensors, levant_step, vertical_acceleration)
+    from auv_control.allocation import Allocator
+    from auv_control.estimation import (
+        DepthObserverState,
+        depth_observer_step,
+        differentiator_init,
+        eta_from_sensors,
+        levant_step,
+        vertical_acceleration,
+    )
     from auv_control.law import model_wrench
     from auv_sim import kinematics as k
     from auv_sim import model as m
     from auv_sim.plant import initial_state, plant_dynamics, plant_step, specific_force
-    from auv_sim.sensors import SensorNoise, depth_from_pressure, imu_reading, pressure_reading
+    from auv_sim.sensors import (
+        SensorNoise,
+        depth_from_pressure,
+        imu_reading,
+        pressure_reading,
+    )
     from auv_sim.thrusters import thrust_wrench, thruster_step
+    from auv_sim.vehicle import load_vehicle
     eta = np.array([0.1, -0.2, 0.5, 0.05, -0.03, 0.7])
     nu = np.array([0.1, 0.0, 0.05, 0.01, 0.02, 0.03])
     rng = np.random.default_rng(0)
@@ -211,6 +225,7 @@ def main() -> int:
     done = stamp.read_text().split() if stamp.is_file() else []
     if done[:1] == [key] and parts <= set(done[1:]) and '--force' not in sys.argv:
         return 0  # this cache holds every kernel already
+    compile_log.announce = False  # reported here, per group
     print(f'warmup: compiling the numba kernels of {Path(__file__).resolve().parents[1]} into their cache '
           '(once per install or kernel edit)', file=sys.stderr, flush=True)
     t0 = time.monotonic()

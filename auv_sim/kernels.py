@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numba import njit, vectorize
 
-from .jit import JIT, JIT_INLINE, node_called, node_entries  # first: numba's set-up, before anything compiles
+from .jit import JIT, JIT_INLINE, node_called, node_entries  # numba set-up first
 from .vecmath import asin_s, atan2_s, log_s, sincos_s
 
 # --- vehicle vector layout (VehicleParams -> pv) ----------------------------------------

@@ -14,7 +14,7 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-from .jit import JIT_INLINE, node_called  # first: numba's set-up, before anything compiles
+from .jit import JIT_INLINE, node_called  # numba's set-up first
 
 
 @intrinsic

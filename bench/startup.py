@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import parser, report  # noqa: E402
+from _common import parser, report
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBE = 'bench_startup_probe'
@@ -59,7 +59,7 @@ def _env(domain: int, **extra: str) -> dict[str, str]:
 
 def _wall(cmd: list[str], env: dict[str, str]) -> tuple[float, subprocess.CompletedProcess]:
     t0 = time.monotonic()
-    res = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True, timeout=3600)
+    res = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True, timeout=3600, check=False)
     return time.monotonic() - t0, res
 
 
@@ -101,7 +101,7 @@ def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path, ti
     try:
         while not got and proc.poll() is None and time.monotonic() - t0 < timeout:
             rclpy.spin_once(node, timeout_sec=0.05)
-        out, err = proc.communicate(timeout=120)
+        _out, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -141,7 +141,7 @@ def _run_child(kind: str, domain: int, extra: dict[str, str], log_dir: Path) -> 
     """One start in a child process (rclpy can be initialised once per process cleanly)."""
     import json
     cmd = [sys.executable, __file__, '--child', json.dumps({'domain': domain, 'env': extra, 'log_dir': str(log_dir)})]
-    res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=1800)
+    res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=1800, check=False)
     if res.returncode != 0:
         raise RuntimeError(f'{kind} start failed: {res.stderr.strip()[-600:]}')
     return float(res.stdout.strip().splitlines()[-1])
@@ -178,7 +178,7 @@ def main() -> None:
         figs['import launch file + generate_launch_description'] = launch_import(args.repeat, args.domain)
     if 'warm' in args.only:
         res = subprocess.run([sys.executable, '-m', 'auv_control.warmup', '--suite'], cwd=ROOT,
-                             env=_env(args.domain), capture_output=True, text=True)
+                             env=_env(args.domain), capture_output=True, text=True, check=False)
         if res.returncode != 0:
             raise RuntimeError(f'warmup failed: {res.stderr.strip()[-600:]}')
         figs['warm start to first control step'] = start('warm', args.repeat, args.domain)
