@@ -14,8 +14,10 @@ to the first control step, and the whole numba warm-up, in wall seconds.
   per-group compile times.
 
 Usage: .venv/bin/python bench/startup.py [--only launch warm cold warmup] [--repeat 3]
-                                         [--domain 180] [--json out.json]
+                                         [--domain 180] [--root CHECKOUT] [--json out.json]
 ROS processes run on --domain (default: $ROS_DOMAIN_ID or 0), localhost discovery only.
+--root measures another checkout's code (e.g. main, for a baseline in the same run); the
+cold figures use a fresh NUMBA_CACHE_DIR, so they never write into that checkout's cache.
 """
 from __future__ import annotations
 
@@ -31,7 +33,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import parser, report
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[1]  # the code under test (--root)
 PROBE = 'bench_startup_probe'
 TARGETS = {'launch': 1.0, 'warm': 3.0, 'cold': 20.0, 'warmup': 60.0}  # issue 12.3, idle machine
 
@@ -121,16 +123,18 @@ def _compiling_lines(log_dir: Path) -> list[str]:
     return lines
 
 
-def start(kind: str, repeat: int, domain: int) -> dict:
-    """Warm or cold start (median of `repeat` runs) to the first control step."""
+def start(kind: str, repeat: int, domain: int, cache_dir: str = '') -> dict:
+    """Warm or cold start (median of `repeat` runs) to the first control step; a warm start
+    with cache_dir uses that NUMBA_CACHE_DIR."""
     runs, notes = [], []
     for i in range(repeat):
         with tempfile.TemporaryDirectory(prefix=f'auv_bench_{kind}_') as tmp:
             extra = {'NUMBA_CACHE_DIR': str(Path(tmp) / 'numba_cache')} if kind == 'cold' else {}
+            if kind == 'warm' and cache_dir:
+                extra = {'NUMBA_CACHE_DIR': cache_dir}
             log_dir = Path(tmp) / 'logs'
             runs.append(_run_child(kind, domain, extra, log_dir))
-            if i == 0:
-                notes = _compiling_lines(log_dir)
+            notes += [f'run {i + 1}, {ln}' for ln in _compiling_lines(log_dir)]
     for ln in notes:
         print(f'  {kind} start, {ln}')
     return {'median_s': float(np.median(runs)), 'max_s': float(np.max(runs)), 'runs': len(runs),
@@ -140,7 +144,8 @@ def start(kind: str, repeat: int, domain: int) -> dict:
 def _run_child(kind: str, domain: int, extra: dict[str, str], log_dir: Path) -> float:
     """One start in a child process (rclpy can be initialised once per process cleanly)."""
     import json
-    cmd = [sys.executable, __file__, '--child', json.dumps({'domain': domain, 'env': extra, 'log_dir': str(log_dir)})]
+    cmd = [sys.executable, __file__, '--root', str(ROOT), '--child',
+           json.dumps({'domain': domain, 'env': extra, 'log_dir': str(log_dir)})]
     res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=1800, check=False)
     if res.returncode != 0:
         raise RuntimeError(f'{kind} start failed: {res.stderr.strip()[-600:]}')
@@ -160,28 +165,37 @@ def warmup(domain: int) -> dict:
 
 
 def main() -> None:
+    global ROOT
     ap = parser(__doc__)
     ap.add_argument('--only', nargs='+', choices=('launch', 'warm', 'cold', 'warmup'),
                     default=['launch', 'warm', 'cold', 'warmup'])
     ap.add_argument('--repeat', type=int, default=3, help='runs per start figure (median)')
     ap.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0')))
+    ap.add_argument('--root', default=str(ROOT), help='checkout whose code is measured (default: this one)')
+    ap.add_argument('--cache-dir', default='', help='warm start from this NUMBA_CACHE_DIR (filled by one '
+                    'uncounted start) instead of the checkout cache that the warm-up fills')
     ap.add_argument('--child', default='', help=argparse_hidden())
     args = ap.parse_args()
+    ROOT = Path(args.root).resolve()
     if args.child:
         import json
         c = json.loads(args.child)
         print(first_control_step(c['domain'], c['env'], Path(c['log_dir'])))
         return
+    print(f'code under test: {ROOT}')
     print(f'load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}', flush=True)
     figs = {}
     if 'launch' in args.only:
         figs['import launch file + generate_launch_description'] = launch_import(args.repeat, args.domain)
     if 'warm' in args.only:
-        res = subprocess.run([sys.executable, '-m', 'auv_control.warmup', '--suite'], cwd=ROOT,
-                             env=_env(args.domain), capture_output=True, text=True, check=False)
-        if res.returncode != 0:
-            raise RuntimeError(f'warmup failed: {res.stderr.strip()[-600:]}')
-        figs['warm start to first control step'] = start('warm', args.repeat, args.domain)
+        if args.cache_dir:  # fill it with what the nodes load: one start, not counted
+            start('warm', 1, args.domain, args.cache_dir)
+        else:
+            res = subprocess.run([sys.executable, '-m', 'auv_control.warmup', '--suite'], cwd=ROOT,
+                                 env=_env(args.domain), capture_output=True, text=True, check=False)
+            if res.returncode != 0:
+                raise RuntimeError(f'warmup failed: {res.stderr.strip()[-600:]}')
+        figs['warm start to first control step'] = start('warm', args.repeat, args.domain, args.cache_dir)
     if 'cold' in args.only:
         figs['cold start (empty cache) to first control step'] = start('cold', max(1, args.repeat // 2),
                                                                         args.domain)
