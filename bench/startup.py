@@ -103,6 +103,9 @@ def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path, ti
     try:
         while not got and proc.poll() is None and time.monotonic() - t0 < timeout:
             rclpy.spin_once(node, timeout_sec=0.05)
+        drain = time.monotonic() + 5.0  # a short run can end before its messages were taken
+        while not got and time.monotonic() < drain:
+            rclpy.spin_once(node, timeout_sec=0.05)
         _out, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
