@@ -69,13 +69,16 @@ def _trial(i: int, moment: float | None, sig: int, tmp: Path) -> dict:
     os.killpg(procs['recorder'].pid, sig)
     t_sig = time.monotonic()
     codes, exit_s = {}, {}
+    while len(codes) < len(procs) and time.monotonic() - t_sig < SHUTDOWN_LIMIT:
+        for exe, p in procs.items():
+            if exe not in codes and p.poll() is not None:
+                codes[exe], exit_s[exe] = p.returncode, time.monotonic() - t_sig
+        time.sleep(0.02)
     for exe, p in procs.items():
-        try:
-            codes[exe] = p.wait(timeout=max(0.1, SHUTDOWN_LIMIT - (time.monotonic() - t_sig)))
-        except subprocess.TimeoutExpired:
+        if exe not in codes:
             p.kill()
-            codes[exe] = 'hung'
-        exit_s[exe] = time.monotonic() - t_sig
+            p.wait()
+            codes[exe], exit_s[exe] = 'hung', SHUTDOWN_LIMIT
     logs = {exe: (log_dir / f'{exe}.log').read_text(errors='replace') for exe in procs}
     return {'i': i, 'signal': signal.Signals(sig).name, 'at': t_sig - t0, 'sim_finished': finished,
             'codes': codes, 'exit_s': exit_s, 'bad': {e: [b for b in BAD if b in text] for e, text in logs.items()},
@@ -113,9 +116,9 @@ def test_sigint_and_sigterm_at_random_moments_end_every_node_cleanly(tmp_path, c
         print('| trial | signal | at (s) | sim finished | slowest exit (s) | exit codes |')
         print('|---|---|---|---|---|---|')
         for t in trials:
-            slow = max(t['exit_s'].values())
-            print(f"| {t['i']} | {t['signal']} | {t['at']:.2f} | {t['sim_finished']} | {slow:.2f} | "
-                  f"{sorted(set(t['codes'].values()), key=str)} |")
+            slow = max(t['exit_s'], key=t['exit_s'].get)
+            print(f"| {t['i']} | {t['signal']} | {t['at']:.2f} | {t['sim_finished']} | "
+                  f"{t['exit_s'][slow]:.2f} ({slow}) | {sorted(set(t['codes'].values()), key=str)} |")
     for t in trials:
         where = f"trial {t['i']} ({t['signal']} at {t['at']:.2f} s)"
         for exe, code in t['codes'].items():
