@@ -47,7 +47,8 @@ class AxisGains:
     """Gains of one axis (units: m or rad for the axis, s)."""
 
     Lambda: float = spec(1.0, 'Sliding-surface slope Lambda_i [P eq. 15] (1/s)', lo=1e-3, hi=50.0)
-    mu1: float = spec(1.0, 'GSTA square-root term weight mu_1 [P eq. 12] (> 0)', lo=1e-6, hi=100.0)
+    # 0.2, not 1: the sgn/sqrt terms set the thruster-lag limit cycle (docs/chattering.md)
+    mu1: float = spec(0.2, 'GSTA square-root term weight mu_1 [P eq. 12] (> 0)', lo=1e-6, hi=100.0)
     mu2: float = spec(1.0, 'GSTA linear term weight mu_2 [P eq. 12]', lo=0.0, hi=100.0)
     k1_init: float = spec(1.0, 'Initial (GSTA: fixed) gain k1 [P eq. 12]; k_min <= k1_init <= k_max',
                           lo=0.0, hi=1000.0)

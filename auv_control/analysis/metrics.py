@@ -278,6 +278,89 @@ def chattering(t: ArrayLike, tau: ArrayLike) -> float:
     return float(np.sum(np.abs(np.diff(taua))) / (ta[-1] - ta[0]))
 
 
+def _uniform(ta: Vec, name: str) -> float:
+    d = np.diff(ta)
+    if len(d) < 3 or not np.all(d > 0) or np.ptp(d) > 1e-6 * float(np.mean(d)):
+        msg = f'{name}: needs at least 4 uniformly spaced, increasing samples'
+        raise ValueError(msg)
+    return float(np.mean(d))
+
+
+def power_spectrum(t: ArrayLike, tau: ArrayLike) -> tuple[Vec, Vec]:
+    """One-sided power spectral density of tau (mean removed, periodogram).
+
+    Args:
+        t: Uniform sample times, shape (N,), s.
+        tau: Control input, shape (N,), N or N m.
+
+    Returns:
+        (f, psd): frequencies in Hz from 0 to the Nyquist rate, and unit(tau)^2/Hz; the sum
+        of psd * df is the variance of tau.
+
+    Raises:
+        ValueError: Bad ``t`` or ``tau``, or non-uniform ``t``.
+    """
+    ta, x = _signal(t, 'tau', tau)
+    dt = _uniform(ta, 't')
+    x = x - np.mean(x)
+    n = len(x)
+    X = np.fft.rfft(x)
+    psd = (np.abs(X) ** 2) * dt / n
+    psd[1:(n + 1) // 2] *= 2.0  # one-sided (not the Nyquist bin of an even n, nor DC)
+    return np.fft.rfftfreq(n, dt), psd
+
+
+def rms_above(t: ArrayLike, tau: ArrayLike, f_c: float = 1.0) -> float:
+    """RMS of the part of tau above f_c (Hz): the chatter that no tracking needs.
+
+    Args:
+        t: Uniform sample times, shape (N,), s.
+        tau: Control input, shape (N,).
+        f_c: Cut-off frequency, Hz, > 0.
+
+    Returns:
+        sqrt(sum of the power spectrum over f > f_c), unit(tau).
+
+    Raises:
+        ValueError: Bad ``t``, ``tau`` or ``f_c``.
+
+    Examples:
+        >>> t = np.arange(1000) * 0.01
+        >>> round(rms_above(t, 0.5 + np.sin(2 * np.pi * 0.2 * t) + 2 * np.sin(2 * np.pi * 3 * t)), 6)
+        1.414214
+    """
+    if not (np.isfinite(f_c) and f_c > 0):
+        msg = f'f_c: must be finite and > 0 Hz, got {f_c!r}'
+        raise ValueError(msg)
+    f, psd = power_spectrum(t, tau)
+    df = float(f[1] - f[0])
+    return float(np.sqrt(np.sum(psd[f > f_c]) * df))
+
+
+def dominant_frequency(t: ArrayLike, tau: ArrayLike, f_c: float = 1.0) -> float:
+    """Frequency (Hz) of the largest line of tau's spectrum above f_c (nan if none there).
+
+    Examples:
+        >>> t = np.arange(1000) * 0.01
+        >>> dominant_frequency(t, np.sin(2 * np.pi * 0.2 * t) + 0.1 * np.sin(2 * np.pi * 2.5 * t))
+        2.5
+    """
+    f, psd = power_spectrum(t, tau)
+    m = f > f_c
+    if not np.any(m) or not np.any(psd[m] > 0):
+        return float('nan')
+    return float(f[m][np.argmax(psd[m])])
+
+
+def saturation_time_per_thruster(t: ArrayLike, saturated: ArrayLike) -> tuple[float, ...]:
+    """`saturation_time` of each column of saturated (N, n_thrusters), s."""
+    flags = np.asarray(saturated)
+    if flags.ndim != 2:
+        msg = f'saturated: must have shape (N, n_thrusters), got {flags.shape}'
+        raise ValueError(msg)
+    return tuple(saturation_time(t, flags[:, j]) for j in range(flags.shape[1]))
+
+
 def saturation_time(t: ArrayLike, saturated: ArrayLike) -> float:
     """Time during which any thruster is at a limit (sample-and-hold).
 
