@@ -286,6 +286,11 @@ def _uniform(ta: Vec, name: str) -> float:
     return float(np.mean(d))
 
 
+#: Above this frequency (Hz) the control input is chatter: no reference of the paper's
+#: scenarios needs it (their fastest content is the 30 s yaw sinusoid).
+CHATTER_CUTOFF_HZ = 1.0
+
+
 def power_spectrum(t: ArrayLike, tau: ArrayLike) -> tuple[Vec, Vec]:
     """One-sided power spectral density of tau (mean removed, periodogram).
 
@@ -499,6 +504,10 @@ class AxisMetrics:
         itae: unit(e) s^2.
         max_error_after_settle: max |e| after ``t_settle``, unit(e).
         chattering: total variation of tau per second, unit(tau)/s.
+        rms_above_1hz: RMS of tau above 1 Hz (`rms_above`), unit(tau); nan when the samples
+            are too few or not uniform.
+        dominant_hz: Largest line of tau's spectrum above 1 Hz (`dominant_frequency`), Hz; nan
+            as above.
     """
 
     rmse: float
@@ -508,6 +517,8 @@ class AxisMetrics:
     itae: float
     max_error_after_settle: float
     chattering: float
+    rms_above_1hz: float = float('nan')
+    dominant_hz: float = float('nan')
 
 
 def axis_metrics(
@@ -548,4 +559,13 @@ def axis_metrics(
         itae=itae(ta, ea),
         max_error_after_settle=max_error_after(ta, ea, ts),
         chattering=chattering(ta, taua),
+        **_spectral(ta, taua),
     )
+
+
+def _spectral(t: Vec, tau: Vec) -> dict[str, float]:
+    try:
+        return {'rms_above_1hz': rms_above(t, tau, CHATTER_CUTOFF_HZ),
+                'dominant_hz': dominant_frequency(t, tau, CHATTER_CUTOFF_HZ)}
+    except ValueError:
+        return {'rms_above_1hz': float('nan'), 'dominant_hz': float('nan')}

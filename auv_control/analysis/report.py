@@ -113,6 +113,7 @@ class RunResult:
         control_rate_hz: Rate of the control samples (median of the wrench stamp steps).
         saturation_time: Time any thruster command sat at a limit, s (None: no limits or
             no thrust commands).
+        saturation_per_thruster: Thruster name -> its saturated time, s (None as above).
         duration: Span of the control samples, s.
         truncated: The bag was cut (recorder killed).
         warnings: Everything that was missing, damaged or not computable.
@@ -140,6 +141,7 @@ class RunResult:
     answered_twice: dict[str, list[float]] = field(default_factory=dict)
     failsafe: dict[str, list[float]] = field(default_factory=dict)
     controller_switches: tuple[tuple[float, str, str], ...] = ()
+    saturation_per_thruster: dict[str, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -309,6 +311,21 @@ def _saturation(run: Run, warnings: list[str]) -> float | None:
     return metrics.saturation_time(run.thrust.t, flags)
 
 
+def _saturation_per_thruster(run: Run) -> dict[str, float] | None:
+    """Thruster name -> time its command sat at a limit, s (None when `_saturation` is)."""
+    if len(run.thrust) < 2 or not run.thrust.names:
+        return None
+    limits = thrust_limits(run)
+    if limits is None:
+        return None
+    lo, hi = limits
+    tol = SATURATION_REL_TOL * (hi - lo)
+    u = run.thrust.values
+    with np.errstate(invalid='ignore'):
+        flags = np.isfinite(u) & ((u >= hi - tol) | (u <= lo + tol))
+    return dict(zip(run.thrust.names, metrics.saturation_time_per_thruster(run.thrust.t, flags)))
+
+
 # --------------------------------------------------------------------------- analysis
 
 
@@ -356,6 +373,7 @@ def analyze_run(run: Run, settle: float | None = None) -> RunResult:
         axes=tuple(results),
         control_rate_hz=rate,
         saturation_time=_saturation(run, warnings),
+        saturation_per_thruster=_saturation_per_thruster(run),
         duration=span,
         truncated=run.truncated,
         warnings=tuple(warnings),
@@ -378,6 +396,8 @@ _METRICS: tuple[tuple[str, str, str, str], ...] = (
     ('itae', 'ITAE', 'integral of (t - t0) |e| dt', '{u} s^2'),
     ('max_error_after_settle', 'Max |error| after settling', 'max |e| after the settling time', '{u}'),
     ('chattering', 'Chattering', 'total variation of tau per second', '{tu}/s'),
+    ('rms_above_1hz', 'Chatter rms above 1 Hz', 'rms of tau above 1 Hz (power spectrum)', '{tu}'),
+    ('dominant_hz', 'Chatter dominant frequency', 'largest line of the spectrum of tau above 1 Hz', 'Hz'),
 )
 _GAINS: tuple[tuple[str, str, str], ...] = (
     ('k1_start', 'k1 start', 'start'), ('k1_max', 'k1 max', 'max'), ('k1_final', 'k1 final', 'final'),
@@ -501,7 +521,11 @@ def markdown(tables: Sequence[Table], results: Sequence[RunResult],
         lines += [f'## {r.name}: scenario {r.scenario}, controller {r.controller}', '',
                   f'Control rate {rate}; {r.duration:.3f} s analysed; thruster saturation time '
                   f'{_fmt(r.saturation_time)} s' + ('; **bag truncated**' if r.truncated else '') + '.', '']
+        if r.saturation_per_thruster:
+            lines += ['Saturation time per thruster (s): ' + ', '.join(
+                f'{k} {_fmt(v)}' for k, v in r.saturation_per_thruster.items()) + '.', '']
         header = ['axis', 'RMSE', 'ISE', 'IAE', 'INT', 'ITAE', 'max err (settled)', 'chattering',
+                  'tau rms > 1 Hz', 'tau dominant (Hz)',
                   'k1 start/max/final', 'k2 start/max/final', 'error from']
         rows = []
         for x in r.axes:
