@@ -220,6 +220,29 @@ def gains_figure(axis_name: str, runs: Sequence[AxisSeries]) -> Figure:
     return fig
 
 
+def spectrum_figure(axis_name: str, tau_unit: str, runs: Sequence[AxisSeries], t_from: float = 10.0) -> Figure:
+    """Power spectral density of tau per run (log scale), from t >= t_from; the legend gives
+    each run's rms of tau above 1 Hz (the chatter, issue 16).
+
+    Raises:
+        ValueError: ``runs`` is empty or a run has fewer than 4 samples after t_from.
+    """
+    from auv_control.analysis.metrics import CHATTER_CUTOFF_HZ, power_spectrum, rms_above
+    _check_runs(runs)
+    fig = Figure(figsize=(8.0, 4.0))
+    ax = fig.add_subplot(1, 1, 1)
+    for r, color in zip(runs, _colors(runs)):
+        m = r.t >= t_from
+        f, psd = power_spectrum(r.t[m], r.tau[m])
+        hf = rms_above(r.t[m], r.tau[m], CHATTER_CUTOFF_HZ)
+        ax.semilogy(f[1:], np.maximum(psd[1:], 1e-12), color=color, lw=0.8,
+                    label=f'{r.label} (rms > {CHATTER_CUTOFF_HZ:g} Hz: {hf:.3g} {tau_unit})')
+    ax.axvline(CHATTER_CUTOFF_HZ, color='0.5', ls='--', lw=0.8)
+    ax.set_xlabel('frequency (Hz)')
+    _finish(ax, f'{axis_name}: power spectrum of tau (t >= {t_from:g} s)', f'PSD ({tau_unit}^2/Hz)')
+    return fig
+
+
 def save(fig: Figure, path: str | Path) -> Path:
     """Write ``fig`` as a PNG (``DPI`` dots per inch), creating parent directories.
 

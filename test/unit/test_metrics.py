@@ -238,3 +238,14 @@ def test_bad_gain_stats_options_are_rejected():
         m.gain_stats(t, t, tail=0.0)
     with pytest.raises(ValueError, match=r'rel_tol: must be finite and >= 0'):
         m.gain_stats(t, t, rel_tol=-0.1)
+
+
+def test_rms_above_and_dominant_frequency_of_two_sines():
+    from auv_control.analysis.metrics import dominant_frequency, rms_above, saturation_time_per_thruster
+    t = np.arange(2000) * 0.01
+    x = 3.0 + np.sin(2 * np.pi * 0.25 * t) + 0.5 * np.sin(2 * np.pi * 4.0 * t)
+    assert rms_above(t, x, 1.0) == pytest.approx(0.5 / np.sqrt(2), rel=1e-6)
+    assert dominant_frequency(t, x, 1.0) == pytest.approx(4.0)
+    with pytest.raises(ValueError, match='uniformly'):
+        rms_above(np.r_[t[:-1], t[-1] + 1.0], x)
+    assert saturation_time_per_thruster([0.0, 1.0, 2.0, 4.0], [[0, 1], [0, 0], [1, 0], [1, 1]]) == (2.0, 1.0)

@@ -121,3 +121,13 @@ def test_figures_reject_empty_runs_and_runs_without_gains():
         gains_figure('Depth', [_run('PID', gains=False)])
     with pytest.raises(ValueError, match=r'error_wrap: must be a positive period'):
         tracking_figure('Yaw', 'deg', 'N m', [_run('IAGSTA')], error_wrap=0.0)
+
+
+def test_spectrum_figure_names_each_runs_chatter():
+    from auv_control.analysis import plots
+    t = np.arange(3000) * 0.01
+    runs = [plots.AxisSeries(name, t, 0 * t, 0 * t, a * np.sin(2 * np.pi * 3.0 * t))
+            for name, a in (('A', 1.0), ('B', 0.1))]
+    fig = plots.spectrum_figure('depth', 'N', runs)
+    labels = [h.get_label() for h in fig.axes[0].get_lines() if not h.get_label().startswith('_')]
+    assert len(labels) == 2 and '0.707 N' in labels[0] and '0.0707 N' in labels[1]
