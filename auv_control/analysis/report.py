@@ -618,6 +618,9 @@ def json_text(results: Sequence[RunResult], tables: Sequence[Table]) -> str:
 # --------------------------------------------------------------------------- figures
 
 
+SPECTRUM_FROM = 10.0  # s: the power spectrum of tau is taken after the start-up transient
+
+
 def _safe(name: str) -> str:
     return re.sub(r'[^A-Za-z0-9_.-]+', '_', name).strip('_') or 'run'
 
@@ -628,6 +631,10 @@ def _axis_figures(prefix: str, axis: str, series: list[plots.AxisSeries]) -> dic
         label, unit, tau_unit, series, error_wrap=360.0 if angular else None)}
     if any(s.k1 is not None or s.k2 is not None for s in series):
         out[f'{prefix}_{axis}_gains.png'] = plots.gains_figure(label, series)
+    t_end = min(float(s.t[-1]) for s in series)
+    t_from = SPECTRUM_FROM if t_end >= 2 * SPECTRUM_FROM else 0.5 * t_end  # past the transient
+    if all(np.count_nonzero(s.t >= t_from) >= 16 for s in series):
+        out[f'{prefix}_{axis}_spectrum.png'] = plots.spectrum_figure(label, tau_unit, series, t_from=t_from)
     return out
 
 

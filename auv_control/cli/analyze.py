@@ -4,7 +4,8 @@ Usage: analyze BAG [BAG ...] [--out DIR] [--settle S]
 
 Writes into DIR: ``tables.md`` (per-run tables and the paper's Tables I-IV layout: rows
 scenario, columns controller x axis), ``table_<metric>.csv``, ``metrics.json`` and PNG
-figures (``<run>/<run>_<axis>_tracking.png``, ``..._gains.png``, and
+figures (``<run>/<run>_<axis>_tracking.png``, ``..._gains.png``, ``..._spectrum.png`` (power
+spectrum of tau after 10 s, the chatter), and
 ``overlay_<scenario>_<axis>_*.png`` when a scenario has several runs). Depth in m, yaw in
 degrees; INT [P eq. 48] is summed over the control samples (the controller/wrench rate,
 given with it).

@@ -430,8 +430,8 @@ def test_analyze_writes_tables_csv_json_and_figures(tmp_path, capsys):
     data = json.loads((out / 'metrics.json').read_text())
     assert data['runs'][0]['axes']['z']['metrics']['int'] == pytest.approx(510.0)
     assert '| nominal |' in (out / 'tables.md').read_text()
-    for name in ('a/a_z_tracking.png', 'a/a_psi_gains.png', 'overlay_nominal_z_tracking.png',
-                 'overlay_nominal_psi_gains.png'):
+    for name in ('a/a_z_tracking.png', 'a/a_psi_gains.png', 'a/a_z_spectrum.png', 'overlay_nominal_z_tracking.png',
+                 'overlay_nominal_psi_gains.png', 'overlay_nominal_z_spectrum.png'):
         assert (out / name).read_bytes()[:4] == b'\x89PNG'
 
 
