@@ -3,7 +3,9 @@
 The node shells call these so that nothing non-finite, implausible or out of limit passes
 from a sensor to the law, or from the law to a thruster:
 
-* `check_pressure`, `check_imu`: one sample -> cleaned value or the reason it is rejected.
+* `check_pressure`, `check_imu`: one sample -> cleaned value or the reason it is rejected;
+  `imu_reason` is the same IMU test on plain floats (no numpy: a rejection costs about a
+  microsecond, and no value, however large, raises a numpy warning).
 * `Supervisor`: last accepted stamp (ROS clock) and arrival (steady clock) per sensor; the
   failsafe is active while any sensor is older than the timeout on either clock.
 * `hold_wrench`: the failsafe "hold" wrench, buoyancy compensation g(eta) of the nominal model.
@@ -11,6 +13,7 @@ from a sensor to the law, or from the law to a thruster:
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -60,12 +63,29 @@ class SampleLimits:
 def check_pressure(pressure: float, rho: float, gravity: float,
                    limits: SampleLimits) -> tuple[float | None, str | None]:
     """Depth (m) from an absolute pressure (Pa), or (None, reason)."""
-    if not np.isfinite(pressure):
+    pressure = float(pressure)
+    if not math.isfinite(pressure):
         return None, 'non_finite'
-    depth = depth_from_pressure(float(pressure), rho, gravity)
+    depth = depth_from_pressure(pressure, rho, gravity)
     if not limits.depth_min <= depth <= limits.depth_max:
         return None, 'depth'
     return depth, None
+
+
+def imu_reason(qw: float, qx: float, qy: float, qz: float, wx: float, wy: float, wz: float,
+               fx: float, fy: float, fz: float, limits: SampleLimits) -> tuple[str | None, float]:
+    """(why the IMU sample is rejected or None, |q|) on plain floats; see `check_imu`."""
+    isfinite = math.isfinite
+    if not (isfinite(qw) and isfinite(qx) and isfinite(qy) and isfinite(qz) and isfinite(wx) and isfinite(wy)
+            and isfinite(wz) and isfinite(fx) and isfinite(fy) and isfinite(fz)):
+        return 'non_finite', 0.0
+    n = math.hypot(qw, qx, qy, qz)  # no overflow for huge components
+    if abs(n - 1.0) > limits.quat_tolerance:
+        return 'quaternion', n
+    r, f = limits.max_angular_rate, limits.max_specific_force
+    if abs(wx) > r or abs(wy) > r or abs(wz) > r or abs(fx) > f or abs(fy) > f or abs(fz) > f:
+        return 'range', n
+    return None, n
 
 
 def check_imu(q: np.ndarray, omega: np.ndarray, f_sp: np.ndarray,
@@ -76,13 +96,9 @@ def check_imu(q: np.ndarray, omega: np.ndarray, f_sp: np.ndarray,
     non-unit one is rejected.
     """
     q, omega, f_sp = (np.asarray(a, dtype=float) for a in (q, omega, f_sp))
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(omega)) and np.all(np.isfinite(f_sp))):
-        return None, 'non_finite'
-    n = float(np.linalg.norm(q))
-    if abs(n - 1.0) > limits.quat_tolerance:
-        return None, 'quaternion'
-    if np.any(np.abs(omega) > limits.max_angular_rate) or np.any(np.abs(f_sp) > limits.max_specific_force):
-        return None, 'range'
+    why, n = imu_reason(*(float(v) for v in q), *(float(v) for v in omega), *(float(v) for v in f_sp), limits)
+    if why is not None:
+        return None, why
     return (q / n, omega, f_sp), None
 
 
@@ -206,4 +222,4 @@ def check_command(u: np.ndarray, f_min: np.ndarray, f_max: np.ndarray, rel_tol: 
 
 
 __all__ = ['FAILSAFE_MODES', 'REASONS', 'SENSORS', 'SampleLimits', 'Supervisor', 'check_command', 'check_imu',
-           'check_pressure', 'guard_thrust', 'guard_wrench', 'hold_wrench']
+           'check_pressure', 'guard_thrust', 'guard_wrench', 'hold_wrench', 'imu_reason']

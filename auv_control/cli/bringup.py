@@ -79,8 +79,9 @@ def plan(args: argparse.Namespace) -> Plan:
         waited.append('recorder')
     ros['simulator'] += (_p('scenario', scenario_path) + _p('vehicle', vehicle) + _p('mode', args.mode)
                          + _p('wait_for', waited) + _p('lockstep_disturbance', has_disturbance))
-    if args.duration is not None:
-        ros['simulator'] += _p('duration', float(args.duration))
+    run_length = _p('duration', float(sc.duration if args.duration is None else args.duration))
+    for exe in ros:  # one run length for every node (0: forever), after the params files
+        ros[exe] += run_length
     ros['trajectory'] += _p('scenario', scenario_path) + common
     ros['controller'] += (_p('vehicle', vehicle) + _p('controller_type', args.controller) + common)
     for k, v in sc.controller.items():

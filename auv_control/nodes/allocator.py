@@ -3,10 +3,12 @@
 Reliability: a non-finite wrench is rejected (counted); every command passes a final guard
 (finite, within [f_min, f_max], exactly 0 for failed thrusters); once a wrench has been
 received, no wrench for `wrench_timeout` s (steady clock) commands all thrusters to 0, at up
-to 20 Hz, stamped with the node's ROS time and only when that is newer than the last command
-(in lockstep a waiting plant has frozen the clock: a stall is not answered twice, a dead
-controller's next step gets the zero), until wrenches return. `failed_thrusters`
-can be set at run time. Status on `diagnostics` at 1 Hz.
+to 20 Hz, stamped with the node's ROS time and only when that is newer than the last command,
+until wrenches return. Such a zero command, and the command allocated from a failsafe wrench,
+carries `header.frame_id = 'failsafe'`: a lockstep simulator never takes it for the real
+answer of a step (it applies it only after its own fault timeout). Once the ROS time has
+reached the run length (`duration`), no wrench is the end of the run, not a timeout.
+`failed_thrusters` can be set at run time. Status on `diagnostics` at 1 Hz.
 """
 from __future__ import annotations
 
@@ -29,6 +31,7 @@ from auv_control.validation import guard_thrust
 from auv_sim.vehicle import load_vehicle
 
 TICK = 0.05  # s, steady clock
+FAILSAFE_FRAME = 'failsafe'  # header.frame_id of a failsafe wrench or command
 
 
 class AllocatorNode(Node):
@@ -48,7 +51,11 @@ class AllocatorNode(Node):
         self.add_on_set_parameters_callback(self._on_set)
         self.timeout = declare_read_only(self, 'wrench_timeout', 0.5, 'No wrench for this long (s, steady '
                                          'clock) -> all thrusters 0', lo=0.01, hi=60.0)
-        self.rejected = self.guarded = self.timeouts = 0
+        self.duration_ns = round(declare_read_only(
+            self, 'duration', -1.0, 'Run length (s) shared by every node; <= 0: unknown or forever',
+            lo=-1.0, hi=1e6) * 1e9)
+        self.ended = False
+        self.rejected = self.guarded = self.timeouts = self.failsafe = 0
         self.last_wrench_wall: float | None = None
         self.last_stamp = -1  # ns of the newest command published
         self.timed_out = False
@@ -105,19 +112,32 @@ class AllocatorNode(Node):
             self.get_logger().error(f'thrust command guarded ({self.guarded} so far)', throttle_duration_sec=1.0)
         t_ns = stamp_to_ns(msg.header.stamp)
         self.last_stamp = max(self.last_stamp, t_ns)
-        self.pub_cmd.publish(joint_state(self.th.names, t_ns, effort=u))
+        cmd = joint_state(self.th.names, t_ns, effort=u)
+        if msg.header.frame_id == FAILSAFE_FRAME:
+            cmd.header.frame_id = FAILSAFE_FRAME
+            self.failsafe += 1
+        self.pub_cmd.publish(cmd)
         self.pub_unmet.publish(wrench_stamped(unmet, t_ns))
 
     def _on_timer(self) -> None:
         if self.last_wrench_wall is not None and time.monotonic() - self.last_wrench_wall > self.timeout:
-            if not self.timed_out:
-                self.timed_out = True
-                self.timeouts += 1
-                self.get_logger().error(f'no wrench for {self.timeout:g} s: all thrusters commanded 0')
             now = self.get_clock().now().nanoseconds
-            if now > self.last_stamp:  # never a second answer to a stamp (a lockstep plant waits, it is not dead)
-                self.last_stamp = now
-                self.pub_cmd.publish(joint_state(self.th.names, now, effort=np.zeros(self.th.n)))
+            if self.duration_ns > 0 and now >= self.duration_ns:
+                if not self.ended:
+                    self.ended = True
+                    self.get_logger().info(f'run ended at t={now * 1e-9:.2f} s (duration)')
+            else:
+                if not self.timed_out:
+                    self.timed_out = True
+                    self.timeouts += 1
+                    self.get_logger().error(f'no wrench for {self.timeout:g} s: all thrusters commanded 0 '
+                                            '(failsafe commands)')
+                if now > self.last_stamp:  # one zero per stamp: a lockstep plant waits, it is not dead
+                    self.last_stamp = now
+                    cmd = joint_state(self.th.names, now, effort=np.zeros(self.th.n))
+                    cmd.header.frame_id = FAILSAFE_FRAME
+                    self.failsafe += 1
+                    self.pub_cmd.publish(cmd)
         self.ticks += 1
         if self.ticks % 20 == 0:
             self._diagnostics()
@@ -130,6 +150,7 @@ class AllocatorNode(Node):
         else:
             level, text = DiagnosticStatus.OK, 'ok'
         kv = {'timed_out': str(self.timed_out).lower(), 'timeouts': self.timeouts, 'rejected': self.rejected,
+              'failsafe_commands': self.failsafe,
               'guarded': self.guarded, 'failed_thrusters': list(self.failed)}
         d = DiagnosticArray(status=[DiagnosticStatus(level=level, name='thrust_allocator', message=text,
                                                      values=[KeyValue(key=k, value=str(v)) for k, v in kv.items()])])

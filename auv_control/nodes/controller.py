@@ -4,6 +4,13 @@ Thin shell over auv_control.law / estimation: it pairs pressure and IMU samples 
 samples the reference window at that stamp, makes one control step and publishes the wrench
 and the internals stamped with the sensor time.
 
+Real time under load: each sensor callback first takes every sample already queued on both
+sensor subscriptions, then steps on the newest complete pair only; older complete pairs are
+dropped and counted (`stale_dropped`). A pair older than two control periods (behind the
+node's ROS clock or a newer stamp) is still answered, but with adaptation paused (gains and
+integrals kept; `late_steps`), so load degrades tracking instead of winding up the gains. In
+lockstep neither happens: the plant waits for every answer.
+
 Reliability (logic in auv_control.validation): a sample that is non-finite, has a zero or
 non-unit quaternion, an implausible depth or rate, or a stamp older than the last accepted
 one is rejected and counted (the same stamp again is the lockstep handshake: the last wrench
@@ -11,10 +18,15 @@ is re-sent). When pressure or IMU is older than `sensor_timeout` on the node's R
 nothing arrived for that long on the steady clock, the node is in failsafe: it publishes the
 `failsafe_mode` wrench (zero, or hold = nominal buoyancy compensation), makes no control step
 (adaptive gains and integrals frozen), reports ERROR on `diagnostics`, and leaves the failsafe
-when fresh data returns. Every published wrench passes a final finite/limit guard.
+when fresh data returns. A failsafe wrench carries `header.frame_id = 'failsafe'` (a lockstep
+simulator never takes it for the answer of a step). Every published wrench passes a final
+finite/limit guard. Without a reference window covering the sample the status is WARN.
+Once the last control step has reached the run length (`duration`), silence is the end of
+the run, not a failsafe.
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -23,6 +35,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 from sensor_msgs.msg import FluidPressure, Imu, JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -30,20 +43,22 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from auv_control.estimation import (DepthObserverState, depth_observer_step, differentiator_init,
                                     eta_from_sensors, levant_step, vertical_acceleration)
 from auv_control.law import GainTable, control_step, initial_state
-from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_LATCHED, declare_read_only, run_node, stamp_to_ns
-from auv_control.nodes.convert import (joint_state, quat_msg_to_array, vec3, window_to_arrays,
-                                       wrench_stamped)
+from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, QOS_LATCHED, declare_read_only, run_node
+from auv_control.nodes.convert import joint_state, window_to_arrays, wrench_stamped
 from auv_control.nodes.params_bridge import declare_controller_params, merge_params
 from auv_control.params import AXES
 from auv_control.reference_window import ReferenceWindows
-from auv_control.validation import (FAILSAFE_MODES, REASONS, SampleLimits, Supervisor, check_imu, check_pressure,
-                                    guard_wrench, hold_wrench)
+from auv_control.validation import (FAILSAFE_MODES, REASONS, SampleLimits, Supervisor, check_pressure, guard_wrench,
+                                    hold_wrench, imu_reason)
 from auv_sim.vehicle import load_vehicle
 
 INTERNALS = ('e', 'sigma', 'k1', 'k2', 'lambda')
 WATCHDOG_PERIOD = 0.05  # s, steady clock
 DIAG_EVERY = 20         # watchdog ticks per diagnostics message (1 Hz)
 MAX_PENDING = 200       # unpaired samples kept
+MAX_DRAIN = 1000        # queued samples taken per callback
+LATE_PERIODS = 2        # a sample older than this many periods pauses adaptation
+FAILSAFE_FRAME = 'failsafe'  # header.frame_id of a failsafe wrench
 
 
 def _finite_state(st) -> bool:
@@ -62,8 +77,11 @@ class ControllerNode(Node):
                                            lo=0.01, hi=20.0)
         self.levant_L = declare_read_only(self, 'levant_L', 5.0, "Levant differentiator bound on |z'''| (m/s^3)",
                                           lo=1e-3, hi=1e4)
-        self.period = declare_read_only(self, 'period', 0.01, 'Control period (s) assumed for the first step',
-                                        lo=1e-4, hi=1.0)
+        self.period = declare_read_only(self, 'period', 0.01, 'Control period (s): the first step\'s dt; a sample '
+                                        'older than two periods pauses adaptation', lo=1e-4, hi=1.0)
+        self.duration_ns = round(declare_read_only(
+            self, 'duration', -1.0, 'Run length (s) shared by every node; <= 0: unknown or forever',
+            lo=-1.0, hi=1e6) * NS)
         self.params = declare_controller_params(self)
         self.table = GainTable(self.params)
         self.state = initial_state(self.params)
@@ -75,6 +93,8 @@ class ControllerNode(Node):
         self.pending: dict[int, dict] = {}
         self.last_ns: int | None = None
         self.last_wrench: WrenchStamped | None = None
+        self.last_wrench_ns = -1
+        self.fresh = False  # a sample was accepted since the last processing
         self.last_internals: JointState | None = None
         self.obs = DepthObserverState()
         self.diff = differentiator_init()
@@ -83,8 +103,8 @@ class ControllerNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', 10)
         self.pub_wrench = self.create_publisher(WrenchStamped, 'controller/wrench', QOS_DATA)
         self.pub_internals = self.create_publisher(JointState, 'controller/internals', QOS_DATA)
-        self.create_subscription(FluidPressure, 'sensors/pressure', self._on_pressure, QOS_DATA_IN)
-        self.create_subscription(Imu, 'sensors/imu', self._on_imu, QOS_DATA_IN)
+        self.sub_pressure = self.create_subscription(FluidPressure, 'sensors/pressure', self._on_pressure, QOS_DATA_IN)
+        self.sub_imu = self.create_subscription(Imu, 'sensors/imu', self._on_imu, QOS_DATA_IN)
         self.create_subscription(MultiDOFJointTrajectory, 'reference', self._on_reference, QOS_LATCHED)
         self.create_timer(WATCHDOG_PERIOD, self._on_watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'{self.params.controller_type} on axes {list(self.params.axes)}, '
@@ -106,10 +126,14 @@ class ControllerNode(Node):
                                                choices=FAILSAFE_MODES)
         if self.failsafe_mode not in FAILSAFE_MODES:
             raise ConfigError(f'failsafe_mode={self.failsafe_mode!r} must be one of {FAILSAFE_MODES}')
-        self.counts = dict.fromkeys((*REASONS, 'duplicate', 'unpaired', 'wrench_guarded'), 0)
-        self.rejected_reported = 0
+        self.counts = dict.fromkeys((*REASONS, 'duplicate', 'unpaired', 'wrench_guarded', 'stale_dropped',
+                                     'late_steps'), 0)
+        self.rejected_reported = self.late_reported = 0
         self.eta = np.zeros(6)  # last estimate (attitude for the hold wrench)
         self.waiting_ref = False
+        self.newest_ns = -1     # newest accepted stamp
+        self.last_warn = 0.0    # steady time of the last rejection warning
+        self.ended = False      # the run length is reached
         self.last_fs_pub = 0.0
         self.ticks = 0
 
@@ -130,39 +154,79 @@ class ControllerNode(Node):
         self._process()
 
     def _on_pressure(self, msg: FluidPressure) -> None:
-        self._add(stamp_to_ns(msg.header.stamp), 'pressure',
-                  *check_pressure(msg.fluid_pressure, self.model.rho, self.model.gravity, self.limits))
+        self._take_pressure(msg)
+        self._drain()
+        self._after_input()
 
     def _on_imu(self, msg: Imu) -> None:
-        self._add(stamp_to_ns(msg.header.stamp), 'imu',
-                  *check_imu(quat_msg_to_array(msg.orientation), vec3(msg.angular_velocity),
-                             vec3(msg.linear_acceleration), self.limits))
+        self._take_imu(msg)
+        self._drain()
+        self._after_input()
+
+    def _take_pressure(self, msg: FluidPressure) -> None:
+        st = msg.header.stamp
+        depth, reason = check_pressure(msg.fluid_pressure, self.model.rho, self.model.gravity, self.limits)
+        self._add(st.sec * NS + st.nanosec, 'pressure', depth, reason)
+
+    def _take_imu(self, msg: Imu) -> None:
+        st, q, w, f = msg.header.stamp, msg.orientation, msg.angular_velocity, msg.linear_acceleration
+        qw, qx, qy, qz, wx, wy, wz, fx, fy, fz = q.w, q.x, q.y, q.z, w.x, w.y, w.z, f.x, f.y, f.z
+        reason, n = imu_reason(qw, qx, qy, qz, wx, wy, wz, fx, fy, fz, self.limits)
+        value = None if reason is not None else (np.array([qw / n, qx / n, qy / n, qz / n]), np.array([wx, wy, wz]),
+                                                 np.array([fx, fy, fz]))
+        self._add(st.sec * NS + st.nanosec, 'imu', value, reason)
+
+    def _drain(self) -> None:
+        """Take the samples already queued on both sensor subscriptions (so that the control
+        step works on the newest pair; the executor finds the queues empty afterwards)."""
+        for sub, take in ((self.sub_pressure, self._take_pressure), (self.sub_imu, self._take_imu)):
+            for _ in range(MAX_DRAIN):
+                try:
+                    with sub.handle:
+                        got = sub.handle.take_message(sub.msg_type, sub.raw)
+                except InvalidHandle:  # destroyed at shutdown
+                    return
+                if got is None:
+                    break
+                take(got[0])
 
     def _add(self, t_ns: int, key: str, value, reason: str | None) -> None:
-        steady = time.monotonic()
+        """Validate order and record one sample; cheap when it is rejected."""
         if reason is None:
             order = self.sup.order(key, t_ns)
             if order == 'duplicate':
                 self.counts['duplicate'] += 1
-                self.sup.alive(key, steady)
-                if key == 'imu' and self.last_wrench is not None and stamp_to_ns(self.last_wrench.header.stamp) == t_ns:
+                self.sup.alive(key, time.monotonic())
+                if key == 'imu' and self.last_wrench is not None and self.last_wrench_ns == t_ns:
                     self.pub_wrench.publish(self.last_wrench)  # lockstep handshake: answer again
                 return
             reason = 'stamp' if order == 'old' else None
         if reason is not None:
             self.counts[reason] += 1
-            self.get_logger().warn(f'{key} sample rejected ({reason}); {self._rejected()} so far',
-                                   throttle_duration_sec=1.0)
+            steady = time.monotonic()
+            if steady - self.last_warn >= 1.0:
+                self.last_warn = steady
+                self.get_logger().warn(f'{key} sample rejected ({reason}); {self._rejected()} so far')
             return
-        self.sup.accept(key, t_ns, steady)
+        self.sup.accept(key, t_ns, time.monotonic())
+        self.fresh = True
+        if t_ns > self.newest_ns:
+            self.newest_ns = t_ns
         if self.last_ns is None or t_ns > self.last_ns:
             self.pending.setdefault(t_ns, {})[key] = value
-        now = max(self.get_clock().now().nanoseconds, t_ns)  # the stamp proves time has reached t
+
+    def _after_input(self) -> None:
+        if not self.fresh:
+            return
+        self.fresh = False
+        steady = time.monotonic()
+        newest = self.newest_ns
+        now = max(self.get_clock().now().nanoseconds, newest)  # the stamp proves time has reached it
         self._supervise(now, steady)
         if not self.sup.active:
             self._process()
         elif self.sup.stale_on_ros_clock(now):
-            self._publish_failsafe(t_ns)  # answer this sample (keeps lockstep going)
+            self._publish_failsafe(newest)  # answer the newest sample (keeps lockstep going)
         # else: stale only on the steady clock, the partner sample is about to arrive
 
     def _rejected(self) -> int:
@@ -172,6 +236,11 @@ class ControllerNode(Node):
     def _supervise(self, now_ns: int, steady: float) -> None:
         if self.last_ns is None:
             return  # armed by the first control step (the start-up handshake has gaps by design)
+        if self.duration_ns > 0 and self.last_ns >= self.duration_ns:
+            if not self.ended:
+                self.ended = True
+                self.get_logger().info(f'run ended at t={self.last_ns / NS:.2f} s (duration): no failsafe from now')
+            return
         tr = self.sup.update(now_ns, steady, hold_steady=self.waiting_ref)
         log = self.get_logger()
         if tr == 'enter':
@@ -194,7 +263,7 @@ class ControllerNode(Node):
 
     def _publish_failsafe(self, t_ns: int) -> None:
         tau, _ = guard_wrench(self._failsafe_tau(), self.table.limit)
-        self.last_wrench = wrench_stamped(tau, t_ns)
+        self.last_wrench, self.last_wrench_ns = wrench_stamped(tau, t_ns, frame=FAILSAFE_FRAME), t_ns
         self.pub_wrench.publish(self.last_wrench)
         self.last_fs_pub = time.monotonic()
 
@@ -202,7 +271,7 @@ class ControllerNode(Node):
         """Steady-clock tick: staleness when no data arrives at all, failsafe output, diagnostics."""
         steady, now = time.monotonic(), self.get_clock().now().nanoseconds
         self._supervise(now, steady)
-        last = -1 if self.last_wrench is None else stamp_to_ns(self.last_wrench.header.stamp)
+        last = -1 if self.last_wrench is None else self.last_wrench_ns
         if self.sup.active and now > last and steady - self.last_fs_pub >= 0.5 * WATCHDOG_PERIOD:
             self._publish_failsafe(now)  # the clock runs on (real time): keep commanding the failsafe
         self.ticks += 1
@@ -210,20 +279,28 @@ class ControllerNode(Node):
             self._diagnostics(now, steady)
 
     def _diagnostics(self, now_ns: int, steady: float) -> None:
-        rejected = self._rejected()
+        rejected, late = self._rejected(), self.counts['late_steps']
         if self.sup.active:
             level, text = DiagnosticStatus.ERROR, f'failsafe ({self.failsafe_mode}): stale {", ".join(self.sup.stale)}'
-        elif self.last_ns is None:
+        elif self.ended:
+            level, text = DiagnosticStatus.OK, 'run ended'
+        elif self.last_ns is None and not self.waiting_ref:
             level, text = DiagnosticStatus.WARN, 'waiting for sensor data'
+        elif self.waiting_ref:
+            level, text = DiagnosticStatus.WARN, 'no reference: no window covers the newest sample'
         elif rejected > self.rejected_reported:
             level, text = DiagnosticStatus.WARN, f'{rejected - self.rejected_reported} samples rejected'
+        elif late > self.late_reported:
+            level, text = DiagnosticStatus.WARN, f'{late - self.late_reported} late samples: adaptation paused'
         else:
             level, text = DiagnosticStatus.OK, 'ok'
-        self.rejected_reported = rejected
+        self.rejected_reported, self.late_reported = rejected, late
         kv = {'failsafe': str(self.sup.active).lower(), 'failsafe_mode': self.failsafe_mode,
               'failsafe_entries': self.sup.entries, 'rejected': rejected,
               **{f'rejected.{r}': self.counts[r] for r in REASONS},
-              **{k: self.counts[k] for k in ('duplicate', 'unpaired', 'wrench_guarded')}}
+              'waiting_reference': str(self.waiting_ref).lower(),
+              **{k: self.counts[k] for k in ('duplicate', 'unpaired', 'wrench_guarded', 'stale_dropped',
+                                             'late_steps')}}
         for k, (ros, wall) in self.sup.ages(now_ns, steady).items():
             kv[f'age.{k}'] = f'{ros:.3f}'
             kv[f'age_steady.{k}'] = f'{wall:.3f}'
@@ -235,22 +312,21 @@ class ControllerNode(Node):
 
     # --- control ---------------------------------------------------------------------
     def _process(self) -> None:
-        self.waiting_ref = False
-        complete = [t for t, s in self.pending.items() if len(s) == 2]
-        for t_ns in sorted(self.pending):
-            sample = self.pending[t_ns]
-            if len(sample) < 2:
-                if complete and max(complete) > t_ns:
-                    del self.pending[t_ns]  # its partner never came
-                    self.counts['unpaired'] += 1
-                    continue
-                break
+        """Step on the newest complete pair that a reference window covers; older complete
+        pairs are dropped as stale, incomplete ones older than it as unpaired."""
+        was_waiting, self.waiting_ref = self.waiting_ref, False
+        complete = sorted(t for t, smp in self.pending.items() if len(smp) == 2)
+        if complete:
+            t_ns = complete[-1]
             ref = self.windows.sample(t_ns)
             if ref is None:
-                self.waiting_ref = True
-                break  # wait for a window covering t
-            del self.pending[t_ns]
-            self._step(t_ns, sample, ref)
+                self.waiting_ref = True  # wait for a window covering t (it may come after the sample)
+                if not was_waiting and self.last_ns is not None:  # at start-up the window may come later
+                    self.get_logger().warn(f'no reference window covers t={t_ns / NS:.3f} s: waiting for one')
+            else:
+                for t in [t for t in self.pending if t < t_ns]:
+                    self.counts['stale_dropped' if len(self.pending.pop(t)) == 2 else 'unpaired'] += 1
+                self._step(t_ns, self.pending.pop(t_ns), ref)
         while len(self.pending) > MAX_PENDING:
             del self.pending[min(self.pending)]
             self.counts['unpaired'] += 1
@@ -259,6 +335,13 @@ class ControllerNode(Node):
         dt = self.period if self.last_ns is None else (t_ns - self.last_ns) * 1e-9
         if dt > self.sup.timeout:  # back from a gap: restart the estimators, no large step
             self.obs, self.diff, dt = DepthObserverState(), differentiator_init(), self.period
+        now = max(self.get_clock().now().nanoseconds, self.newest_ns)
+        adapt = now - t_ns <= LATE_PERIODS * round(self.period * NS)
+        if not adapt:
+            if self.counts['late_steps'] == 0 or math.log2(self.counts['late_steps'] + 1).is_integer():
+                self.get_logger().warn(f'sample t={t_ns / NS:.3f} s is {(now - t_ns) / NS:.3f} s late: adaptation '
+                                       f'paused for this step ({self.counts["late_steps"] + 1} late so far)')
+            self.counts['late_steps'] += 1
         q, omega, f_sp = sample['imu']
         depth = sample['pressure']
         if self.depth_rate == 'levant':
@@ -272,7 +355,7 @@ class ControllerNode(Node):
         if self.last_ns is None:
             k1 = ', '.join(f'{AXES[i]} {self.state.k1[i]:g}' for i in np.flatnonzero(self.table.mask))
             self.get_logger().info(f'first control step at t={t_ns * 1e-9:.3f} s with k1: {k1} (k1_init)')
-        tau, state, inner = control_step(self.table, self.model, ref, eta, eta_dot, self.state, dt)
+        tau, state, inner = control_step(self.table, self.model, ref, eta, eta_dot, self.state, dt, adapt=adapt)
         tau, ok = guard_wrench(tau, self.table.limit, fallback=self._failsafe_tau())
         if ok and _finite_state(state):
             self.state, self.eta = state, eta
@@ -283,7 +366,7 @@ class ControllerNode(Node):
                                     '(clipped; the failsafe wrench if non-finite)',
                                     throttle_duration_sec=1.0)
         self.last_ns = t_ns
-        self.last_wrench = wrench_stamped(tau, t_ns)
+        self.last_wrench, self.last_wrench_ns = wrench_stamped(tau, t_ns), t_ns
         self.pub_wrench.publish(self.last_wrench)
         self.pub_internals.publish(self._internals(t_ns, inner))
 

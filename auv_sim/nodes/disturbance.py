@@ -18,7 +18,7 @@ from typing import Any
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rcl_interfaces.srv import SetParameters
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -59,8 +59,12 @@ class DisturbanceInjector(Node):
         sim = self.declare_parameter('simulator_node', 'simulator', ParameterDescriptor(
             description='Name of the simulator node whose plant parameters are set '
                         '(resolved in this namespace)', read_only=True)).value
+        duration = self.declare_parameter('duration', -1.0, ParameterDescriptor(
+            description="Run length (s) shared by every node; -1: the scenario's; 0: forever", read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=-1.0, to_value=1e6)])).value
         self._scenario = load_scenario(scenario)
         self._schedule = self._scenario.disturbance()
+        run = self._scenario.duration if duration < 0 else duration
         self._prev_ns: int | None = None
         self._queue: deque[_Outgoing] = deque()
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -76,6 +80,10 @@ class DisturbanceInjector(Node):
             f"scenario '{self._scenario.name}': {len(s.pushes)} push(es), "
             f"current {'on' if s.current_model else 'off'}, waves {'on' if s.waves else 'off'}, "
             f'{len(s.parametric)} parametric change(s) via {self._service}')
+        late = [p.start for p in s.pushes if run > 0 and p.start >= run]
+        if late:
+            self.get_logger().warning(f'{len(late)} push(es) start at or after the run length {run:g} s and will not '
+                                      f'happen (t = {late})')
 
     def _on_odom(self, msg: Odometry) -> None:
         t_ns, prev = stamp_to_ns(msg.header.stamp), self._prev_ns

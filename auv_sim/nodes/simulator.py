@@ -2,8 +2,16 @@
 
 Lockstep (default): publish the sensors for t_k, wait for the thrust command stamped t_k
 (and the disturbance stamped t_k when `lockstep_disturbance`), integrate one period, repeat.
-A wall-clock watchdog steps anyway after `watchdog_timeout` and counts it.
-Real time: integrate on a wall timer with the latest command.
+A run is then a function of scenario, seed and parameters only. A failsafe command
+(`header.frame_id == 'failsafe'`: the allocator's wrench timeout, the controller's failsafe)
+never answers a step while the real command is awaited: it is counted and kept; only after
+`fault_timeout` wall s without the real command is it applied (zero thrust). With no command
+at all for `watchdog_timeout` wall s the watchdog steps with zero thrust. Both are faults:
+counted, logged, on `diagnostics` and on `simulator/status` (JSON, latched), and they mark the
+run as not reproducible. After a fault, failsafe commands are applied at once until a real
+command returns. Unanswered step messages are re-sent every RESEND wall s (same content: a
+sample lost to a full queue cannot stall the run).
+Real time: integrate on a wall timer with the latest command (failsafe ones included).
 
 Reliability: a thrust command of the wrong size, non-finite, or beyond a thruster limit by
 more than 1 % is rejected and counted (`rejected_commands` on `diagnostics`); it is not
@@ -15,6 +23,8 @@ non-finite state components) and stops with exit code 1; bringup exits with that
 """
 from __future__ import annotations
 
+import json
+import os
 import sys
 import time
 
@@ -26,10 +36,12 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu, JointState
+from std_msgs.msg import String
 
 from auv_control.allocation import allocation_matrix
 from auv_control.errors import ConfigError
-from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, declare_read_only, ns_to_stamp, run_node, stamp_to_ns
+from auv_control.nodes.common import (QOS_DATA, QOS_DATA_IN, QOS_LATCHED, declare_read_only, ns_to_stamp, run_node,
+                                      stamp_to_ns)
 from auv_control.nodes.convert import (BODY_FRAME, WORLD_FRAME, array_to_quat_msg, joint_state, to_vector3,
                                        vec3, wrench_to_array)
 from auv_control.validation import check_command
@@ -42,7 +54,22 @@ from auv_sim.vehicle import load_vehicle
 
 MATCH_TIMEOUT = 10.0  # wall s the start waits for subscribers seen in the graph to match
 START_SETTLE = 1.0    # wall s the graph must stay unchanged before step 0
+RESEND = 1.0          # wall s without an answer before the step's messages are re-sent (0.5 s at step 0)
 PLANT_PARAMS = ('buoyancy_offset', 'damping_scale', 'added_mass_scale')
+FAILSAFE_FRAME = 'failsafe'  # header.frame_id of a command a timer or fault path produced
+
+
+def process_start() -> float:
+    """time.monotonic() of this process's start (Linux /proc), else of this call."""
+    now = time.monotonic()
+    try:
+        with open('/proc/self/stat') as f:
+            start_ticks = int(f.read().rsplit(')', 1)[1].split()[19])
+        with open('/proc/uptime') as f:
+            uptime = float(f.read().split()[0])
+        return now - max(0.0, uptime - start_ticks / os.sysconf('SC_CLK_TCK'))
+    except (OSError, ValueError, IndexError):
+        return now
 
 
 def _desc(text: str, lo: float | None = None, hi: float | None = None, read_only: bool = False):
@@ -66,7 +93,12 @@ class SimulatorNode(Node):
             raise ConfigError(f'simulator: mode={self.mode!r} must be lockstep or realtime')
         duration = dp('duration', -1.0, _desc('Run length (s); -1: the scenario\'s; 0: forever', -1.0, 1e6, True)).value
         self.duration = self.scenario.duration if duration < 0 else duration
-        self.watchdog_timeout = dp('watchdog_timeout', 2.0, _desc('Lockstep wall-clock watchdog (s)', 0.01, 60.0, True)).value
+        self.watchdog_timeout = dp('watchdog_timeout', 10.0, _desc(
+            'Lockstep: no command at all for this long (wall s) -> a zero-thrust step, a fault', 0.01, 600.0,
+            True)).value
+        self.fault_timeout = dp('fault_timeout', 10.0, _desc(
+            'Lockstep: only failsafe commands for this long (wall s) -> the failsafe is applied, a fault', 0.01,
+            600.0, True)).value
         seed = declare_read_only(self, 'seed', -1, 'Noise seed (-1: the scenario\'s)', lo=-1, hi=2**31 - 1)
         self.wait_for = [n for n in dp('wait_for', [''], ParameterDescriptor(
             description='Node names to wait for before the first step', read_only=True)).value if n]
@@ -112,8 +144,13 @@ class SimulatorNode(Node):
         self.graph_seen: tuple = ()
         self.graph_since = 0.0
         self.commands = self.watchdog_fired = self.rejected = 0
-        self.last_pub_wall = time.monotonic()
-        self.wall_start = time.monotonic()
+        self.faults = self.fault_timeouts = self.failsafe_commands = self.failsafe_steps = 0
+        self.in_fault = False
+        self.fs_cmd: np.ndarray | None = None  # a failsafe command for step k, held back
+        self.status_seen: tuple = ()
+        self.last_pub_wall = self.step_wall = time.monotonic()
+        self.t_process = process_start()
+        self.wall_stepping: float | None = None  # when step 0 was answered
         self.done = False
         self.exit_code = 0
 
@@ -123,6 +160,7 @@ class SimulatorNode(Node):
         self.pub_odom = self.create_publisher(Odometry, 'odometry/ground_truth', QOS_DATA)
         self.pub_thrust = self.create_publisher(JointState, 'thrusters/state', QOS_DATA)
         self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', 10)
+        self.pub_status = self.create_publisher(String, 'simulator/status', QOS_LATCHED)
         self.create_subscription(JointState, 'thrusters/command', self._on_command, QOS_DATA_IN)
         self.create_subscription(WrenchStamped, 'disturbance/wrench', self._on_disturbance, QOS_DATA_IN)
         self.create_subscription(Vector3Stamped, 'disturbance/current', self._on_current, QOS_DATA_IN)
@@ -169,12 +207,41 @@ class SimulatorNode(Node):
             self.get_logger().warn(f'thrust command rejected ({why}, {self.rejected} so far): {list(u)}; '
                                    'the last accepted command stays', throttle_duration_sec=1.0)
             return
+        failsafe = msg.header.frame_id == FAILSAFE_FRAME
         self.commands += 1
+        if failsafe:
+            self.failsafe_commands += 1
         if self.mode == 'realtime':
+            if failsafe and not self.in_fault:
+                self._fault('failsafe command applied (real time)')
+            elif not failsafe and self.in_fault:
+                self._leave_fault()
             self.cmd = u
+            self._status()
         elif stamp_to_ns(msg.header.stamp) == self.k * self.period_ns and self.started:
-            self.cmd, self.have_cmd = u, True
-            self._try_advance()
+            if not failsafe:
+                if self.in_fault:
+                    self._leave_fault()
+                self.cmd, self.have_cmd, self.fs_cmd = u, True, None
+                self._try_advance()
+            elif self.in_fault:  # after a fault: the failsafe is in effect until real commands return
+                self.cmd, self.have_cmd = u, True
+                self.failsafe_steps += 1
+                self._try_advance()
+            else:  # the real command for this step is still to come: wait for it
+                self.fs_cmd = u
+            self._status()
+
+    def _fault(self, what: str) -> None:
+        self.faults += 1
+        self.in_fault = True
+        self.get_logger().error(f'FAULT at t={self.k * self.period:.2f} s: {what} ({self.faults} faults so far); '
+                                'this run is not reproducible')
+        self._report()
+
+    def _leave_fault(self) -> None:
+        self.in_fault = False
+        self.get_logger().info(f'real thrust commands again at t={self.k * self.period:.2f} s')
 
     def _on_disturbance(self, msg: WrenchStamped) -> None:
         w = wrench_to_array(msg.wrench)
@@ -199,20 +266,40 @@ class SimulatorNode(Node):
             names = {n for n, _ in self.get_node_names_and_namespaces()}
             if all(n in names for n in self.wait_for) and self._outputs_matched():
                 self.started = True
-                self.wall_start = time.monotonic()
                 self._publish_step()
+                self._status()
             return
         if self.mode == 'realtime':
             self._advance()
             return
-        idle = time.monotonic() - self.last_pub_wall
-        if self.k == 0 and self.commands == 0 and idle > 0.5:
-            self._publish(self.step_msgs)  # start-up handshake: the same messages again
-        elif idle > self.watchdog_timeout:
+        now = time.monotonic()
+        waited, idle = now - self.step_wall, now - self.last_pub_wall
+        if self.k == 0 and self.commands == 0:
+            if idle > 0.5:
+                self._publish(self.step_msgs)  # start-up handshake: the same messages again
+            return
+        if self.fs_cmd is not None and not self.have_cmd:
+            if waited > self.fault_timeout:
+                self._fault(f'only failsafe commands for {waited:.1f} s (fault_timeout {self.fault_timeout:g} s): '
+                            'applying the failsafe')
+                self.fault_timeouts += 1
+                self.failsafe_steps += 1
+                self.cmd = self.fs_cmd
+                self._advance()
+                return
+        elif waited > self.watchdog_timeout:
             self.watchdog_fired += 1
-            self.get_logger().warn(f'lockstep watchdog fired at t={self.k * self.period:.2f} s '
-                                   f'({self.watchdog_fired} so far): stepping with the last command')
+            if self.have_cmd:
+                what = 'no disturbance/wrench: stepping with the last disturbance'
+            else:
+                what = 'no thrust command: stepping with zero thrust'
+                self.cmd = np.zeros(self.nominal.thrusters.n)
+            self._fault(f'lockstep watchdog after {waited:.1f} s (watchdog_timeout {self.watchdog_timeout:g} s, '
+                        f'fired {self.watchdog_fired} times): {what}')
             self._advance()
+            return
+        if idle > RESEND:
+            self._publish(self.step_msgs)  # unanswered: the same messages again (a lost sample cannot stall)
 
     def _outputs_matched(self) -> bool:
         """Start condition after the awaited nodes are present: every subscriber the graph
@@ -261,17 +348,26 @@ class SimulatorNode(Node):
                 f'disturbance {list(self.dist)}); stopping with exit code 1')
             self.exit_code, self.done = 1, True
             self._report()
+            self._status(final=True)
             return
         self.x = x
         self.k += 1
         self.have_cmd = self.have_dist = False
+        self.fs_cmd = None
+        if self.wall_stepping is None:
+            self.wall_stepping = time.monotonic()
         if self.duration > 0 and self.k * self.period_ns >= int(round(self.duration * 1e9)):
             self._publish_step()
             self._report()
-            wall = time.monotonic() - self.wall_start
-            self.get_logger().info(f'finished: {self.k} steps, {self.k * self.period:.2f} s sim in {wall:.2f} s '
-                                   f'wall (real-time factor {self.k * self.period / wall:.2f}), watchdog fired '
-                                   f'{self.watchdog_fired} times, {self.rejected} commands rejected')
+            self._status(final=True)
+            st = self.status()
+            self.get_logger().info(
+                f'finished: {self.k} steps, {self.k * self.period:.2f} s sim, start-up {st["startup_s"]:.2f} s, '
+                f'stepping {st["stepping_wall_s"]:.2f} s wall (real-time factor {st["stepping_rtf"]:.2f}), '
+                f'watchdog fired {self.watchdog_fired} times, {self.fault_timeouts} fault timeouts, '
+                f'{self.failsafe_commands} failsafe commands ({self.failsafe_steps} applied), '
+                f'{self.rejected} commands rejected; '
+                + ('reproducible' if st['reproducible'] else f'NOT reproducible ({self.faults} faults)'))
             self.done = True
             return
         self._publish_step()
@@ -281,6 +377,30 @@ class SimulatorNode(Node):
         for pub, msg in zip((self.pub_clock, self.pub_pressure, self.pub_imu, self.pub_odom, self.pub_thrust), msgs):
             pub.publish(msg)
         self.last_pub_wall = time.monotonic()
+
+    def status(self) -> dict:
+        """The run's fault counters and figures (the `simulator/status` JSON)."""
+        now = time.monotonic()
+        start = self.wall_stepping if self.wall_stepping is not None else now
+        stepping_wall = now - start
+        stepped = max(self.k - 1, 0) * self.period  # the steps after step 0 (which includes the start-up)
+        return {'reproducible': self.mode == 'lockstep' and self.faults == 0, 'mode': self.mode,
+                'faults': self.faults, 'failsafe_commands': self.failsafe_commands,
+                'failsafe_steps': self.failsafe_steps, 'fault_timeouts': self.fault_timeouts,
+                'watchdog_steps': self.watchdog_fired, 'rejected_commands': self.rejected, 'steps': self.k,
+                't': round(self.k * self.period, 9), 'stepping_rtf': round(stepped / stepping_wall, 4)
+                if stepping_wall > 0 else 0.0, 'stepping_wall_s': round(stepping_wall, 3),
+                'startup_s': round(start - self.t_process, 3) if self.wall_stepping is not None else -1.0}
+
+    def _status(self, final: bool = False) -> None:
+        """Publish simulator/status when a fault counter changed (and at the end)."""
+        seen = (self.faults, self.failsafe_commands, self.failsafe_steps, self.watchdog_fired)
+        if seen == self.status_seen and not final:
+            return
+        self.status_seen = seen
+        st = self.status()
+        st['final'] = final
+        self.pub_status.publish(String(data=json.dumps(st)))
 
     def _publish_step(self) -> None:
         """Build (sampling the sensor noise once) and publish the messages of step k."""
@@ -310,19 +430,26 @@ class SimulatorNode(Node):
         self.step_msgs = (Clock(clock=stamp), p, m, o,
                           joint_state(self.nominal.thrusters.names, t_ns, effort=self.thrust))
         self._publish(self.step_msgs)
+        self.step_wall = self.last_pub_wall
         if self.k % 100 == 0:
             self._report()
 
     def _report(self) -> None:
         level, text = DiagnosticStatus.OK, 'ok'
-        if self.watchdog_fired or self.rejected:
-            level, text = DiagnosticStatus.WARN, 'watchdog fired or commands rejected'
+        if self.rejected:
+            level, text = DiagnosticStatus.WARN, 'commands rejected'
+        if self.faults:
+            level, text = DiagnosticStatus.WARN, f'{self.faults} faults: run not reproducible'
         if self.exit_code:
             level, text = DiagnosticStatus.ERROR, 'plant state diverged: stopped'
         st = DiagnosticStatus(name='simulator', hardware_id=self.nominal.name, level=level, message=text)
+        figures = self.status()
         st.values = [KeyValue(key='t', value=f'{self.k * self.period:.3f}'),
                      KeyValue(key='watchdog_fired', value=str(self.watchdog_fired)),
-                     KeyValue(key='rejected_commands', value=str(self.rejected))]
+                     KeyValue(key='rejected_commands', value=str(self.rejected)),
+                     KeyValue(key='in_fault', value=str(self.in_fault).lower())]
+        st.values += [KeyValue(key=k, value=str(v).lower() if isinstance(v, bool) else str(v))
+                      for k, v in figures.items() if k not in ('t', 'watchdog_steps', 'rejected_commands')]
         d = DiagnosticArray()
         d.header.stamp = ns_to_stamp(self.k * self.period_ns)
         d.status = [st]

@@ -4,8 +4,12 @@ Publishes ``reference`` (trajectory_msgs/MultiDOFJointTrajectory, reliable, tran
 depth 1; layout in docs/interfaces.md). The first window [0, window] goes out at start-up;
 afterwards, whenever ``/clock`` passes the middle of the current window, a new window
 starting at the grid point floor(t / period) * period is published. Grid times are integer
-nanoseconds (i * period_ns), so the controller samples them exactly. Nothing new is published
-once the clock is past the scenario duration + window.
+nanoseconds (i * period_ns), so the controller samples them exactly.
+
+Run length: `duration` (s; -1: the scenario's, 0: forever), the same for every node of a run.
+Past the end of the scenario's reference (its duration) the windows hold its last point with
+zero rates (station keeping), and the node logs that once. Nothing new is published once the
+clock is past the run length + window.
 """
 from __future__ import annotations
 
@@ -39,8 +43,12 @@ class TrajectoryGenerator(Node):
                                lo=1e-4, hi=1.0)
         window = self._declare('window', 2.0, 'Look-ahead window length (s), a multiple of period',
                                lo=1e-3, hi=600.0)
+        duration = self._declare('duration', -1.0, "Run length (s); -1: the scenario's; 0: forever",
+                                 lo=-1.0, hi=1e6)
         sc = load_scenario(scenario)
         self._reference = sc.reference()
+        self._ref_end_ns = round(sc.duration * NS)  # the reference ends here; later: its last point held
+        run = sc.duration if duration < 0 else duration
         self._period_ns = round(period * NS)
         n_steps = round(window / period)
         if n_steps < 1 or abs(n_steps * period - window) > 1e-9 * max(window, 1.0):
@@ -48,15 +56,17 @@ class TrajectoryGenerator(Node):
                               f"'period'={period!r}")
         self._n_points = n_steps + 1
         self._window_ns = n_steps * self._period_ns
-        self._end_ns = round(sc.duration * NS) + self._window_ns
+        self._end_ns = round(run * NS) + self._window_ns if run > 0 else None
         self._start_index = 0
-        self._finished = False
+        self._finished = self._holding = False
         self._pub = self.create_publisher(MultiDOFJointTrajectory, 'reference', QOS_LATCHED)
         self._publish(0)
         self._sub = self.create_subscription(Clock, '/clock', self._on_clock, QOS_CLOCK)
+        until = 'forever' if self._end_ns is None else f'until t = {self._end_ns / NS} s'
+        hold = f'; after t = {sc.duration:g} s its last point is held' if run <= 0 or run > sc.duration else ''
         self.get_logger().info(
             f"scenario '{sc.name}': windows of {self._n_points} points every {period} s "
-            f'({window} s look-ahead) until t = {self._end_ns / NS} s')
+            f'({window} s look-ahead) {until}{hold}')
 
     def _declare(self, name: str, default, description: str, **limits):
         return declare_read_only(self, name, default, description, **limits)
@@ -64,21 +74,28 @@ class TrajectoryGenerator(Node):
     def _publish(self, start_index: int) -> None:
         self._start_index = start_index
         t_ns = (start_index + np.arange(self._n_points, dtype=np.int64)) * self._period_ns
-        eta, eta_dot, eta_ddot = self._reference.sample_many(t_ns / NS)
+        eta, eta_dot, eta_ddot = self._reference.sample_many(np.minimum(t_ns, self._ref_end_ns) / NS)
+        past = t_ns > self._ref_end_ns
+        if past.any():  # station keeping: the reference's last point, at rest
+            eta_dot[past], eta_ddot[past] = 0.0, 0.0
+            if not self._holding:
+                self._holding = True
+                self.get_logger().info(f'the reference ends at t = {self._ref_end_ns / NS} s: holding its last '
+                                       f'point {np.round(eta[past][0], 4).tolist()} (station keeping)')
         self._pub.publish(reference_window(int(t_ns[0]), self._period_ns, eta, eta_dot, eta_ddot))
 
     def _on_clock(self, msg: Clock) -> None:
         t_ns = stamp_to_ns(msg.clock)
         start_ns = self._start_index * self._period_ns
-        if t_ns > self._end_ns:
+        if self._end_ns is not None and t_ns > self._end_ns:
             if not self._finished:
                 self._finished = True
-                self.get_logger().info(f'clock t = {t_ns / NS} s is past the scenario end: '
+                self.get_logger().info(f'clock t = {t_ns / NS} s is past the run length + window: '
                                        'no further windows')
             return
         if t_ns < start_ns:  # the clock went back (a restarted simulator): start again from t
             self.get_logger().warning(f'clock went back to t = {t_ns / NS} s: republishing')
-            self._finished = False
+            self._finished = self._holding = False
         elif 2 * (t_ns - start_ns) <= self._window_ns:
             return
         self._publish(t_ns // self._period_ns)

@@ -4,7 +4,8 @@
     period: 0.01
     substeps: 2
     mode: lockstep
-    watchdog_timeout: 2.0
+    watchdog_timeout: 10.0
+    fault_timeout: 10.0
     noise:
       pressure: 20.0
       attitude: 0.002

@@ -155,13 +155,18 @@ def wrench_of(msg: WrenchStamped) -> np.ndarray:
     return np.array([f.x, f.y, f.z, m.x, m.y, m.z])
 
 
-def assert_window_matches_reference(msg: MultiDOFJointTrajectory, start_index: int, reference) -> None:
+def assert_window_matches_reference(msg: MultiDOFJointTrajectory, start_index: int, reference,
+                                    end_ns: int = 60_000_000_000) -> None:
+    """Points on the reference; past its end (the scenario duration) its last point at rest."""
     assert msg.joint_names == ['base_link_fsd']
     assert stamp_to_ns(msg.header.stamp) == start_index * PERIOD_NS
     assert len(msg.points) == 201  # [0, 2 s] at 10 ms
     for i, pt in enumerate(msg.points):
         assert pt.time_from_start.sec * 1_000_000_000 + pt.time_from_start.nanosec == i * PERIOD_NS
-        eta, eta_dot, eta_ddot = reference.sample((start_index + i) * PERIOD_NS / 1e9)
+        t_ns = (start_index + i) * PERIOD_NS
+        eta, eta_dot, eta_ddot = reference.sample(min(t_ns, end_ns) / 1e9)
+        if t_ns > end_ns:
+            eta_dot, eta_ddot = np.zeros(6), np.zeros(6)
         tr, v, a = pt.transforms[0], pt.velocities[0], pt.accelerations[0]
         np.testing.assert_allclose([tr.translation.x, tr.translation.y, tr.translation.z], eta[:3],
                                    rtol=0, atol=1e-9)
@@ -213,6 +218,28 @@ def test_trajectory_publishes_a_new_window_once_the_clock_passes_half_the_window
         assert [stamp_to_ns(w.header.stamp) for w in windows] == [0, 1_230_000_000, 61_500_000_000,
                                                                   5_000_000_000]
         assert_window_matches_reference(windows[2], 6150, reference)
+
+
+def test_trajectory_holds_the_last_point_past_the_scenario_end_until_the_run_length(start):
+    proc = start('auv_sim.nodes.trajectory', scenario='nominal', use_sim_time='true', duration='70.0')
+    reference = load_scenario('nominal').reference()
+    with ros_node() as (node, ex):
+        windows: list[MultiDOFJointTrajectory] = []
+        node.create_subscription(MultiDOFJointTrajectory, 'reference', windows.append, REFERENCE_QOS)
+        clock = node.create_publisher(Clock, '/clock', 10)
+        spin_until(ex, lambda: windows and clock.get_subscription_count() >= 2, what='discovery')
+        for t_ns in (59_500_000_000, 65_000_000_000, 71_500_000_000, 72_000_000_001, 80_000_000_000):
+            clock.publish(Clock(clock=ns_to_stamp(t_ns)))
+        spin_until(ex, lambda: len(windows) >= 4, what='the windows past the scenario end')
+        spin_for(ex, 0.5)
+    assert [stamp_to_ns(w.header.stamp) for w in windows] == [0, 59_500_000_000, 65_000_000_000, 71_500_000_000]
+    assert_window_matches_reference(windows[1], 5950, reference)  # crosses the end at 60 s
+    assert_window_matches_reference(windows[3], 7150, reference)  # all of it held
+    held = windows[3].points[-1].transforms[0].translation.z
+    assert held == pytest.approx(reference.sample(60.0)[0][2], abs=1e-12)
+    out = proc.stop()
+    assert out == 0
+    assert 'holding its last point' in proc.stderr and 'until t = 72.0 s' in proc.stderr
 
 
 # --- disturbance_injector ----------------------------------------------------------------
