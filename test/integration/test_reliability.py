@@ -1,11 +1,12 @@
-"""Reliability over real DDS: malformed sensors, a killed controller, a sensor dropout, a
-thruster failing at run time, a diverging plant. Each test prints its measured figures
-(run with -s to see them); the only time limits are generous functional deadlines.
+"""Reliability over real DDS: malformed sensors, a sensor dropout, a thruster failing at run
+time, a diverging plant (a killed controller: test_lockstep.py). Each test prints its
+measured figures (run with -s to see them); the only time limits are generous safety nets.
 
-Domains 80-85.
+Domains 80, 82-85.
 """
 from __future__ import annotations
 
+import json
 import signal
 import subprocess
 import sys
@@ -18,6 +19,7 @@ from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu, JointState
+from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from harness import ROOT, Listener, bringup_session, ros_env, run_to_end, start_bringup, use_domain
@@ -34,7 +36,8 @@ TH = LEONARD.thrusters
 WRENCH_LIMIT = np.array([200.0, 200.0, 200.0, 50.0, 50.0, 50.0])  # config/params/controller.yaml
 TOPICS = {'odometry/ground_truth': Odometry, 'reference': MultiDOFJointTrajectory,
           'controller/wrench': WrenchStamped, 'thrusters/command': JointState,
-          'controller/internals': JointState, 'diagnostics': DiagnosticArray, '/clock': Clock}
+          'controller/internals': JointState, 'diagnostics': DiagnosticArray, '/clock': Clock,
+          'simulator/status': String}
 
 
 def _report(title: str, rows: list[tuple]) -> None:
@@ -135,7 +138,7 @@ def test_malformed_sensor_flood_never_reaches_the_thrusters_and_tracking_recover
     proc = start_bringup('--scenario', 'nominal', '--duration', '30.0', '--wait-for', 'fuzzer',
                          domain_id=80, log_dir=tmp_path)
     with bringup_session(proc, lis):
-        lis.wait_for('controller/wrench', 300, timeout=60)
+        lis.wait_for('controller/wrench', 300, timeout=300)
         t_start = _now_ns(lis) * 1e-9
         for i in range(n_fuzz):
             now_ns = _now_ns(lis)
@@ -145,10 +148,11 @@ def test_malformed_sensor_flood_never_reaches_the_thrusters_and_tracking_recover
             if i % 10 == 9:
                 time.sleep(0.005)
         t_end = _now_ns(lis) * 1e-9
-        run_to_end(proc)
+        run_to_end(proc, timeout=600)
     assert proc.returncode == 0, proc.stderr.read()
     cmds, wrenches = lis.get('thrusters/command'), lis.get('controller/wrench')
-    assert len(cmds) >= 2500 and len(wrenches) >= 2000  # 3001 steps; a loaded listener may miss a few
+    status = json.loads(lis.get('simulator/status')[-1].data)
+    logs = {n: (tmp_path / f'{n}.log').read_text() for n in ('controller', 'allocator', 'simulator')}
     unsafe_c, unsafe_w = _unsafe_commands(cmds), _unsafe_wrenches(wrenches)
     ctl, alloc = _last_status(lis, 'controller'), _last_status(lis, 'thrust_allocator')
     t, e = errors(lis)
@@ -158,6 +162,7 @@ def test_malformed_sensor_flood_never_reaches_the_thrusters_and_tracking_recover
     _report(f'fuzz: {n_fuzz} malformed messages published during sim t = {t_start:.2f} .. {t_end:.2f} s', rows)
     _report('controller counters at the end', [(k, v) for k, v in ctl.items() if not k.startswith('age')])
     _report('allocator counters at the end', list(alloc.items()))
+    _report('simulator status at the end', list(status.items()))
     _report('what reached the thrusters', [
         ('thrusters/command messages received (of 3001 steps)', len(cmds), 'unsafe (non-finite / out of limit)',
          len(unsafe_c)),
@@ -171,7 +176,10 @@ def test_malformed_sensor_flood_never_reaches_the_thrusters_and_tracking_recover
     assert rejected >= 0.5 * n_fuzz  # most of the flood was delivered, all of that was rejected
     for reason in ('non_finite', 'quaternion', 'depth', 'range', 'stamp'):
         assert int(ctl[f'rejected.{reason}']) > 0
-    assert ctl['failsafe_entries'] == '0'
+    # lockstep: every one of the 3000 steps answered by the control law, nothing by a timeout
+    assert ctl['failsafe_entries'] == '0' and alloc['timeouts'] == '0' and alloc['failsafe_commands'] == '0'
+    assert status['steps'] == 3000 and status['reproducible'] and status['failsafe_commands'] == 0
+    assert not any('RuntimeWarning' in text or 'Traceback' in text for text in logs.values())
     assert t[-1] == pytest.approx(30.0)
     assert rmse(e[late, 2]) < 0.05 and recovery < 10.0
 
@@ -203,75 +211,6 @@ def _stop(procs: dict[str, subprocess.Popen]) -> None:
 
 def _all_zero(m: JointState) -> bool:
     return len(m.effort) == TH.n and all(v == 0.0 for v in m.effort)
-
-
-def test_killing_the_controller_zeroes_the_thrusters_and_a_restart_resumes_tracking(tmp_path):
-    """Real time: with the controller dead a lockstep plant would stop, a real vehicle does not."""
-    use_domain(81)
-    lis = Listener(TOPICS, name='killer')
-    plan = _plan('--scenario', 'nominal', '--mode', 'realtime', '--duration', '36.0', '--wait-for', 'killer')
-    procs: dict[str, subprocess.Popen] = {}
-    logs = {e: open(tmp_path / f'{e}.log', 'w') for e in ('trajectory', 'controller', 'controller2', 'allocator',
-                                                          'simulator')}
-    try:
-        for exe in ('trajectory', 'controller', 'allocator', 'simulator'):
-            procs[exe] = _start(exe, plan.ros_args[exe], 81, logs[exe])
-        lis.wait_for('controller/wrench', 800, timeout=60)  # ~8 s of sim time
-        n_before = len(lis.get('thrusters/command'))
-        k1_before = [m for m in lis.get('controller/internals')][-1]
-        procs['controller'].send_signal(signal.SIGKILL)
-        t_kill = time.monotonic()
-        zero_at = None
-        while time.monotonic() - t_kill < 10.0 and zero_at is None:
-            for m in lis.get('thrusters/command')[n_before:]:
-                if _all_zero(m):
-                    zero_at = time.monotonic()
-                    break
-            time.sleep(0.005)
-        assert zero_at is not None, 'the allocator did not command zero thrust'
-        t_zero_sim = _now_ns(lis) * 1e-9
-        time.sleep(2.0)
-        n_zero = len(lis.get('thrusters/command'))
-        t_restart_wall = time.monotonic()
-        t_restart = _now_ns(lis) * 1e-9
-        n_w = len(lis.get('controller/wrench'))
-        procs['controller2'] = _start('controller', plan.ros_args['controller'], 81, logs['controller2'])
-        lis.wait_for('controller/wrench', n_w + 1, timeout=60)
-        first_wrench = time.monotonic() - t_restart_wall
-        procs['simulator'].wait(timeout=120)
-    finally:
-        _stop(procs)
-        lis.close()
-        for f in logs.values():
-            f.close()
-    assert procs['simulator'].returncode == 0
-    dead = lis.get('thrusters/command')[n_before:n_zero]
-    assert all(_all_zero(m) for m in dead[-20:])  # the commands while the controller is dead are all zero
-    assert not _unsafe_commands(lis.get('thrusters/command'))
-    k1 = {n: v for n, v in zip(k1_before.name, k1_before.position)}
-    after = [m for m in lis.get('controller/internals') if stamp_to_ns(m.header.stamp) * 1e-9 > t_restart]
-    k1_after = dict(zip(after[0].name, after[0].position))
-    first = [ln for ln in (tmp_path / 'controller2.log').read_text().splitlines() if 'first control step' in ln]
-    t_first = float(first[0].split('at t=')[1].split(' s')[0])
-    t, e = errors(lis)
-    recovery = _depth_recovery(t, e[:, 2], t_first, 0.05)
-    dip = float(np.max(np.abs(e[(t >= t_zero_sim) & (t <= t_first + 2.0), 2])))
-    late = t >= t_first + 8.0
-    _report('controller kill (real time)', [
-        ('kill -> first all-zero thrusters/command (wall)', f'{zero_at - t_kill:.3f} s',
-         '(allocator wrench_timeout 0.5 s)'),
-        ('restart -> first wrench from the new controller (wall, incl. process start)', f'{first_wrench:.2f} s'),
-        ('restart (sim t) / first control step of the new controller (sim t)', f'{t_restart:.2f} / {t_first:.2f} s'),
-        ('first control step -> depth |e| < 0.05 m for good', f'{recovery:.2f} s sim'),
-        ('largest depth error while dead / restarting', f'{dip:.3f} m'),
-        ('k1.z before the kill / first received after the restart (k1_init = 1.0; the first few '
-         'messages of a new publisher are lost to discovery)',
-         f'{k1["k1.z"]:.4f} / {k1_after["k1.z"]:.4f}'),
-        ('depth RMSE from first control step + 8 s', f'{rmse(e[late, 2]):.4f} m')])
-    assert zero_at - t_kill < 5.0
-    print(f'  restarted controller: {first[0].split("]: ")[-1]}')
-    assert 'k1: z 1, psi 1 (k1_init)' in first[0]
-    assert recovery < 15.0 and rmse(e[late, 2]) < 0.05
 
 
 # --- sensor dropout ----------------------------------------------------------------------------
@@ -419,7 +358,7 @@ def test_a_thruster_failing_at_run_time_is_carried_by_the_others_within_limits(t
     proc = start_bringup('--scenario', 'nominal', '--duration', '40.0', '--wait-for', 'fault_injector',
                          domain_id=83, log_dir=tmp_path)
     with bringup_session(proc, lis):
-        lis.wait_for('controller/wrench', 500, timeout=60)
+        lis.wait_for('controller/wrench', 500, timeout=300)
         res_sim = _set(lis.node, '/simulator', [Parameter('fail_thruster', value=failed)])
         res_alloc = _set(lis.node, '/thrust_allocator', [Parameter('failed_thrusters', value=[failed])])
         t_fail = stamp_to_ns(lis.get('controller/wrench')[-1].header.stamp) * 1e-9
@@ -456,7 +395,7 @@ def test_the_simulator_rejects_bad_commands_and_stops_with_an_error_when_the_pla
                          '--wait-for', 'saboteur', domain_id=84, log_dir=tmp_path)
     bad_cmds = [[float('nan')] * TH.n, [float('inf')] + [0.0] * (TH.n - 1), [1e9] * TH.n, [0.0] * (TH.n - 1)]
     with bringup_session(proc, lis):
-        lis.wait_for('odometry/ground_truth', 200, timeout=60)
+        lis.wait_for('odometry/ground_truth', 200, timeout=300)
         for i in range(100):
             m = JointState(name=list(TH.names)[:len(bad_cmds[i % 4])], effort=bad_cmds[i % 4])
             pub_cmd.publish(m)
@@ -468,7 +407,7 @@ def test_the_simulator_rejects_bad_commands_and_stops_with_an_error_when_the_pla
         w.wrench.force.z = 1e300
         t_sent = time.monotonic()
         pub_dist.publish(w)
-        code = proc.wait(timeout=30)
+        code = proc.wait(timeout=120)
         t_exit = time.monotonic() - t_sent
         time.sleep(0.3)
     log = (tmp_path / 'simulator.log').read_text()

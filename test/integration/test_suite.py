@@ -56,13 +56,17 @@ def test_suite_tracks_depth_and_yaw_in_lockstep(tmp_path):
     m = t >= 10.0
     assert rmse(e[m, 2]) < 0.02
     assert np.rad2deg(rmse(e[m, 5])) < 2.0
-    assert 'watchdog fired 0 times' in (tmp_path / 'simulator.log').read_text()
+    log = (tmp_path / 'simulator.log').read_text()
+    assert 'watchdog fired 0 times' in log and '; reproducible' in log
 
 
 def _sequence(lis: Listener, topic: str) -> list[tuple[int, tuple]]:
-    """(stamp, values) in stamp order; start-up handshake repeats of a stamp must be identical."""
+    """(stamp, values) of the real (not failsafe) messages in stamp order; start-up handshake
+    repeats of a stamp must be identical."""
     out: dict[int, tuple] = {}
     for m in lis.get(topic):
+        if m.header.frame_id == 'failsafe':  # counted by the simulator, never applied in lockstep
+            continue
         vals = tuple(wrench_to_array(m.wrench)) if topic == 'controller/wrench' else tuple(m.effort)
         ns = stamp_to_ns(m.header.stamp)
         assert out.setdefault(ns, vals) == vals
@@ -80,6 +84,7 @@ def test_two_runs_with_the_same_seed_are_identical(tmp_path):
         finally:
             lis.close()
         assert res.returncode == 0, res.stderr
+        assert '; reproducible' in (tmp_path / str(i) / 'simulator.log').read_text()
         runs.append((_sequence(lis, 'controller/wrench'), _sequence(lis, 'thrusters/command')))
     assert len(runs[0][0]) >= 800 and len(runs[0][1]) >= 800
     assert runs[0][0] == runs[1][0]
@@ -115,7 +120,7 @@ def test_live_tuning_takes_effect_and_invalid_values_change_nothing(tmp_path):
     lis = Listener(TOPICS, name='tuner')
     proc = start_bringup('--scenario', 'nominal', '--duration', '30.0', domain_id=53, log_dir=tmp_path)
     try:
-        lis.wait_for('controller/wrench', 200, timeout=30)
+        lis.wait_for('controller/wrench', 200, timeout=300)
         bad = _set(lis.node, '/controller', [Parameter('z.k_min', value=1e6)])
         assert not bad[0].successful and 'k_min' in bad[0].reason
         bad = _set(lis.node, '/controller', [Parameter('z.mu', value=float('nan'))])
@@ -128,9 +133,9 @@ def test_live_tuning_takes_effect_and_invalid_values_change_nothing(tmp_path):
         ok = _set(lis.node, '/controller', [Parameter('wrench_limit', value=[1.0] * 6)])
         assert ok[0].successful
         t_after = stamp_to_ns(lis.get('controller/wrench')[-1].header.stamp)
-        lis.wait_for('controller/wrench', len(lis.get('controller/wrench')) + 100, timeout=30)
+        lis.wait_for('controller/wrench', len(lis.get('controller/wrench')) + 100, timeout=300)
     finally:
-        proc.wait(timeout=120)
+        proc.wait(timeout=600)
         lis.close()
     assert proc.returncode == 0
     wrenches = [(stamp_to_ns(m.header.stamp), wrench_to_array(m.wrench)) for m in lis.get('controller/wrench')]
@@ -146,14 +151,14 @@ def test_a_parametric_change_through_the_parameter_service_changes_the_plant(tmp
     lis = Listener(TOPICS, name='plant_changer')
     proc = start_bringup('--scenario', 'nominal', '--duration', '25.0', domain_id=54, log_dir=tmp_path)
     try:
-        lis.wait_for('controller/wrench', 800, timeout=30)
+        lis.wait_for('controller/wrench', 800, timeout=300)
         res = _set(lis.node, '/simulator', [Parameter('buoyancy_offset', value=40.0)])
         assert res[0].successful
         t_set = stamp_to_ns(lis.get('controller/wrench')[-1].header.stamp) * 1e-9
         bad = _set(lis.node, '/simulator', [Parameter('damping_scale', value=[1.0, -1.0, 1.0, 1.0, 1.0, 1.0])])
         assert not bad[0].successful
     finally:
-        proc.wait(timeout=120)
+        proc.wait(timeout=600)
         lis.close()
     assert proc.returncode == 0
     w = np.array([(stamp_to_ns(m.header.stamp) * 1e-9, m.wrench.force.z) for m in lis.get('controller/wrench')])
