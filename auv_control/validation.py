@@ -96,7 +96,10 @@ def check_imu(q: np.ndarray, omega: np.ndarray, f_sp: np.ndarray,
     non-unit one is rejected.
     """
     q, omega, f_sp = (np.asarray(a, dtype=float) for a in (q, omega, f_sp))
-    why, n = imu_reason(*(float(v) for v in q), *(float(v) for v in omega), *(float(v) for v in f_sp), limits)
+    if q.shape != (4,) or omega.shape != (3,) or f_sp.shape != (3,):
+        raise ValueError(f'check_imu: shapes {q.shape}, {omega.shape}, {f_sp.shape} must be (4,), (3,), (3,)')
+    why, n = imu_reason(float(q[0]), float(q[1]), float(q[2]), float(q[3]), float(omega[0]), float(omega[1]),
+                        float(omega[2]), float(f_sp[0]), float(f_sp[1]), float(f_sp[2]), limits)
     if why is not None:
         return None, why
     return (q / n, omega, f_sp), None

@@ -32,6 +32,23 @@ NODES = {  # executable -> (module, node name, node class)
 }
 
 
+#: Real time: the nodes of the control loop run at this nice value when the user may set it
+#: (CAP_SYS_NICE, or an RLIMIT_NICE that allows it), so that other load on the machine does not
+#: delay the loop; otherwise at the normal priority, with a note.
+REALTIME_NICE = -10
+LOOP_NODES = ('simulator', 'controller', 'allocator')
+
+
+def _raise_priority(exe: str, pid: int) -> bool:
+    try:
+        os.setpriority(os.PRIO_PROCESS, pid, REALTIME_NICE)
+        return True
+    except OSError as err:
+        print(f'bringup: {exe} runs at the normal priority (nice {REALTIME_NICE} not permitted: {err.strerror}); '
+              'other load may delay the real-time loop', file=sys.stderr)
+        return False
+
+
 @dataclass
 class Plan:
     """What to start: per executable its ROS arguments."""
@@ -124,7 +141,8 @@ def _stop(procs: dict[str, subprocess.Popen], names: list[str], timeout: float =
 def run(args: argparse.Namespace) -> int:
     """Start the processes, wait for the simulator, stop the others (recorder last)."""
     p = plan(args)
-    order = [e for e in ('recorder', 'trajectory', 'disturbance', 'controller', 'allocator', 'simulator') if e in p.ros_args]
+    order = [e for e in ('recorder', 'trajectory', 'disturbance', 'controller', 'allocator', 'simulator')
+             if e in p.ros_args]
     if args.compose:
         from auv_control.cli.compose import run_composed
         return run_composed(p.ros_args, order)
@@ -138,6 +156,8 @@ def run(args: argparse.Namespace) -> int:
             cmd = [sys.executable, '-m', module, '--ros-args', *p.ros_args[exe]]
             out = open(log_dir / f'{exe}.log', 'w')
             procs[exe] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env)
+            if args.mode == 'realtime' and exe in LOOP_NODES:
+                _raise_priority(exe, procs[exe].pid)
         code = procs['simulator'].wait(timeout=args.timeout)
     except subprocess.TimeoutExpired:
         print(f'bringup: simulator did not finish within {args.timeout} s; stopping', file=sys.stderr)

@@ -37,9 +37,12 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import FluidPressure, Imu, JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from auv_control.errors import ConfigError
 from auv_control.estimation import (DepthObserverState, depth_observer_step, differentiator_init,
                                     eta_from_sensors, levant_step, vertical_acceleration)
 from auv_control.law import GainTable, control_step, initial_state
@@ -59,6 +62,7 @@ MAX_PENDING = 200       # unpaired samples kept
 MAX_DRAIN = 1000        # queued samples taken per callback
 LATE_PERIODS = 2        # a sample older than this many periods pauses adaptation
 FAILSAFE_FRAME = 'failsafe'  # header.frame_id of a failsafe wrench
+QOS_NEWEST = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 def _finite_state(st) -> bool:
@@ -105,6 +109,8 @@ class ControllerNode(Node):
         self.pub_internals = self.create_publisher(JointState, 'controller/internals', QOS_DATA)
         self.sub_pressure = self.create_subscription(FluidPressure, 'sensors/pressure', self._on_pressure, QOS_DATA_IN)
         self.sub_imu = self.create_subscription(Imu, 'sensors/imu', self._on_imu, QOS_DATA_IN)
+        # the newest /clock the middleware holds (taken in every sensor callback): how late a sample is
+        self.sub_clock = self.create_subscription(ClockMsg, '/clock', self._on_clock, QOS_NEWEST)
         self.create_subscription(MultiDOFJointTrajectory, 'reference', self._on_reference, QOS_LATCHED)
         self.create_timer(WATCHDOG_PERIOD, self._on_watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'{self.params.controller_type} on axes {list(self.params.axes)}, '
@@ -132,6 +138,7 @@ class ControllerNode(Node):
         self.eta = np.zeros(6)  # last estimate (attitude for the hold wrench)
         self.waiting_ref = False
         self.newest_ns = -1     # newest accepted stamp
+        self.clock_ns = -1      # newest /clock seen
         self.last_warn = 0.0    # steady time of the last rejection warning
         self.ended = False      # the run length is reached
         self.last_fs_pub = 0.0
@@ -176,10 +183,15 @@ class ControllerNode(Node):
                                                  np.array([fx, fy, fz]))
         self._add(st.sec * NS + st.nanosec, 'imu', value, reason)
 
+    def _on_clock(self, msg: ClockMsg) -> None:
+        self.clock_ns = max(self.clock_ns, msg.clock.sec * NS + msg.clock.nanosec)
+
     def _drain(self) -> None:
         """Take the samples already queued on both sensor subscriptions (so that the control
-        step works on the newest pair; the executor finds the queues empty afterwards)."""
-        for sub, take in ((self.sub_pressure, self._take_pressure), (self.sub_imu, self._take_imu)):
+        step works on the newest pair; the executor finds the queues empty afterwards) and
+        the newest /clock (the sim time now, however long the executor's backlog)."""
+        for sub, take in ((self.sub_pressure, self._take_pressure), (self.sub_imu, self._take_imu),
+                          (self.sub_clock, self._on_clock)):
             for _ in range(MAX_DRAIN):
                 try:
                     with sub.handle:
@@ -335,7 +347,7 @@ class ControllerNode(Node):
         dt = self.period if self.last_ns is None else (t_ns - self.last_ns) * 1e-9
         if dt > self.sup.timeout:  # back from a gap: restart the estimators, no large step
             self.obs, self.diff, dt = DepthObserverState(), differentiator_init(), self.period
-        now = max(self.get_clock().now().nanoseconds, self.newest_ns)
+        now = max(self.get_clock().now().nanoseconds, self.clock_ns, self.newest_ns)
         adapt = now - t_ns <= LATE_PERIODS * round(self.period * NS)
         if not adapt:
             if self.counts['late_steps'] == 0 or math.log2(self.counts['late_steps'] + 1).is_integer():

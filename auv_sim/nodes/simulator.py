@@ -45,7 +45,6 @@ from auv_control.nodes.common import (QOS_DATA, QOS_DATA_IN, QOS_LATCHED, declar
 from auv_control.nodes.convert import (BODY_FRAME, WORLD_FRAME, array_to_quat_msg, joint_state, to_vector3,
                                        vec3, wrench_to_array)
 from auv_control.validation import check_command
-from auv_sim.kinematics import rotation_from_quat
 from auv_sim.plant import NU, P, Q, initial_state, plant_dynamics, plant_step, specific_force
 from auv_sim.scenario import load_scenario
 from auv_sim.sensors import SensorNoise, imu_reading, pressure_reading
@@ -194,7 +193,8 @@ class SimulatorNode(Node):
             self.get_logger().info(f'plant changed at t={self.k * self.period:.2f} s: {changes}')
         if failed is not None:
             self.failed = failed
-            self.get_logger().warn(f'thrusters {np.flatnonzero(failed).tolist()} failed at t={self.k * self.period:.2f} s')
+            self.get_logger().warn(f'thrusters {np.flatnonzero(failed).tolist()} failed at '
+                                   f't={self.k * self.period:.2f} s')
         return SetParametersResult(successful=True)
 
     # --- inputs ----------------------------------------------------------------------
@@ -293,7 +293,7 @@ class SimulatorNode(Node):
                 what = 'no disturbance/wrench: stepping with the last disturbance'
             else:
                 what = 'no thrust command: stepping with zero thrust'
-                self.cmd = np.zeros(self.nominal.thrusters.n)
+                self.cmd = np.zeros_like(self.cmd)
             self._fault(f'lockstep watchdog after {waited:.1f} s (watchdog_timeout {self.watchdog_timeout:g} s, '
                         f'fired {self.watchdog_fired} times): {what}')
             self._advance()

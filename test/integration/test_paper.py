@@ -24,3 +24,56 @@ def test_paper_job_runs_end_to_end_and_writes_the_report(tmp_path):
     results = json.loads((out / 'results.json').read_text())
     assert results
     assert os.path.getsize(out / 'table_rmse.csv') > 0
+
+
+def _bag_sequences(bag) -> dict[str, list[tuple[int, tuple]]]:
+    """Per topic (stamp, values) of the real (not failsafe) messages, stamp order; a stamp
+    answered twice with different values fails."""
+    from rclpy.serialization import deserialize_message
+    from rosidl_runtime_py.utilities import get_message
+
+    from auv_control.analysis.bag import read_messages
+    from auv_control.nodes.common import stamp_to_ns
+    from auv_control.nodes.convert import wrench_to_array
+    out: dict[str, dict[int, tuple]] = {'controller/wrench': {}, 'thrusters/command': {}, 'thrusters/state': {}}
+    msgs, _ = read_messages(bag)
+    for m in msgs:
+        topic = m.topic.lstrip('/')
+        if topic not in out:
+            continue
+        msg = deserialize_message(m.data, get_message(m.msgtype))
+        if msg.header.frame_id == 'failsafe':
+            continue
+        vals = tuple(wrench_to_array(msg.wrench)) if topic == 'controller/wrench' else tuple(msg.effort)
+        assert out[topic].setdefault(stamp_to_ns(msg.header.stamp), vals) == vals, f'{bag} {topic}: answered twice'
+    return {k: sorted(v.items()) for k, v in out.items()}
+
+
+def test_paper_runs_beside_two_cpu_burners_are_bit_identical_to_runs_without(tmp_path):
+    """Issue 12.1: `paper --duration 20` (two runs at a time) with two CPU-burning processes
+    beside it records the same wrench and thrust sequences, bit for bit, as without them."""
+    import time
+    duration = 20.0
+    walls = {}
+    for name in ('idle', 'burners'):
+        burners = [subprocess.Popen([sys.executable, '-c', 'while 1: pass'])
+                   for _ in range(2 if name == 'burners' else 0)]
+        t0 = time.monotonic()
+        try:
+            res = subprocess.run([sys.executable, '-m', 'auv_control.cli.paper', '--out', str(tmp_path / name),
+                                  '--duration', str(duration)], env=ros_env(30), cwd=ROOT, capture_output=True,
+                                 text=True, timeout=1800)
+        finally:
+            for b in burners:
+                b.kill()
+                b.wait()
+        walls[name] = time.monotonic() - t0
+        assert res.returncode == 0, res.stderr
+    print(f'\n  paper --duration {duration:g}: {walls["idle"]:.0f} s without, '
+          f'{walls["burners"]:.0f} s beside two burners')
+    for sc in ('nominal', 'parametric', 'pushes'):
+        for ctrl in ('iagsta', 'agsta'):
+            a, b = (_bag_sequences(tmp_path / n / 'bags' / f'{sc}_{ctrl}') for n in ('idle', 'burners'))
+            for topic in a:
+                assert len(a[topic]) >= duration * 100, f'{sc}_{ctrl} {topic}'
+                assert a[topic] == b[topic], f'{sc}_{ctrl} {topic} differs under load'

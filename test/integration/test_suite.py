@@ -93,7 +93,6 @@ def test_two_runs_with_the_same_seed_are_identical(tmp_path):
 
 def _set(node, target: str, params, timeout=10.0):
     from rclpy.parameter_client import AsyncParameterClient
-    import rclpy
     client = AsyncParameterClient(node, target)
     assert client.wait_for_services(timeout_sec=timeout)
     fut = client.set_parameters(params)

@@ -5,7 +5,6 @@ rclpy node in this process with its own context; every wait has a deadline.
 """
 from __future__ import annotations
 
-import math
 import os
 import signal
 import subprocess

@@ -6,7 +6,7 @@ import pytest
 
 from auv_control.errors import ConfigError
 from auv_control.validation import (SampleLimits, Supervisor, check_command, check_imu, check_pressure,
-                                    guard_thrust, guard_wrench, hold_wrench)
+                                    guard_thrust, guard_wrench, hold_wrench, imu_reason)
 from auv_sim.model import restoring
 from auv_sim.sensors import P_ATM
 from auv_sim.vehicle import load_vehicle
@@ -153,3 +153,24 @@ def test_a_thrust_command_is_checked_for_shape_finiteness_and_size():
     assert check_command(np.array([0.0, -1e6]), lo, hi) == 'oversize'
     assert check_command(np.array([0.0, np.nan]), lo, hi) == 'non_finite'
     assert check_command(np.array([0.0]), lo, hi) == 'shape'
+
+
+def test_imu_reason_takes_any_float_without_a_numpy_warning_and_agrees_with_check_imu():
+    import timeit
+    import warnings
+    huge, nan, inf = 1e300, float('nan'), float('inf')
+    cases = [((huge, huge, 0, 0), (0, 0, 0), (0, 0, 0), 'quaternion'),
+             ((1, 0, 0, 0), (huge, 0, 0), (0, 0, 0), 'range'),
+             ((1, 0, 0, 0), (0, 0, 0), (0, 0, -huge), 'range'), ((nan, 0, 0, 0), (0, 0, 0), (0, 0, 0), 'non_finite'),
+             ((1, 0, 0, 0), (0, 0, 0), (inf, 0, 0), 'non_finite'),
+             ((1e-300, 0, 0, 0), (0, 0, 0), (0, 0, 0), 'quaternion'),
+             ((1.004, 0, 0, 0), (0.1, 0, 0), (0, 0, -9.81), None)]
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        for q, w, f, reason in cases:
+            assert imu_reason(*q, *w, *f, LIM)[0] == reason
+            assert check_imu(np.array(q, float), np.array(w, float), np.array(f, float), LIM)[1] == reason
+    args = (*cases[0][0], *cases[0][1], *cases[0][2], LIM)
+    n = 100_000
+    cost = timeit.timeit(lambda: imu_reason(*args), number=n) / n
+    print(f'\n  imu_reason: {cost * 1e6:.2f} us per rejected sample')

@@ -1,0 +1,28 @@
+"""bringup's plan: one run length for every node (issue 12.6)."""
+import pytest
+
+from auv_control.cli import bringup
+
+
+def _duration(args: list[str]) -> float:
+    i = max(j for j, a in enumerate(args) if a.startswith('duration:='))
+    return float(args[i].split(':=')[1])
+
+
+@pytest.mark.parametrize('argv, expected', [(['--scenario', 'pushes'], 60.0),
+                                            (['--scenario', 'pushes', '--duration', '75'], 75.0),
+                                            (['--scenario', 'nominal', '--duration', '0'], 0.0)])
+def test_every_node_gets_the_same_run_length_after_its_params_files(argv, expected):
+    from auv_sim.scenario import load_scenario
+    if '--duration' not in argv:
+        expected = load_scenario(argv[1]).duration
+    plan = bringup.plan(bringup.parser().parse_args(argv))
+    assert set(plan.ros_args) >= {'simulator', 'trajectory', 'controller', 'allocator'}
+    assert ('disturbance' in plan.ros_args) == (argv[1] == 'pushes')
+    for exe, args in plan.ros_args.items():
+        if exe == 'recorder':
+            continue
+        assert _duration(args) == expected, exe
+        files = [j for j, a in enumerate(args) if a == '--params-file']
+        last = max(j for j, a in enumerate(args) if a.startswith('duration:='))
+        assert all(j < last for j in files), f'{exe}: a params file after the run length would override it'
