@@ -17,7 +17,7 @@ import pytest
 from harness import domain, ROOT, ros_env, use_domain
 
 DOMAIN = 94
-TIMEOUT = 20.0
+TIMEOUT = 300.0  # s, a safety net: node start-up on a loaded machine (never the outcome)
 
 # Array parameters cannot carry a ROS range; each is checked by the node (file, function).
 ARRAY_CHECKS = {

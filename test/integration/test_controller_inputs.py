@@ -138,3 +138,21 @@ def test_a_failsafe_wrench_is_marked_and_a_control_wrench_is_not(node):
     node._publish_failsafe(10 * MS)
     frames = [m.header.frame_id for m in node.pub_wrench.msgs]
     assert frames == ['base_link_fsd', 'failsafe']
+
+
+def test_without_a_reference_covering_the_sample_the_status_is_warn(node):
+    from diagnostic_msgs.msg import DiagnosticStatus
+    node.pub_diag = _Capture()
+    node._on_pressure(_pressure(0))
+    node._on_imu(_imu(0))
+    node._diagnostics(0, time.monotonic())
+    assert node.pub_diag.msgs[-1].status[0].level == DiagnosticStatus.OK
+    from auv_control.reference_window import ReferenceWindows
+    node.windows = ReferenceWindows()  # the reference is gone (e.g. no trajectory node)
+    node._on_pressure(_pressure(10 * MS))
+    node._on_imu(_imu(10 * MS))
+    node._diagnostics(10 * MS, time.monotonic())
+    st = node.pub_diag.msgs[-1].status[0]
+    kv = {v.key: v.value for v in st.values}
+    assert st.level == DiagnosticStatus.WARN and 'no reference' in st.message and kv['waiting_reference'] == 'true'
+    assert len(node.pub_wrench.msgs) == 1  # the sample waits for a window

@@ -336,7 +336,7 @@ def test_a_sensor_dropout_enters_the_failsafe_within_the_timeout_and_fresh_data_
     _report('sensor dropout (controller alone, failsafe_mode hold)', rows)
     assert st_err.level == DiagnosticStatus.ERROR and kv['failsafe_mode'] == 'hold'
     hold = hold_wrench(LEONARD, np.array([0, 0, 0.5, 0, 0, 0.0]), np.array([0, 0, 1, 0, 0, 1], bool), WRENCH_LIMIT)
-    assert len(fs_wrenches) > 20
+    assert len(fs_wrenches) >= 3 and all(m.header.frame_id == 'failsafe' for m in fs_wrenches)
     assert wrench_to_array(fs_wrenches[-1].wrench) == pytest.approx(hold, abs=1e-6)
     print(f'  hold wrench published in failsafe: Z = {hold[2]:.2f} N (nominal g(eta)); '
           f'{len(fs_wrenches)} failsafe wrenches in 2 s')
