@@ -33,6 +33,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu, JointState
@@ -53,6 +54,7 @@ from auv_sim.vehicle import load_vehicle
 
 MATCH_TIMEOUT = 10.0  # wall s the start waits for subscribers seen in the graph to match
 START_SETTLE = 1.0    # wall s the graph must stay unchanged before step 0
+FLUSH_TIMEOUT = 2.0   # wall s the end of a run waits for the last messages to be acknowledged
 RESEND = 1.0          # wall s without an answer before the step's messages are re-sent (0.5 s at step 0)
 PLANT_PARAMS = ('buoyancy_offset', 'damping_scale', 'added_mass_scale')
 FAILSAFE_FRAME = 'failsafe'  # header.frame_id of a command a timer or fault path produced
@@ -368,6 +370,7 @@ class SimulatorNode(Node):
                 f'{self.failsafe_commands} failsafe commands ({self.failsafe_steps} applied), '
                 f'{self.rejected} commands rejected; '
                 + ('reproducible' if st['reproducible'] else f'NOT reproducible ({self.faults} faults)'))
+            self._flush()
             self.done = True
             return
         self._publish_step()
@@ -377,6 +380,14 @@ class SimulatorNode(Node):
         for pub, msg in zip((self.pub_clock, self.pub_pressure, self.pub_imu, self.pub_odom, self.pub_thrust), msgs):
             pub.publish(msg)
         self.last_pub_wall = time.monotonic()
+
+    def _flush(self) -> None:
+        """Before exiting: wait (up to FLUSH_TIMEOUT wall s) until every reliable subscriber has
+        acknowledged the last messages, so that a recorder gets the final step too."""
+        for pub in (self.pub_pressure, self.pub_imu, self.pub_odom, self.pub_thrust, self.pub_status):
+            if not pub.wait_for_all_acked(Duration(seconds=FLUSH_TIMEOUT)):
+                self.get_logger().warn(f'{pub.topic_name}: the last messages were not acknowledged within '
+                                       f'{FLUSH_TIMEOUT:g} s')
 
     def status(self) -> dict:
         """The run's fault counters and figures (the `simulator/status` JSON)."""
