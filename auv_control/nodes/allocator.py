@@ -25,7 +25,7 @@ from sensor_msgs.msg import JointState
 
 from auv_control.allocation import Allocator
 from auv_control.errors import ConfigError
-from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, declare_read_only, run_node, stamp_to_ns
+from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, declare_read_only, run_node, stamp_to_ns
 from auv_control.nodes.convert import joint_state, wrench_stamped, wrench_to_array
 from auv_control.validation import guard_thrust
 from auv_sim.vehicle import load_vehicle
@@ -60,7 +60,7 @@ class AllocatorNode(Node):
         self.last_stamp = -1  # ns of the newest command published
         self.timed_out = False
         self.ticks = 0
-        self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', 10)
+        self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', QOS_DIAGNOSTICS)
         self.pub_cmd = self.create_publisher(JointState, 'thrusters/command', QOS_DATA)
         self.pub_unmet = self.create_publisher(WrenchStamped, 'allocator/unmet', QOS_DATA)
         self.create_subscription(WrenchStamped, 'controller/wrench', self._on_wrench, QOS_DATA_IN)

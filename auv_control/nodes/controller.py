@@ -43,16 +43,38 @@ from sensor_msgs.msg import FluidPressure, Imu, JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_control.errors import ConfigError
-from auv_control.estimation import (DepthObserverState, depth_observer_step, differentiator_init,
-                                    eta_from_sensors, levant_step, vertical_acceleration)
+from auv_control.estimation import (
+    DepthObserverState,
+    depth_observer_step,
+    differentiator_init,
+    eta_from_sensors,
+    levant_step,
+    vertical_acceleration,
+)
 from auv_control.law import GainTable, control_step, initial_state
-from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, QOS_LATCHED, declare_read_only, run_node
+from auv_control.nodes.common import (
+    NS,
+    QOS_DATA,
+    QOS_DATA_IN,
+    QOS_DIAGNOSTICS,
+    QOS_LATCHED,
+    declare_read_only,
+    run_node,
+)
 from auv_control.nodes.convert import joint_state, window_to_arrays, wrench_stamped
 from auv_control.nodes.params_bridge import declare_controller_params, merge_params
 from auv_control.params import AXES
 from auv_control.reference_window import ReferenceWindows
-from auv_control.validation import (FAILSAFE_MODES, REASONS, SampleLimits, Supervisor, check_pressure, guard_wrench,
-                                    hold_wrench, imu_reason)
+from auv_control.validation import (
+    FAILSAFE_MODES,
+    REASONS,
+    SampleLimits,
+    Supervisor,
+    check_pressure,
+    guard_wrench,
+    hold_wrench,
+    imu_reason,
+)
 from auv_sim.vehicle import load_vehicle
 
 INTERNALS = ('e', 'sigma', 'k1', 'k2', 'lambda')
@@ -104,7 +126,7 @@ class ControllerNode(Node):
         self.diff = differentiator_init()
         self._declare_safety()
 
-        self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', 10)
+        self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', QOS_DIAGNOSTICS)
         self.pub_wrench = self.create_publisher(WrenchStamped, 'controller/wrench', QOS_DATA)
         self.pub_internals = self.create_publisher(JointState, 'controller/internals', QOS_DATA)
         self.sub_pressure = self.create_subscription(FluidPressure, 'sensors/pressure', self._on_pressure, QOS_DATA_IN)

@@ -41,10 +41,26 @@ from std_msgs.msg import String
 
 from auv_control.allocation import allocation_matrix
 from auv_control.errors import ConfigError
-from auv_control.nodes.common import (QOS_DATA, QOS_DATA_IN, QOS_LATCHED, declare_read_only, ns_to_stamp, run_node,
-                                      stamp_to_ns)
-from auv_control.nodes.convert import (BODY_FRAME, WORLD_FRAME, array_to_quat_msg, joint_state, to_vector3,
-                                       vec3, wrench_to_array)
+from auv_control.nodes.common import (
+    QOS_CLOCK,
+    QOS_DATA,
+    QOS_DATA_IN,
+    QOS_DIAGNOSTICS,
+    QOS_LATCHED,
+    declare_read_only,
+    ns_to_stamp,
+    run_node,
+    stamp_to_ns,
+)
+from auv_control.nodes.convert import (
+    BODY_FRAME,
+    WORLD_FRAME,
+    array_to_quat_msg,
+    joint_state,
+    to_vector3,
+    vec3,
+    wrench_to_array,
+)
 from auv_control.validation import check_command
 from auv_sim.plant import NU, P, Q, initial_state, plant_dynamics, plant_step, specific_force
 from auv_sim.scenario import load_scenario
@@ -155,12 +171,12 @@ class SimulatorNode(Node):
         self.done = False
         self.exit_code = 0
 
-        self.pub_clock = self.create_publisher(Clock, '/clock', QOS_DATA)
+        self.pub_clock = self.create_publisher(Clock, '/clock', QOS_CLOCK)
         self.pub_pressure = self.create_publisher(FluidPressure, 'sensors/pressure', QOS_DATA)
         self.pub_imu = self.create_publisher(Imu, 'sensors/imu', QOS_DATA)
         self.pub_odom = self.create_publisher(Odometry, 'odometry/ground_truth', QOS_DATA)
         self.pub_thrust = self.create_publisher(JointState, 'thrusters/state', QOS_DATA)
-        self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', 10)
+        self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', QOS_DIAGNOSTICS)
         self.pub_status = self.create_publisher(String, 'simulator/status', QOS_LATCHED)
         self.create_subscription(JointState, 'thrusters/command', self._on_command, QOS_DATA_IN)
         self.create_subscription(WrenchStamped, 'disturbance/wrench', self._on_disturbance, QOS_DATA_IN)
