@@ -398,12 +398,17 @@ class SimulatorNode(Node):
         self.last_pub_wall = time.monotonic()
 
     def _flush(self) -> None:
-        """Before exiting: wait (up to FLUSH_TIMEOUT wall s) until every reliable subscriber has
-        acknowledged the last messages, so that a recorder gets the final step too."""
+        """Before exiting: wait (up to FLUSH_TIMEOUT wall s in all) until every reliable
+        subscriber has acknowledged the last messages, so that a recorder gets the final step too."""
+        deadline = time.monotonic() + FLUSH_TIMEOUT
+        late = []
         for pub in (self.pub_pressure, self.pub_imu, self.pub_odom, self.pub_thrust, self.pub_status):
-            if not pub.wait_for_all_acked(Duration(seconds=FLUSH_TIMEOUT)):
-                self.get_logger().warn(f'{pub.topic_name}: the last messages were not acknowledged within '
-                                       f'{FLUSH_TIMEOUT:g} s')
+            left = max(0.0, deadline - time.monotonic())
+            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                late.append(pub.topic_name)
+        if late:
+            self.get_logger().warn(f'{", ".join(late)}: the last messages were not all acknowledged within '
+                                   f'{FLUSH_TIMEOUT:g} s')
 
     def status(self) -> dict:
         """The run's fault counters and figures (the `simulator/status` JSON)."""
