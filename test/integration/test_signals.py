@@ -22,7 +22,7 @@ import yaml
 
 from harness import ROOT, ros_env
 
-DOMAINS = (86, 87)  # two trials at a time
+DOMAINS = (90, 91)  # two trials at a time
 TRIALS = 20
 DURATION = '4.0'  # s of sim time: the run ends inside the window of moments
 BAD = ('Traceback', 'context is not valid', "publisher's context is invalid", 'Failed to publish')
