@@ -17,12 +17,12 @@ from auv_control.errors import ConfigError
 from auv_control.paths import config_dir, yaml_error_line  # noqa: F401 (config_dir re-exported)
 from auv_control.stop import STOP
 
-# Data publishers: live data, reliable and volatile (``ros2 topic echo`` shows the present,
-# not a replay of old samples). Late joiners are handled by the simulator's start-up
-# handshake (it steps only once every subscriber has matched); the depth gives a slow
-# reader 10 s of slack at 100 Hz before the history overwrites what it has not taken.
+# Data publishers: reliable, and transient-local with 10 s of history at 100 Hz, so that a
+# recorder whose subscription matches a publisher late still gets the start of the run. (The
+# start-up handshake alone does not guarantee that the recorder has matched every other node
+# before step 0: under load it was seen to match the controller only after a 6 s run.)
 QOS_DATA = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                      durability=DurabilityPolicy.VOLATILE)
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # Data subscriptions of the nodes: live samples only, deep enough that nothing is dropped at
 # lockstep rates.
 QOS_DATA_IN = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)

@@ -74,6 +74,9 @@ def run_to_end(proc: subprocess.Popen, timeout: float = 180.0, drain: float = 0.
     return code
 
 
+LISTENER_DEPTH = 10_000  # samples kept per topic for a listener that falls behind
+
+
 class Listener:
     """A test-side node spinning in a thread that stores every message of the given topics.
 
@@ -86,7 +89,9 @@ class Listener:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
 
-        from auv_control.nodes.common import QOS_DATA_IN, QOS_LATCHED
+        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+        from auv_control.nodes.common import QOS_LATCHED
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node(f'{name}_sub', context=self.context)
@@ -96,8 +101,10 @@ class Listener:
         self.msgs: dict[str, list] = defaultdict(list)
         self.lock = threading.Lock()
         self.subs = []
+        # deep enough that a listener starved of CPU for seconds drops nothing (a run's length)
+        deep = QoSProfile(depth=LISTENER_DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
         for topic, mtype in topics.items():
-            qos = QOS_LATCHED if topic == 'reference' else QOS_DATA_IN
+            qos = QOS_LATCHED if topic == 'reference' else deep
             self.subs.append(self.node.create_subscription(mtype, topic, self._cb(topic), qos))
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
