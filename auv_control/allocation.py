@@ -29,7 +29,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import lsq_linear, nnls
 
 from auv_control.errors import ConfigError
 
@@ -192,6 +191,9 @@ class Allocator:
         self._hi_sat = _frozen(hi - SAT_TOL)
         self._plans: dict[tuple[int, ...], _Plan] = {}
         self._plan0 = self._plan(())
+        # scipy.optimize (~1 s to import) here, not at module import (the simulator needs
+        # only allocation_matrix), and not at the first saturated wrench (a stall mid-run)
+        import scipy.optimize  # noqa: F401
 
     @property
     def B(self) -> Mat:  # noqa: N802 (Fossen name)
@@ -288,6 +290,7 @@ class Allocator:
         if plan.active.size == 0:
             return u
         m = plan.active.size
+        from scipy.optimize import lsq_linear  # imported by __init__
         res = lsq_linear(
             plan.WB,
             self._w * tau,
@@ -321,6 +324,7 @@ def _least_norm(u0: Vec, N: Mat, lo: Vec, hi: Vec) -> Vec:
     Returns:
         (m,) thrusts within [lo, hi] with B u = B u0 to rounding and ||u|| <= ||u0||.
     """
+    from scipy.optimize import nnls  # imported by Allocator.__init__
     k = N.shape[1]
     u_p = u0 - N @ (N.T @ u0)
     # Rounding alone can make the z-set look empty when it is a single point (several

@@ -10,9 +10,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, vectorize
+from numba import njit
 
-from auv_sim.jit import node_called, node_entries
+from auv_sim.jit import lazy_vectorize, node_called, node_entries
 from auv_sim.kernels import (JIT, JIT_INLINE, PV_M, coriolis_force_s, damping_s, euler_s, euler_trig_s, j_dot_s,
                              mat_row_s, restoring_s, rotation_wxyz_s, rzyx_s, sgn, t_inv_s, tzyx_s, wrap_in_range_s,
                              wrap_s, wraps_plainly_s)
@@ -25,7 +25,8 @@ GAIN_ROWS = ('Lambda', 'mu1', 'mu2', 'k1_init', 'k_min', 'k_max', 'omega', 'vars
  G_EPS, G_BETA, G_KP, G_KI, G_KD, G_I_MAX) = range(16)
 
 
-# --- GSTA and its gain laws [P eqs. 12-14, 43] (scalar ufuncs: work on arrays and in kernels)
+# --- GSTA and its gain laws [P eqs. 12-14, 43] (scalar kernels, and ufuncs of them for
+# `auv_control.gsta`, built at their first call: `auv_sim.jit.lazy_vectorize`)
 
 @njit(**JIT_INLINE)
 def phi1_s(s, mu1, mu2):
@@ -33,7 +34,7 @@ def phi1_s(s, mu1, mu2):
     return mu1 * math.sqrt(abs(s)) * sgn(s) + mu2 * s
 
 
-@vectorize(['float64(float64, float64, float64)'], cache=True)
+@lazy_vectorize(['float64(float64, float64, float64)'], cache=True)
 def phi1_k(s, mu1, mu2):
     """`phi1_s` as a numpy ufunc."""
     return phi1_s(s, mu1, mu2)
@@ -45,7 +46,7 @@ def phi2_s(s, mu1, mu2):
     return 0.5 * mu1 ** 2 * sgn(s) + 1.5 * mu1 * mu2 * math.sqrt(abs(s)) * sgn(s) + mu2 ** 2 * s
 
 
-@vectorize(['float64(float64, float64, float64)'], cache=True)
+@lazy_vectorize(['float64(float64, float64, float64)'], cache=True)
 def phi2_k(s, mu1, mu2):
     """`phi2_s` as a numpy ufunc."""
     return phi2_s(s, mu1, mu2)
@@ -57,7 +58,7 @@ def k1_rate_iagsta_s(s, k1, omega, varsigma, mu, k_min, eta_bar):
     return omega * math.sqrt(varsigma / 2.0) * sgn(abs(s) - mu) if k1 > k_min else eta_bar
 
 
-@vectorize(['float64(float64, float64, float64, float64, float64, float64, float64)'], cache=True)
+@lazy_vectorize(['float64(float64, float64, float64, float64, float64, float64, float64)'], cache=True)
 def k1_rate_iagsta_k(s, k1, omega, varsigma, mu, k_min, eta_bar):
     """`k1_rate_iagsta_s` as a numpy ufunc."""
     return k1_rate_iagsta_s(s, k1, omega, varsigma, mu, k_min, eta_bar)
@@ -69,7 +70,7 @@ def k1_rate_agsta_s(s, omega, varsigma, mu):
     return omega * math.sqrt(varsigma / 2.0) if abs(s) > mu else 0.0
 
 
-@vectorize(['float64(float64, float64, float64, float64)'], cache=True)
+@lazy_vectorize(['float64(float64, float64, float64, float64)'], cache=True)
 def k1_rate_agsta_k(s, omega, varsigma, mu):
     """`k1_rate_agsta_s` as a numpy ufunc."""
     return k1_rate_agsta_s(s, omega, varsigma, mu)
@@ -81,7 +82,7 @@ def k2_of_k1_s(k1, eps, beta):
     return 2.0 * eps * k1 + beta + 4.0 * eps ** 2
 
 
-@vectorize(['float64(float64, float64, float64)'], cache=True)
+@lazy_vectorize(['float64(float64, float64, float64)'], cache=True)
 def k2_of_k1_k(k1, eps, beta):
     """`k2_of_k1_s` as a numpy ufunc."""
     return k2_of_k1_s(k1, eps, beta)
@@ -93,7 +94,7 @@ def gsta_output_s(s, k1, lam, mu1, mu2):
     return -k1 * phi1_s(s, mu1, mu2) + lam
 
 
-@vectorize(['float64(float64, float64, float64, float64, float64)'], cache=True)
+@lazy_vectorize(['float64(float64, float64, float64, float64, float64)'], cache=True)
 def gsta_output_k(s, k1, lam, mu1, mu2):
     """`gsta_output_s` as a numpy ufunc."""
     return gsta_output_s(s, k1, lam, mu1, mu2)
@@ -105,7 +106,7 @@ def lambda_rate_s(s, k2, mu1, mu2):
     return -k2 * phi2_s(s, mu1, mu2)
 
 
-@vectorize(['float64(float64, float64, float64, float64)'], cache=True)
+@lazy_vectorize(['float64(float64, float64, float64, float64)'], cache=True)
 def lambda_rate_k(s, k2, mu1, mu2):
     """`lambda_rate_s` as a numpy ufunc."""
     return lambda_rate_s(s, k2, mu1, mu2)

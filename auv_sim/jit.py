@@ -12,6 +12,11 @@
   it returns results of its own additions, selects or library calls, never a bare product
   that a caller adds to (inlined, LLVM would fuse the two into one FMA; called, it cannot),
   so the node path rounds exactly as with everything inlined (test_node_twins checks it).
+* Lazy ufuncs (`lazy_vectorize`): a numba @vectorize ufunc is built when the module is
+  imported, and building one from the cache still compiles its ufunc loop wrapper with LLVM
+  (0.3-0.5 CPU-s each; the 8 of the two packages made up most of a node's import time). The
+  ufuncs that only Python callers use (`auv_control.gsta`, never a node's control loop) are
+  built at their first call instead, from the same cache entry: the same ufunc.
 * 512-bit vectors on AVX-512 CPUs (`prefer_512_bit_vectors`).
 * Compile reports: the first kernel a process compiles (a cache miss: first run after an
   install or a kernel edit) prints one line to stderr, so a node that compiles for seconds
@@ -173,6 +178,40 @@ def node_entries(namespace: dict, names: Iterable[str]) -> None:
                 raise RuntimeError(f'{module}.{k} calls {sorted(used)}: make it a node entry too, or keep those')
     for name in names:
         namespace[name] = node_twin(namespace[name])
+
+
+class LazyUfunc:
+    """A numba @vectorize ufunc of `py_func` built at its first call (see `lazy_vectorize`);
+    calls, `reduce`, `outer` ... go to that ufunc. Not callable from numba kernels (they call
+    the scalar helpers)."""
+
+    def __init__(self, signatures: list[str], options: dict, py_func) -> None:
+        functools.update_wrapper(self, py_func)
+        self.py_func = py_func
+        self._signatures = signatures
+        self._options = options
+        self._ufunc = None
+
+    @property
+    def ufunc(self):
+        """The numba ufunc, built (or loaded from the cache) on first use."""
+        if self._ufunc is None:
+            from numba import vectorize
+            self._ufunc = vectorize(self._signatures, **self._options)(self.py_func)
+        return self._ufunc
+
+    def __call__(self, *args, **kwargs):
+        return self.ufunc(*args, **kwargs)
+
+    def __getattr__(self, name: str):
+        if name.startswith('_'):
+            raise AttributeError(name)
+        return getattr(self.ufunc, name)
+
+
+def lazy_vectorize(signatures: list[str], **options):
+    """Decorator: numba's ``@vectorize(signatures, **options)``, built at the first call."""
+    return lambda py_func: LazyUfunc(signatures, options, py_func)
 
 
 class CompileReporter(numba_event.Listener):

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, vectorize
+from numba import njit
 
 from .jit import JIT, JIT_INLINE, node_called, node_entries  # numba set-up first
 from .vecmath import asin_s, atan2_s, log_s, sincos_s
@@ -77,10 +77,12 @@ def wraps_plainly_s(a):
     return 0.0 <= math.pi - a < 2.0 * math.pi
 
 
-@vectorize(['float64(float64)'], cache=True)
-def wrap_angle_k(a):
-    """`wrap_s` as a numpy ufunc."""
-    return wrap_s(a)
+@njit(**JIT)
+def wrap_angles_into(a, out):
+    """out[i] = `wrap_s(a[i])` (1-D arrays; no product in wrap_s, so no FMA: the bits of
+    `wrap_s` anywhere)."""
+    for i in range(a.shape[0]):
+        out[i] = wrap_s(a[i])
 
 
 @njit(**JIT_INLINE)

@@ -17,7 +17,10 @@ GIMBAL_TOL = 1e-6  # |cos(theta)| below this is treated as theta = +-pi/2
 
 def wrap_angle(a):
     """Wrap angle(s) to (-pi, pi]."""
-    return K.wrap_angle_k(np.asarray(a, dtype=float))
+    a = np.asarray(a, dtype=float)
+    out = np.empty(a.shape)
+    K.wrap_angles_into(np.ascontiguousarray(a).reshape(-1), out.reshape(-1))
+    return out if out.ndim else out[()]
 
 
 def skew(a: np.ndarray) -> np.ndarray:

@@ -11,13 +11,15 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import CubicSpline
 
 from auv_control.errors import ConfigError
+
+if TYPE_CHECKING:
+    from scipy.interpolate import CubicSpline
 
 __all__ = ['AXES', 'ANGLE_AXES', 'Profile', 'Constant', 'Waypoints', 'Sinusoid', 'Spline',
            'profile_from_csv', 'Reference', 'reference_from_config']
@@ -223,6 +225,8 @@ class Spline:
             raise ConfigError(f"'bc' must be 'clamped' or 'natural', got {self.bc!r}")
         object.__setattr__(self, 'times', t)
         object.__setattr__(self, 'values', v)
+        # imported here: only a spline reference needs scipy.interpolate
+        from scipy.interpolate import CubicSpline
         object.__setattr__(self, '_cs', CubicSpline(t, v, bc_type=self.bc))
 
     def sample(self, t: float) -> Sample:

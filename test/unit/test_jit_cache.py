@@ -64,3 +64,58 @@ def test_a_process_that_compiles_says_so_in_one_line_and_a_cached_one_is_silent(
     compiled = [ln for ln in err[0].splitlines() if 'compiling numba kernels' in ln]
     assert len(compiled) == 1 and '.caller first' in compiled[0]
     assert 'compiling' not in err[1]
+
+
+NODE_PATH_IMPORTS = '''
+import sys
+import auv_control.allocation, auv_control.estimation, auv_control.law, auv_control.reference_window
+import auv_control.validation, auv_sim.plant, auv_sim.scenario, auv_sim.sensors, auv_sim.thrusters, auv_sim.vehicle
+from auv_sim.jit import LazyUfunc
+import numpy as np
+from auv_control import kernels as CK
+from auv_sim import kernels as SK
+lazy = [k for m in (CK, SK) for k, v in vars(m).items() if isinstance(v, LazyUfunc)]
+built = [k for m in (CK, SK) for k, v in vars(m).items() if isinstance(v, np.ufunc)
+         or (isinstance(v, LazyUfunc) and v._ufunc is not None)]
+print(len(lazy), built, sorted(m for m in ('scipy.optimize', 'scipy.interpolate') if m in sys.modules))
+'''
+
+
+def test_importing_the_node_path_builds_no_ufunc_and_leaves_scipy_optimize_and_interpolate_out():
+    env = {**os.environ, 'PYTHONPATH': str(ROOT)}
+    res = subprocess.run([sys.executable, '-c', NODE_PATH_IMPORTS], cwd=ROOT, env=env, check=True,
+                         capture_output=True, text=True)
+    assert res.stdout.split() == ['7', '[]', '[]']
+
+
+def test_lazy_ufuncs_are_numba_ufuncs_of_the_scalar_kernels():
+    import numpy as np
+
+    from auv_control import gsta
+    from auv_control import kernels as K
+    s = np.array([-2.0, -1e-3, 0.0, 1e-3, 0.7])
+    expected = [K.phi1_s.py_func(float(v), 1.3, 0.4) for v in s]
+    np.testing.assert_array_equal(gsta.phi1(s, 1.3, 0.4), expected)  # ufunc without fastmath: no FMA
+    assert K.phi1_k.ufunc is K.phi1_k.ufunc and K.phi1_k.nin == 3 and K.phi1_k.__doc__ == K.phi1_k.py_func.__doc__
+
+
+def test_wrap_angle_kernel_is_bit_identical_to_the_ufunc_it_replaced():
+    import math
+
+    import numpy as np
+    from numba import njit, vectorize
+
+    from auv_sim.kernels import wrap_s
+    from auv_sim.kinematics import wrap_angle
+
+    ufunc = vectorize(['float64(float64)'])(njit(lambda a: wrap_s(a)))  # the former wrap_angle_k
+    rng = np.random.default_rng(3)
+    a = np.concatenate((rng.uniform(-40.0, 40.0, 5000), [0.0, -0.0, math.pi, -math.pi, 2 * math.pi, 1e300,
+                                                          np.inf, np.nan]))
+    with np.errstate(invalid='ignore'):
+        np.testing.assert_array_equal(wrap_angle(a), ufunc(a))
+        grid = a[:600].reshape(20, 30)
+        np.testing.assert_array_equal(wrap_angle(grid[:, ::3]), ufunc(grid[:, ::3]))  # strided 2-D
+    one = wrap_angle(3.5)
+    assert isinstance(one, np.float64) and one == ufunc(3.5)
+    assert wrap_angle([4.0, -4.0]).tolist() == ufunc(np.array([4.0, -4.0])).tolist()
