@@ -8,8 +8,10 @@ one lane), in the same order: plant RK4 with substeps, sensors, depth observer (
 IAGSTA / AGSTA / GSTA / PID, constrained allocation, thruster lag, pushes, waves and the
 Gauss-Markov current. There is no second copy of the maths, and LLVM compiles the loops
 over the lanes to SIMD code. Tiles run in parallel (numba prange); N is padded to a
-multiple of TILE with copies of the last vehicle, without disturbances, that are dropped;
-fewer than TILE vehicles run one lane per tile.
+multiple of TILE with copies of the last vehicle, without disturbances, that are dropped,
+also when N < TILE: the lane count is a compile-time constant of the kernels, and one lane
+count means one compile of the whole core (minutes) instead of two, for a short batch that
+runs one tile's SIMD work instead of N scalar loops.
 
 Sensor noise is drawn inside the kernel from the counter-based stream of the case's seed
 (`auv_sim.kernels.normals_t`, the stream `simulate` draws through `NoiseStream`): draw
@@ -49,7 +51,7 @@ GIMBAL_TOL_K = GIMBAL_TOL
 SAT_TOL_K = SAT_TOL
 TILE = 16  # vehicles per lane array: 2 SIMD words of 8 doubles, or 4 of 4; 8 lanes defeat LLVM's vectorizer
 # The lane count reaches the kernels as the length of a tuple `lanes`, so that it is a
-# compile-time constant there (one compiled kernel per lane count: 1 and TILE).
+# compile-time constant there (one compiled kernel per lane count; the batch uses TILE only).
 
 # log columns of one step: 11 blocks of 6 (LoopResult order) then thrust_cmd, thrust (n each)
 LOG6 = ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'lam', 'tau', 'unmet')
@@ -265,11 +267,6 @@ def from_lanes(A: np.ndarray, L: int = TILE) -> np.ndarray:
     return A.reshape(nt, -1, L).transpose(0, 2, 1).reshape(nt * L, -1)
 
 
-def _lane_count(n: int) -> int:
-    """Vehicles per tile: TILE, or 1 for a batch smaller than a tile (no padding work)."""
-    return TILE if n >= TILE else 1
-
-
 def _rows(objs: Sequence[Any], fn, key=id) -> np.ndarray:
     """np.array([fn(o) for o in objs]) computing fn once per distinct object (a campaign's
     cases share their models and gain tables)."""
@@ -309,7 +306,7 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
     before = numba.get_num_threads()
     # no more threads than tiles: an idle worker of the prange spins and, on a busy
     # machine, takes CPU from the one that works (N = 1 ran 7x slower with 2 threads)
-    L = _lane_count(len(cases))
+    L = TILE  # for any batch size (module docstring)
     tiles = -(-len(cases) // L)
     numba.set_num_threads(max(1, min(before if threads is None else threads, tiles)))
     try:
@@ -321,7 +318,7 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
 def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopConfig, record: bool,
                     chunk: int) -> BatchResult:
     N = len(cases)
-    L = _lane_count(N)
+    L = TILE
     Np = -(-N // L) * L
     pad = np.minimum(np.arange(Np), N - 1)  # padded vehicle -> case
     plants = [c.plant or c.model for c in cases]

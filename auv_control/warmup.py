@@ -101,7 +101,7 @@ def warm_closed_loop() -> None:
 
 
 def warm_batch() -> None:
-    """The batch core, once per lane count (1 and TILE)."""
+    """The batch core (one lane count: TILE, for every batch size)."""
     from auv_control.batch import TILE, BatchCase, simulate_batch
     from auv_control.closed_loop import LoopConfig
     from auv_control.params import CONTROLLER_TYPES, params_from_flat
@@ -111,10 +111,8 @@ def warm_batch() -> None:
     v = load_vehicle(sc.vehicle)
     cases = [BatchCase(model=v, plant=v, params=params_from_flat({'controller_type': c}), seed=i,
                        disturbance=sc.disturbance()) for i, c in enumerate(CONTROLLER_TYPES)]
-    with Phase('batch core, one lane per tile (batches of fewer than 16)'):
-        simulate_batch(cases, sc.reference(), LoopConfig(duration=0.05))
     with Phase(f'batch core, {TILE} lanes per tile'):
-        simulate_batch(cases * (-(-TILE // len(cases))), sc.reference(), LoopConfig(duration=0.05))
+        simulate_batch(cases, sc.reference(), LoopConfig(duration=0.05))
 
 
 def warm_api() -> None:
