@@ -1,8 +1,30 @@
 """Session set-up: numba kernels compiled and cached before any test starts node processes
-(a no-op when nothing changed since the last warm-up, e.g. right after `./dev test`'s)."""
+(a no-op when nothing changed since the last warm-up, e.g. right after `./dev test`'s).
+
+The node path (`warmup --suite`) at session start; the batch core (`--batch`, the longest
+compile) only when a collected test runs it (BATCH_TESTS), so that a run of other tests does
+not wait for it."""
 import subprocess
 import sys
+from pathlib import Path
+
+BATCH_TESTS = ('test_batch.py', 'test_campaign.py')  # the tests that run auv_control.batch
+
+
+def _warmup(config, *parts: str) -> None:
+    cmd = [sys.executable, '-m', 'auv_control.warmup', *parts]
+    capture = config.pluginmanager.getplugin('capturemanager')
+    if capture is None:
+        subprocess.run(cmd, check=False)
+        return
+    with capture.global_and_fixture_disabled():  # its progress lines reach the terminal
+        subprocess.run(cmd, check=False)
 
 
 def pytest_sessionstart(session):
-    subprocess.run([sys.executable, '-m', 'auv_control.warmup', '--batch', '--suite'], check=False)
+    _warmup(session.config, '--suite')
+
+
+def pytest_collection_finish(session):
+    if any(Path(str(item.path)).name in BATCH_TESTS for item in session.items):
+        _warmup(session.config, '--batch', '--suite')
