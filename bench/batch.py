@@ -5,19 +5,29 @@ lag per step), each N in a fresh process so its peak RSS is its own.
 `cpu_us_per_vehicle_step` is the process CPU time (all threads) per vehicle-step: on a shared
 machine the wall figures move with the load of others, the CPU figure much less.
 
-Usage: .venv/bin/python bench/batch.py [--n 1 100 10000] [--steps 2000] [--threads 2] [--json out.json]
+--baseline CHECKOUT [CHECKOUT ...] measures those checkouts' batch cores too, each N
+alternately with this one's (rounds of --repeat), in the same run; figures are medians. A
+checkout is measured with its own kernel cache (warm it first, or its first run compiles).
+
+Usage: .venv/bin/python bench/batch.py [--n 1 100 10000] [--steps 2000] [--threads 2]
+                                       [--baseline CHECKOUT ...] [--repeat 1] [--json out.json]
 """
 from __future__ import annotations
 
 import json
+import os
 import resource
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import parser, report  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def one(n: int, steps: int, threads: int) -> dict:
@@ -45,17 +55,28 @@ def main() -> None:
     ap.add_argument('--n', type=int, nargs='+', default=[1, 100, 10000])
     ap.add_argument('--steps', type=int, default=0, help='control steps per run (default: 6000 for N < 1000, else 2000)')
     ap.add_argument('--threads', type=int, default=2)
+    ap.add_argument('--baseline', nargs='+', default=[], help='other checkouts measured alternately')
+    ap.add_argument('--repeat', type=int, default=1, help='runs per N and checkout (median)')
     ap.add_argument('--child', type=int, default=0, help=argparse_hidden())
     args = ap.parse_args()
     if args.child:
         print(json.dumps(one(args.child, args.steps, args.threads)))
         return
-    figs = {}
+    roots = [('', ROOT)] + [(f' [{Path(b).resolve()}]', Path(b).resolve()) for b in args.baseline]
+    print(f'load average {" ".join(f"{x:.2f}" for x in os.getloadavg())}', flush=True)
+    runs: dict[str, list[dict]] = {}
     for n in args.n:
         steps = args.steps or (6000 if n < 1000 else 2000)
-        out = subprocess.run([sys.executable, __file__, '--child', str(n), '--steps', str(steps), '--threads',
-                              str(args.threads)], check=True, capture_output=True, text=True).stdout
-        figs[f'batch N={n}'] = json.loads(out.strip().splitlines()[-1])
+        for _ in range(args.repeat):
+            for tag, root in roots:
+                env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get('PYTHONPATH', ''))
+                out = subprocess.run([sys.executable, __file__, '--child', str(n), '--steps', str(steps),
+                                      '--threads', str(args.threads)], check=True, capture_output=True, text=True,
+                                     env=env, cwd=root).stdout
+                runs.setdefault(f'batch N={n}{tag}', []).append(json.loads(out.strip().splitlines()[-1]))
+    figs = {k: {f: (float(np.median([r[f] for r in rs])) if isinstance(rs[0][f], float) else rs[0][f])
+                for f in rs[0]} for k, rs in runs.items()}
+    print(f'load average {" ".join(f"{x:.2f}" for x in os.getloadavg())}')
     report(figs, args.json)
 
 

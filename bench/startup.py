@@ -1,9 +1,16 @@
-"""Start-up figures (issue 12.3): importing the launch file, warm and cold start of the suite
-to the first control step, and the whole numba warm-up, in wall seconds.
+"""Start-up figures (issue 12.3): importing the launch file, the node modules' imports, warm
+and cold start of the suite to the first control step, and the whole numba warm-up, in wall
+seconds.
 
 * launch file: a fresh interpreter loads launch/suite.launch.py and calls
   generate_launch_description() (launch and launch_ros stubbed: they are not on PyPI, and
   their own import time is not ours); the bare interpreter start is reported beside it.
+* node imports: a fresh interpreter imports one node module (what a node process does
+  before its main runs), wall and CPU seconds, median of --repeat; then the same plus one
+  short headless closed loop (`closed_loop.simulate`, 0.05 s), which loads every node-path
+  kernel from the cache (the kernel loads that a lazy import moves to the first call are
+  counted there). With --baseline CHECKOUT the same figures of that checkout, measured
+  alternately in the same run.
 * warm start: `bringup` (every node a separate process, lockstep) with the kernel cache of
   this tree filled (`python -m auv_control.warmup --suite` first), from the start of the
   bringup process to the first wrench that a control step produced (not a failsafe one),
@@ -13,8 +20,9 @@ to the first control step, and the whole numba warm-up, in wall seconds.
 * warm-up: `python -m auv_control.warmup --batch --suite` into an empty cache, with its
   per-group compile times.
 
-Usage: .venv/bin/python bench/startup.py [--only launch warm cold warmup] [--repeat 3]
-                                         [--domain 180] [--root CHECKOUT] [--json out.json]
+Usage: .venv/bin/python bench/startup.py [--only launch imports warm cold warmup] [--repeat 3]
+                                         [--domain 180] [--root CHECKOUT] [--baseline CHECKOUT]
+                                         [--json out.json]
 ROS processes run on --domain (default: $ROS_DOMAIN_ID or 0), localhost discovery only.
 --root measures another checkout's code (e.g. main, for a baseline in the same run); the
 cold figures use a fresh NUMBA_CACHE_DIR, so they never write into that checkout's cache.
@@ -51,9 +59,33 @@ print('numba imported' if 'numba' in sys.modules else 'numba not imported')
 '''
 
 
-def _env(domain: int, **extra: str) -> dict[str, str]:
+IMPORT_SNIPPET = r'''
+import importlib, json, resource, sys, time
+def cpu():
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+t0 = time.perf_counter()
+importlib.import_module(sys.argv[1])
+out = {'import_cpu_s': cpu(), 'import_s': time.perf_counter() - t0}
+if sys.argv[2] == 'loop':
+    from auv_control.closed_loop import LoopConfig, simulate
+    from auv_control.params import params_from_flat
+    from auv_sim.scenario import load_scenario
+    from auv_sim.vehicle import load_vehicle
+    sc = load_scenario('nominal')
+    simulate(load_vehicle(sc.vehicle), params_from_flat(sc.controller), sc.reference(), LoopConfig(duration=0.05),
+             disturbance=sc.disturbance())
+    out.update(loop_cpu_s=cpu(), loop_s=time.perf_counter() - t0)
+print(json.dumps(out))
+'''
+NODE_MODULES = ('auv_control.nodes.controller', 'auv_control.nodes.allocator', 'auv_sim.nodes.simulator',
+                'auv_sim.nodes.trajectory', 'auv_sim.nodes.disturbance')
+
+
+def _env(domain: int, root: Path | None = None, **extra: str) -> dict[str, str]:
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get('PYTHONPATH', ''), PYTHONDONTWRITEBYTECODE='1')
+               PYTHONPATH=str(root or ROOT) + os.pathsep + os.environ.get('PYTHONPATH', ''),
+               PYTHONDONTWRITEBYTECODE='1')
     env.setdefault('AMENT_PREFIX_PATH', sys.prefix)
     env.update(extra)
     return env
@@ -77,6 +109,42 @@ def launch_import(repeat: int, domain: int) -> dict:
         runs.append(wall)
     return {'median_s': float(np.median(runs)), 'interpreter_s': float(np.median(base)),
             'numba': res.stdout.strip(), 'target_s': TARGETS['launch']}
+
+
+def node_imports(repeat: int, domain: int, baseline: Path | None) -> dict:
+    """Per node module (and the closed loop after the controller's import): median wall and CPU
+    seconds of a fresh interpreter, this checkout and the baseline alternately."""
+    import json
+    roots = [('', ROOT)] + ([('baseline ', baseline)] if baseline else [])
+    runs: dict[str, list[dict]] = {}
+    jobs = [(m, 'import') for m in NODE_MODULES] + [('auv_control.nodes.controller', 'loop')]
+    with tempfile.TemporaryDirectory(prefix='auv_bench_imports_') as tmp:
+        # each checkout's kernels in a cache of its own, filled by one uncounted closed loop
+        caches = {root: str(Path(tmp) / str(i)) for i, (_tag, root) in enumerate(roots)}
+
+        def one(root: Path, module: str, what: str) -> dict:
+            t0 = time.monotonic()
+            res = subprocess.run([sys.executable, '-c', IMPORT_SNIPPET, module, what],
+                                 env=_env(domain, root, NUMBA_CACHE_DIR=caches[root], AUV_QUIET_COMPILE='1'),
+                                 cwd=root, capture_output=True, text=True, timeout=1800, check=False)
+            if res.returncode != 0:
+                raise RuntimeError(f'{module} ({root}) failed: {res.stderr.strip()[-400:]}')
+            fig = json.loads(res.stdout.strip().splitlines()[-1])
+            fig['process_s'] = time.monotonic() - t0
+            return fig
+
+        for _tag, root in roots:
+            one(root, jobs[-1][0], 'loop')
+        for _ in range(repeat):
+            for module, what in jobs:
+                for tag, root in roots:
+                    runs.setdefault(f'{tag}{what} {module.rsplit(".", 1)[-1]}', []).append(one(root, module, what))
+    out = {}
+    for key, figs in runs.items():
+        what = key.split()[-2]
+        out[key] = {k: float(np.median([f[k] for f in figs]))
+                    for k in ('process_s', f'{what}_s', f'{what}_cpu_s')}
+    return out
 
 
 def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path, timeout: float = 900.0) -> float:
@@ -170,8 +238,9 @@ def warmup(domain: int) -> dict:
 def main() -> None:
     global ROOT
     ap = parser(__doc__)
-    ap.add_argument('--only', nargs='+', choices=('launch', 'warm', 'cold', 'warmup'),
-                    default=['launch', 'warm', 'cold', 'warmup'])
+    ap.add_argument('--only', nargs='+', choices=('launch', 'imports', 'warm', 'cold', 'warmup'),
+                    default=['launch', 'imports', 'warm', 'cold', 'warmup'])
+    ap.add_argument('--baseline', default='', help='checkout measured alternately for the node imports (e.g. main)')
     ap.add_argument('--repeat', type=int, default=3, help='runs per start figure (median)')
     ap.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0')))
     ap.add_argument('--root', default=str(ROOT), help='checkout whose code is measured (default: this one)')
@@ -190,6 +259,10 @@ def main() -> None:
     figs = {}
     if 'launch' in args.only:
         figs['import launch file + generate_launch_description'] = launch_import(args.repeat, args.domain)
+    if 'imports' in args.only:
+        base = Path(args.baseline).resolve() if args.baseline else None
+        for key, fig in node_imports(args.repeat, args.domain, base).items():
+            figs[f'node {key}'] = fig
     if 'warm' in args.only:
         if args.cache_dir:  # fill it with what the nodes load: one start, not counted
             start('warm', 1, args.domain, args.cache_dir)
