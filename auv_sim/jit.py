@@ -14,7 +14,8 @@
   so the node path rounds exactly as with everything inlined (test_node_twins checks it).
 * Lazy ufuncs (`lazy_vectorize`): a numba @vectorize ufunc is built when the module is
   imported, and building one from the cache still compiles its ufunc loop wrapper with LLVM
-  (0.3-0.5 CPU-s each; the 8 of the two packages made up most of a node's import time). The
+  (the 8 of the two packages, with scipy.optimize, were half of a node module's import CPU
+  time: 1.0-1.3 s before, 0.5 s after, bench/startup.py). The
   ufuncs that only Python callers use (`auv_control.gsta`, never a node's control loop) are
   built at their first call instead, from the same cache entry: the same ufunc.
 * 512-bit vectors on AVX-512 CPUs (`prefer_512_bit_vectors`).
