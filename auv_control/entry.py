@@ -30,7 +30,12 @@ EXECUTABLES = {
 def run(executable: str, args: list[str] | None = None) -> int:
     """Run one node executable (see EXECUTABLES) with ``args`` (default: sys.argv)."""
     STOP.install()
-    module = importlib.import_module(EXECUTABLES[executable])
+    try:
+        module = importlib.import_module(EXECUTABLES[executable])
+    except BaseException:
+        if STOP.requested:  # the signal's SystemExit, wrapped by an extension module's init
+            return 0
+        raise
     return module.main(args)
 
 

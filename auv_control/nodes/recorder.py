@@ -74,7 +74,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from auv_control.analysis.sequence import SequenceTracker
 from auv_control.errors import BagError, ConfigError
-from auv_control.nodes.common import declare_read_only, QOS_LATCHED, run_node
+from auv_control.nodes.common import declare_read_only, QOS_DATA, QOS_LATCHED, run_node
 
 __all__ = ['CONTRACT_TOPICS', 'COUNTS_KEY', 'PROVENANCE_TOPIC', 'RUN_STATUS_KEY', 'Recorder', 'flush_chunk',
            'main', 'message_class', 'provenance_arg']
@@ -100,6 +100,8 @@ CONTRACT_TOPICS: dict[str, str] = {
 }
 #: Latched topics of the contract: subscribed transient-local to get the last sample.
 LATCHED = frozenset({'reference', 'simulator/status'})
+#: Contract topics whose suite publishers are volatile (the others offer QOS_DATA or are LATCHED).
+VOLATILE_TOPICS = frozenset({'/clock', 'diagnostics', '/parameter_events', '/rosout'})
 STATUS_TOPIC = 'simulator/status'
 PROVENANCE_TOPIC = '/auv_control/provenance'
 PROVENANCE_TYPE = 'std_msgs/msg/String'
@@ -315,7 +317,9 @@ class Recorder(Node):
             self._wanted[resolved] = CONTRACT_TOPICS.get(name)
             msgtype = self._wanted[resolved]
             if msgtype is not None:
-                dur = DurabilityPolicy.TRANSIENT_LOCAL if name in LATCHED else DurabilityPolicy.VOLATILE
+                # what the suite's publisher offers: transient-local history heals a late match
+                dur = (DurabilityPolicy.TRANSIENT_LOCAL if name in LATCHED
+                       else DurabilityPolicy.VOLATILE if name in VOLATILE_TOPICS else QOS_DATA.durability)
                 base = _profile(ReliabilityPolicy.RELIABLE, dur)
                 offered = [i.qos_profile for i in self.get_publishers_info_by_topic(resolved)]
                 self._subscribe(resolved, msgtype, compatible_profile(offered, base))

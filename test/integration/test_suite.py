@@ -141,15 +141,17 @@ def test_live_tuning_takes_effect_and_invalid_values_change_nothing(tmp_path):
         t_set = stamp_to_ns(lis.get('controller/wrench')[-1].header.stamp)
         ok = _set(lis.node, '/controller', [Parameter('wrench_limit', value=[1.0] * 6)])
         assert ok[0].successful
-        t_after = stamp_to_ns(lis.get('controller/wrench')[-1].header.stamp)
-        lis.wait_for('controller/wrench', len(lis.get('controller/wrench')) + 100, timeout=300)
+        # the listener lags the controller: wrenches stamped before the set took effect may
+        # still arrive, so judge those received 500 samples after the set was answered
+        n_after = len(lis.get('controller/wrench'))
+        lis.wait_for('controller/wrench', n_after + 600, timeout=300)
     finally:
         proc.wait(timeout=600)
         lis.close()
     assert proc.returncode == 0
     wrenches = [(stamp_to_ns(m.header.stamp), wrench_to_array(m.wrench)) for m in lis.get('controller/wrench')]
     before = [w for t, w in wrenches if t <= t_set]
-    after = [w for t, w in wrenches if t > t_after]
+    after = [w for _, w in wrenches[n_after + 500:]]
     assert max(np.abs(w).max() for w in before) > 1.0
     assert max(np.abs(w).max() for w in after) <= 1.0 + 1e-12
 
