@@ -231,7 +231,14 @@ class ControllerNode(Node):
             if order == 'duplicate':
                 self.counts['duplicate'] += 1
                 self.sup.alive(key, time.monotonic())
-                if key == 'imu' and self.last_wrench is not None and self.last_wrench_ns == t_ns:
+                answered = self.last_wrench is not None and self.last_wrench_ns == t_ns
+                if answered and self.last_wrench.header.frame_id == FAILSAFE_FRAME and (
+                        self.last_ns is None or t_ns > self.last_ns):
+                    # only a failsafe answered this stamp (the controller was stalled): the
+                    # re-sent sample gets its control step now instead of the failsafe again
+                    self.pending.setdefault(t_ns, {})[key] = value
+                    self.fresh = True
+                elif key == 'imu' and answered:
                     self.pub_wrench.publish(self.last_wrench)  # lockstep handshake: answer again
                 return
             reason = 'stamp' if order == 'old' else None
