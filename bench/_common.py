@@ -5,7 +5,9 @@ import argparse
 import json
 import os
 import platform
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -39,3 +41,15 @@ def report(figures: dict, path: str) -> None:
     if path:
         with open(path, 'w') as fh:
             json.dump({'machine': machine(), 'figures': figures}, fh, indent=2)
+
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def ros_env(domain_id: int) -> dict[str, str]:
+    """Own domain, localhost discovery, this tree importable (as test/integration/harness.py)."""
+    env = dict(os.environ)
+    env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               PYTHONPATH=str(ROOT) + os.pathsep + env.get('PYTHONPATH', ''))
+    env.setdefault('AMENT_PREFIX_PATH', str(Path(sys.executable).resolve().parent.parent))
+    return env

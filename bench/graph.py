@@ -31,20 +31,12 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import parser, report  # noqa: E402
+from _common import parser, report, ros_env  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 FINISHED = re.compile(r'finished: (\d+) steps.*real-time factor ([0-9.]+)\), watchdog fired (\d+) times')
 LISTENER = 'bench_latency'
 
-
-def ros_env(domain_id: int) -> dict[str, str]:
-    """Own domain, localhost discovery, this tree importable (as test/integration/harness.py)."""
-    env = dict(os.environ)
-    env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               PYTHONPATH=str(ROOT) + os.pathsep + env.get('PYTHONPATH', ''))
-    env.setdefault('AMENT_PREFIX_PATH', str(Path(sys.executable).resolve().parent.parent))
-    return env
 
 
 def bringup_cmd(duration: str, *extra: str, log_dir: Path, compose: bool) -> list[str]:

@@ -35,20 +35,13 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine, parser, report  # noqa: E402
+from _common import machine, parser, report, ros_env  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 RATES = (1000, 2000, 5000, 10000, 20000, 40000)
 TYPES = {'small': 'sensor_msgs/msg/JointState', 'large': 'nav_msgs/msg/Odometry'}
 DEADLINE = 60.0  # s of wall time for discovery and acknowledgements (safety net)
 
-
-def ros_env(domain_id: int) -> dict[str, str]:
-    env = dict(os.environ)
-    env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               PYTHONPATH=str(ROOT) + os.pathsep + env.get('PYTHONPATH', ''))
-    env.setdefault('AMENT_PREFIX_PATH', str(Path(sys.executable).resolve().parent.parent))
-    return env
 
 
 def topic_of(kind: str) -> str:

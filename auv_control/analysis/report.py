@@ -299,30 +299,32 @@ def _saturation(run: Run, warnings: list[str]) -> float | None:
     if len(run.thrust) < 2 or not run.thrust.names:
         warnings.append('no thrusters/command samples: no saturation time')
         return None
+    flags = _saturation_flags(run)
+    if flags is None:
+        warnings.append('no thrust limits (vehicle preset) in the provenance: no saturation time')
+        return None
+    return metrics.saturation_time(run.thrust.t, flags)
+
+
+def _saturation_flags(run: Run) -> np.ndarray | None:
+    """Per sample and thruster: the command sits at a limit (None without thrust limits)."""
     limits = thrust_limits(run)
     if limits is None:
-        warnings.append('no thrust limits (vehicle preset) in the provenance: no saturation time')
         return None
     lo, hi = limits
     tol = SATURATION_REL_TOL * (hi - lo)
     u = run.thrust.values
     with np.errstate(invalid='ignore'):
-        flags = np.isfinite(u) & ((u >= hi - tol) | (u <= lo + tol))
-    return metrics.saturation_time(run.thrust.t, flags)
+        return np.isfinite(u) & ((u >= hi - tol) | (u <= lo + tol))
 
 
 def _saturation_per_thruster(run: Run) -> dict[str, float] | None:
     """Thruster name -> time its command sat at a limit, s (None when `_saturation` is)."""
     if len(run.thrust) < 2 or not run.thrust.names:
         return None
-    limits = thrust_limits(run)
-    if limits is None:
+    flags = _saturation_flags(run)
+    if flags is None:
         return None
-    lo, hi = limits
-    tol = SATURATION_REL_TOL * (hi - lo)
-    u = run.thrust.values
-    with np.errstate(invalid='ignore'):
-        flags = np.isfinite(u) & ((u >= hi - tol) | (u <= lo + tol))
     return dict(zip(run.thrust.names, metrics.saturation_time_per_thruster(run.thrust.t, flags)))
 
 
