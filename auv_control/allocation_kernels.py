@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from auv_control.model_kernels import JIT, JIT_INLINE
+from auv_control.jit import JIT, JIT_INLINE
 
 
 @njit(**JIT)

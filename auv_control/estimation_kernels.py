@@ -10,18 +10,11 @@ from collections import namedtuple
 
 from numba import njit
 
-from auv_control.jit import node_entries
+from auv_control.jit import JIT, JIT_INLINE, node_entries
 from auv_control.kernels import control_step_t
-from auv_control.model_kernels import (
-    JIT,
-    JIT_INLINE,
-    PV_G,
-    euler_s,
-    euler_trig_s,
-    rotation_wxyz_s,
-    sgn,
-    tzyx_s,
-)
+from auv_control.kinematics_kernels import euler_s, euler_trig_s, rotation_wxyz_s, tzyx_s
+from auv_control.model_kernels import PV_G
+from auv_control.vecmath import sgn
 
 # Levant (2003) second-order differentiator constants (non-recursive form): lambda_2, lambda_1, lambda_0
 LEVANT_LAMBDA = (2.0, 2.12, 1.1)

@@ -16,25 +16,19 @@ from collections import namedtuple
 
 from numba import njit
 
-from auv_control.jit import lazy_vectorize, node_called, node_entries
-from auv_control.model_kernels import (
-    JIT,
-    JIT_INLINE,
-    PV_M,
-    coriolis_force_s,
-    damping_s,
+from auv_control.jit import JIT, JIT_INLINE, lazy_vectorize, node_called, node_entries
+from auv_control.kinematics_kernels import (
     euler_trig_s,
     j_dot_s,
-    mat_row_s,
-    restoring_s,
     rzyx_s,
-    sgn,
     t_inv_s,
     tzyx_s,
     wrap_in_range_s,
     wrap_s,
     wraps_plainly_s,
 )
+from auv_control.model_kernels import PV_M, coriolis_force_s, damping_s, mat_row_s, restoring_s
+from auv_control.vecmath import sgn
 
 # controller_type codes, and the gains in the order of the rows of a gain array G (16, 6 L)
 IAGSTA, AGSTA, GSTA, PID = 0, 1, 2, 3

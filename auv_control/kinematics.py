@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from auv_control import model_kernels as K
+from auv_control import kinematics_kernels as K
 from auv_control.errors import SingularityError
 
 GIMBAL_TOL = 1e-6  # |cos(theta)| below this is treated as theta = +-pi/2

@@ -3,7 +3,8 @@
 The libm calls numba emits (`math.log`, ...) stay scalar inside the lane kernels (the PyPI
 llvmlite has no vector math library), and each one costs a vectorised loop its SIMD width.
 These versions are branch-free: integer bit operations on the IEEE 754 representation and
-polynomials, after fdlibm (Sun Microsystems, 1993), and agree with glibc to 1 ulp.
+polynomials, after fdlibm (Sun Microsystems, 1993), and agree with glibc to 1 ulp. Also the
+sign function `sgn` of the sliding-mode laws.
 """
 from __future__ import annotations
 
@@ -169,3 +170,9 @@ def asin_s(x):
     mid = _PIO4 - ((2.0 * s * r - (_PIO2_LO - 2.0 * c)) - (_PIO4 - 2.0 * wh))
     big = near_one if ax >= 0.975 else mid
     return x + x * r if small else math.copysign(big, x)
+
+
+@njit(**JIT_INLINE)
+def sgn(s):
+    """sgn(s) in {-1, 0, 1} (numpy's sign)."""
+    return 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)

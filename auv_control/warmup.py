@@ -26,22 +26,28 @@ import numpy as np
 
 from auv_control.jit import compile_log  # numba's set-up only: compiles nothing
 
-# kernel groups of the report: first match of a name fragment of the compiled kernel
-GROUPS = (('batch core', ('run_chunk_k', 'run_tile_k')),
-          ('control law', ('control_step', 'model_wrench', 'phi', 'k1_rate', 'k2_of_k1', 'gsta_output', 'lambda_rate')),
-          ('estimation', ('eta_from_sensors', 'vertical_acceleration', 'depth_observer', 'levant')),
-          ('allocation', ('allocate', 'bvls', 'nnls', 'least_norm', 'lstsq')),
-          ('sensors', ('imu', 'normals', 'stream_key', 'pressure')),
-          ('disturbance', ('push', 'wave', 'ou_step')),
-          ('plant', ('plant_', 'specific_force', 'thrust', 'nu_dot', 'coriolis', 'damping', 'restoring')),
-          ('kinematics', ('',)))
+# kernel groups of the report, by the kernel's module, then (where a module holds several) by a
+# fragment of its name: the first row that matches
+GROUPS = (('batch core', 'auv_sim.batch_kernels', ('',)),
+          ('controller step (estimation, then the law)', 'auv_control.estimation_kernels', ('controller_step',)),
+          ('estimation', 'auv_control.estimation_kernels', ('',)),
+          ('control law', 'auv_control.kernels', ('',)),
+          ('allocation', 'auv_control.allocation_kernels', ('',)),
+          ('kinematics', 'auv_control.kinematics_kernels', ('',)),
+          ('model (M, C, D, g)', 'auv_control.model_kernels', ('',)),
+          ('sensors', 'auv_sim.plant_kernels', ('imu', 'normal', 'ndtri', 'stream_key', 'mix64', 'uniform', 'pressure')),
+          ('disturbance', 'auv_sim.plant_kernels', ('push', 'wave', 'ou_step', 'gauss_markov')),
+          ('thrusters', 'auv_sim.plant_kernels', ('thrust', 'lag')),
+          ('plant', 'auv_sim.plant_kernels', ('',)),
+          ('elementary functions', 'auv_control.vecmath', ('',)))
 ROOT = Path(__file__).resolve().parents[1]  # the directory holding the packages
 
 
 def kernel_group(name: str) -> str:
-    """The report group of a compiled kernel (qualified name)."""
-    short = name.rsplit('.', 1)[-1]
-    return next(g for g, frags in GROUPS if any(f in short for f in frags))
+    """The report group of a compiled kernel (qualified name ``module.function``); 'other' for
+    a kernel of no listed module."""
+    module, short = name.rsplit('.', 1)
+    return next((g for g, mod, frags in GROUPS if mod == module and any(f in short for f in frags)), 'other')
 
 
 class Phase:

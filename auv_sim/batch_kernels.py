@@ -32,7 +32,8 @@ from auv_control.kernels import (
     gains_of,
 )
 from auv_control.kinematics import GIMBAL_TOL
-from auv_control.model_kernels import PV_G, PV_RHO, depth_from_pressure_k, euler_s, lane_s, rotation_from_wxyz_into
+from auv_control.kinematics_kernels import euler_s, rotation_from_wxyz_into
+from auv_control.model_kernels import PV_G, PV_RHO, depth_from_pressure_k, lane_s
 from auv_sim.plant_kernels import (
     gauss_markov_current_s,
     imu_t,

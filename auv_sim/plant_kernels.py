@@ -4,9 +4,10 @@ state integration (RK4), thrusters, sensors and disturbances.
 `auv_sim.plant`, `auv_sim.sensors`, `auv_sim.thrusters` and `auv_sim.disturbance` delegate
 here (keeping their own signatures), and the batch core (`auv_sim.batch`) runs the same
 kernels over many vehicles at once, so the single-vehicle and the batch path share one copy
-of the maths. The vehicle model they integrate (M, C, D, g, kinematics) is the controller's,
-`auv_control.model_kernels`; conventions (``*_into``, ``*_t``, ``*_s``, lane arrays, the
-vehicle vector ``pv``) are described there. [P eq. N] is the paper's equation N.
+of the maths. The vehicle model they integrate is the controller's: M, C, D, g in
+`auv_control.model_kernels`, kinematics in `auv_control.kinematics_kernels`. Conventions
+(``*_into``, ``*_t``, ``*_s``, lane arrays, the vehicle vector ``pv``) are described in the
+former. [P eq. N] is the paper's equation N.
 """
 from __future__ import annotations
 
@@ -16,16 +17,14 @@ import numpy as np
 from numba import njit
 
 from auv_control.jit import JIT, JIT_INLINE, node_called, node_entries  # numba set-up first
-from auv_control.model_kernels import (
-    P_ATM,
-    PV_G,
-    nu_dot_s,
+from auv_control.kinematics_kernels import (
     quat_from_euler_s,
     quat_multiply_s,
     quat_rate_s,
     rotation_scaled_s,
     rotation_wxyz_s,
 )
+from auv_control.model_kernels import P_ATM, PV_G, nu_dot_s
 from auv_control.vecmath import log_s
 
 # --- rigid-body state [p, q, nu] and its integration [P eqs. 1-2] ---------------------------

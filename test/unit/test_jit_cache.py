@@ -73,10 +73,11 @@ import auv_control.validation, auv_sim.plant, auv_sim.scenario, auv_sim.sensors,
 from auv_control.jit import LazyUfunc
 import numpy as np
 from auv_control import kernels as CK
+from auv_control import kinematics_kernels as KK
 from auv_control import model_kernels as MK
 from auv_sim import plant_kernels as SK
-lazy = [k for m in (CK, MK, SK) for k, v in vars(m).items() if isinstance(v, LazyUfunc)]
-built = [k for m in (CK, MK, SK) for k, v in vars(m).items() if isinstance(v, np.ufunc)
+lazy = [k for m in (CK, KK, MK, SK) for k, v in vars(m).items() if isinstance(v, LazyUfunc)]
+built = [k for m in (CK, KK, MK, SK) for k, v in vars(m).items() if isinstance(v, np.ufunc)
          or (isinstance(v, LazyUfunc) and v._ufunc is not None)]
 print(len(lazy), built, sorted(m for m in ('scipy.optimize', 'scipy.interpolate') if m in sys.modules))
 '''
@@ -107,7 +108,7 @@ def test_wrap_angle_kernel_is_bit_identical_to_the_ufunc_it_replaced():
     from numba import njit, vectorize
 
     from auv_control.kinematics import wrap_angle
-    from auv_control.model_kernels import wrap_s
+    from auv_control.kinematics_kernels import wrap_s
 
     ufunc = vectorize(['float64(float64)'])(njit(lambda a: wrap_s(a)))  # the former wrap_angle_k
     rng = np.random.default_rng(3)
