@@ -13,7 +13,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from auv_control.errors import ConfigError
-from auv_control.trajectory import Reference, reference_from_config
+from auv_control.reference_config import reference_from_config
+from auv_control.trajectory import Reference
 
 KNOWN_KEYS = {'name', 'description', 'vehicle', 'duration', 'seed', 'initial', 'reference',
               'disturbance', 'failed_thrusters', 'controller'}

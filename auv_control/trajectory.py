@@ -1,7 +1,8 @@
 """Reference profiles with exact derivatives, per axis of eta = [x y z phi theta psi].
 
 Each profile maps a time t (s) to (position, velocity, acceleration). Angles are radians
-here; config dicts give them in degrees (keys ending in ``_deg``), converted on load.
+here; config dicts give them in degrees (keys ending in ``_deg``), converted on load by
+`auv_control.reference_config`.
 """
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ if TYPE_CHECKING:
     from scipy.interpolate import CubicSpline
 
 __all__ = ['AXES', 'ANGLE_AXES', 'Profile', 'Constant', 'Waypoints', 'Sinusoid', 'Spline',
-           'profile_from_csv', 'Reference', 'reference_from_config']
+           'profile_from_csv', 'Reference', 'finite_number']
 
 ANGLE_AXES = frozenset({3, 4, 5})
 Sample = tuple[float, float, float]
@@ -75,7 +76,9 @@ def _knots(times: Sequence[float], values: Sequence[float], *,
     return t, v
 
 
-def _finite(name: str, value: Any, *, positive: bool = False, nonneg: bool = False) -> float:
+def finite_number(name: str, value: Any, *, positive: bool = False, nonneg: bool = False) -> float:
+    """float(value), or a ConfigError naming ``name`` when it is not a finite number (or not > 0
+    with ``positive``, not >= 0 with ``nonneg``)."""
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -93,7 +96,7 @@ class Constant:
     value: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, 'value', _finite('value', self.value))
+        object.__setattr__(self, 'value', finite_number('value', self.value))
 
     def sample(self, t: float) -> Sample:
         return (self.value, 0.0, 0.0)
@@ -163,9 +166,9 @@ class Sinusoid:
 
     def __post_init__(self) -> None:
         for name in ('offset', 'amplitude', 'phase', 'start'):
-            object.__setattr__(self, name, _finite(name, getattr(self, name)))
-        object.__setattr__(self, 'period', _finite('period', self.period, positive=True))
-        ramp = self.period if self.ramp is None else _finite('ramp', self.ramp, nonneg=True)
+            object.__setattr__(self, name, finite_number(name, getattr(self, name)))
+        object.__setattr__(self, 'period', finite_number('period', self.period, positive=True))
+        ramp = self.period if self.ramp is None else finite_number('ramp', self.ramp, nonneg=True)
         object.__setattr__(self, 'ramp', ramp)
 
     def sample(self, t: float) -> Sample:
@@ -316,87 +319,3 @@ class Reference:
             else:
                 out[:, :, axis] = np.array([prof.sample(float(t)) for t in ts]).reshape(-1, 3).T
         return out[0], out[1], out[2]
-
-
-# --- config ------------------------------------------------------------------------
-
-_KEYS = {  # type -> (required, optional) keys, linear-axis spelling
-    'constant': ({'value'}, set()),
-    'waypoints': ({'times', 'values'}, set()),
-    'sinusoid': ({'offset', 'amplitude', 'period'}, {'phase_deg', 'start', 'ramp'}),
-    'spline': ({'times', 'values'}, {'bc'}),
-    'csv': ({'file', 'column'}, {'bc'}),
-}
-_ANGLE_KEYS = {'value', 'values', 'offset', 'amplitude'}  # spelled with _deg on angle axes
-
-
-def _seq(spec: Mapping, key: str, scale: float) -> tuple[float, ...]:
-    raw = spec[key]
-    if not isinstance(raw, (list, tuple)):
-        raise ConfigError(f'{key!r} must be a list of numbers, got {raw!r}')
-    return tuple(_finite(key, v) * scale for v in raw)
-
-
-def _profile(spec: Any, angle: bool, base_dir: Path) -> Profile:
-    if not isinstance(spec, Mapping):
-        raise ConfigError(f'must be a mapping with a type, got {spec!r}')
-    kind = spec.get('type')
-    if kind not in _KEYS:
-        raise ConfigError(f"key 'type' must be one of {sorted(_KEYS)}, got {kind!r}")
-
-    def key(k: str) -> str:
-        return f'{k}_deg' if angle and k in _ANGLE_KEYS else k
-
-    req, opt = _KEYS[kind]
-    allowed = {key(k) for k in req} | opt | {'type'}
-    for k in spec:
-        if k not in allowed:
-            hint = f' (angle axes use {key(k)!r}, in degrees)' if key(k) != k else ''
-            raise ConfigError(f'unknown key {k!r} for type {kind!r}{hint}; allowed {sorted(allowed)}')
-    for k in sorted({key(k) for k in req} - set(spec)):
-        raise ConfigError(f'missing key {k!r} for type {kind!r}')
-    scale = math.pi / 180.0 if angle else 1.0
-
-    if kind == 'constant':
-        return Constant(_finite(key('value'), spec[key('value')]) * scale)
-    if kind in ('waypoints', 'spline'):
-        t, v = _seq(spec, 'times', 1.0), _seq(spec, key('values'), scale)
-        if len(t) != len(v):
-            raise ConfigError(f"{key('values')!r} has {len(v)} entries but 'times' has {len(t)}")
-        return Waypoints(t, v) if kind == 'waypoints' else Spline(t, v, bc=spec.get('bc', 'clamped'))
-    if kind == 'sinusoid':
-        return Sinusoid(_finite(key('offset'), spec[key('offset')]) * scale,
-                        _finite(key('amplitude'), spec[key('amplitude')]) * scale,
-                        _finite('period', spec['period'], positive=True),
-                        phase=math.radians(_finite('phase_deg', spec.get('phase_deg', 0.0))),
-                        start=_finite('start', spec.get('start', 0.0)), ramp=spec.get('ramp'))
-    path = Path(str(spec['file']))
-    return profile_from_csv(path if path.is_absolute() else base_dir / path, str(spec['column']),
-                            bc=spec.get('bc', 'clamped'), scale=scale)
-
-
-def reference_from_config(cfg: Mapping, base_dir: Path | None = None,
-                          hold: Sequence[float] = (0.0,) * 6) -> Reference:
-    """Build a Reference from ``{axis_name: {type: ..., ...}}`` (angles in degrees).
-
-    Types: constant (value), waypoints (times, values), sinusoid (offset, amplitude, period,
-    phase_deg, start, ramp), spline (times, values, bc), csv (file, column, bc; file relative
-    to ``base_dir``, a column on an angle axis in degrees). On phi/theta/psi the keys value,
-    values, offset and amplitude are spelled value_deg, values_deg, offset_deg, amplitude_deg.
-
-    Raises:
-        ConfigError: naming the axis and key.
-    """
-    if not isinstance(cfg, Mapping):
-        raise ConfigError(f'reference config must be a mapping of axis -> profile, got {cfg!r}')
-    base = Path('.') if base_dir is None else Path(base_dir)
-    profiles: dict[int, Profile] = {}
-    for name, spec in cfg.items():
-        if name not in AXES:
-            raise ConfigError(f'unknown reference axis {name!r}; expected one of {AXES}')
-        axis = AXES.index(name)
-        try:
-            profiles[axis] = _profile(spec, axis in ANGLE_AXES, base)
-        except ConfigError as err:
-            raise ConfigError(f'reference axis {name!r}: {err}') from None
-    return Reference(profiles, hold)

@@ -139,3 +139,22 @@ def test_the_command_line_modules_import_each_other_without_a_cycle():
     found = cycle(import_graph(paths))
     assert not found, 'import cycle: ' + ' -> '.join(found)
 
+
+
+
+MAX_LINES = 400  # issue 13: a module above this is split along its seams
+#: modules over the limit, each with the reason it stays for now (the test fails once one of
+#: them is back under the limit, so the list cannot go stale)
+LONG_MODULES = {
+    'auv_sim/nodes/simulator.py': '507 lines: its split is a change of its own, under way (issue 13)',
+    'auv_control/analysis/bag.py': '404 lines: under edit for the bag timestamps (issue 12); split after that lands',
+}
+
+
+@pytest.mark.parametrize('package', PACKAGES)
+def test_no_module_exceeds_the_line_limit(package):
+    lengths = {p.relative_to(ROOT).as_posix(): len(p.read_text().splitlines()) for p in sources(package)}
+    long = {f: n for f, n in lengths.items() if n > MAX_LINES and f not in LONG_MODULES}
+    assert not long, f'split along their seams (over {MAX_LINES} lines): {long}'
+    stale = [f for f in LONG_MODULES if f.startswith(f'{package}/') and lengths.get(f, 0) <= MAX_LINES]
+    assert not stale, f'no longer over the limit, drop from LONG_MODULES: {stale}'

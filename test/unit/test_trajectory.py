@@ -7,6 +7,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from auv_control.errors import ConfigError
+from auv_control.reference_config import reference_from_config
 from auv_control.trajectory import (
     Constant,
     Reference,
@@ -14,7 +15,6 @@ from auv_control.trajectory import (
     Spline,
     Waypoints,
     profile_from_csv,
-    reference_from_config,
 )
 
 H = 1e-5  # finite-difference step (s)
