@@ -97,8 +97,10 @@ def _read_only(a: np.ndarray) -> np.ndarray:
 
 def rigid_body_mass(p: VehicleParams) -> np.ndarray:
     """M_RB about the body origin for CG at r_g."""
-    from auv_control.kinematics import skew  # local: kinematics imports errors only
-    S = skew(p.r_g)
+    # S(r_g) built as `auv_control.kinematics.skew` builds it (same bits): importing kinematics
+    # loads numba, which loading a preset (bringup's check, before any node starts) needs not
+    r = p.r_g
+    S = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
     M = np.zeros((6, 6))
     M[:3, :3] = p.mass * np.eye(3)
     M[:3, 3:] = -p.mass * S

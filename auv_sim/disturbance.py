@@ -17,7 +17,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auv_control.errors import ConfigError
-from auv_sim import plant_kernels as K
 
 __all__ = ['Push', 'push_wrench', 'CurrentRun', 'CurrentState', 'GaussMarkovCurrent', 'Waves', 'DisturbanceSchedule',
            'schedule_from_config']
@@ -82,6 +81,7 @@ class Push:
 
     def shape(self, t: float) -> float:
         """Pulse envelope in [0, 1] at time t."""
+        from auv_sim import plant_kernels as K  # here: checking a scenario needs no numba
         return K.push_shape_k(float(t), self.start, self.duration, self.ramp_fraction)
 
     def row(self) -> Vec:
@@ -93,6 +93,7 @@ class Push:
 def push_wrench(pushes: Iterable[Push], t: float, R_world_from_body: NDArray[np.float64]) -> Vec:
     """Body-frame wrench (6,) of the pushes active at t; world pushes rotated by R^T."""
     out = np.zeros(6)
+    from auv_sim import plant_kernels as K  # here: checking a scenario needs no numba
     K.push_wrench_add(pack_pushes(pushes), float(t), np.ascontiguousarray(R_world_from_body, dtype=float), out)
     return out
 
@@ -159,6 +160,7 @@ class GaussMarkovCurrent:
         """The state dt seconds later, for two standard normals ``noise`` (speed, direction):
         `auv_sim.plant_kernels.gauss_markov_current_s`, the step the batch core runs."""
         dt = _check('dt', dt, lo=0.0, strict=True)
+        from auv_sim import plant_kernels as K  # here: checking a scenario needs no numba
         return CurrentState(*K.gauss_markov_current_s(
             float(state.speed), float(state.direction), float(self.mean_speed), float(self.mean_direction),
             float(self.mu), float(self.sigma), float(self.v_min), float(self.v_max), float(self.direction_mu),
@@ -236,6 +238,7 @@ class Waves:
     def wrench(self, t: float, R_world_from_body: NDArray[np.float64], depth: float) -> Vec:
         """Body-frame wave wrench (6,) at time t and depth z (m, positive down)."""
         out = np.zeros(6)
+        from auv_sim import plant_kernels as K  # here: checking a scenario needs no numba
         K.wave_wrench_add(self.packed(), float(t), np.ascontiguousarray(R_world_from_body, dtype=float),
                           float(depth), out)
         return out

@@ -121,3 +121,21 @@ def test_wrap_angle_kernel_is_bit_identical_to_the_ufunc_it_replaced():
     one = wrap_angle(3.5)
     assert isinstance(one, np.float64) and one == ufunc(3.5)
     assert wrap_angle([4.0, -4.0]).tolist() == ufunc(np.array([4.0, -4.0])).tolist()
+
+
+PLAN_IMPORTS = '''
+import sys
+from auv_sim.cli import bringup
+for name in ('nominal', 'pushes', 'current', 'parametric', 'thruster_failure'):
+    bringup.plan(bringup.parser().parse_args(['--scenario', name, '--record', '/tmp/never-written']))
+print(sorted(m for m in ('numba', 'llvmlite', 'auv_control.kinematics', 'auv_sim.plant_kernels') if m in sys.modules))
+'''
+
+
+def test_planning_a_bringup_run_loads_no_numba():
+    """bringup checks the scenario and the vehicle preset before it starts any node: that
+    serial part of every start must not pay numba's import (issue 12.3)."""
+    env = {**os.environ, 'PYTHONPATH': str(ROOT)}
+    res = subprocess.run([sys.executable, '-c', PLAN_IMPORTS], cwd=ROOT, env=env, check=True,
+                         capture_output=True, text=True)
+    assert res.stdout.split() == ['[]']
