@@ -14,7 +14,16 @@ seconds.
 * warm start: `bringup` (every node a separate process, lockstep) with the kernel cache of
   this tree filled (`python -m auv_sim.warmup --suite` first), from the start of the
   bringup process to the first wrench that a control step produced (not a failsafe one),
-  as seen by a probe node of this script that the simulator waits for.
+  as seen by a probe node of this script that the simulator waits for. Broken down per
+  process and phase from a trace each process writes (bench/startup_trace: the bench puts it
+  on PYTHONPATH; nothing else loads it): process start, interpreter ready, imports done
+  (first rclpy.init), rclpy.init, node built (its executor made), first message out (the
+  simulator's is a step's, after discovery and the start-up handshake), first control step;
+  seconds after the bringup start, CPU seconds in each phase, and numba's compiler-lock
+  seconds (cache loads on a warm start) by kernel group. With --baseline CHECKOUT the warm
+  starts of both alternate in the same run, each from its cache filled by its own
+  `warmup --suite` (not counted; the baseline's in a fresh NUMBA_CACHE_DIR, so nothing is
+  written into that checkout), and the ratio is printed.
 * cold start: the same with an empty numba cache (NUMBA_CACHE_DIR = a new directory), as
   after a fresh install; the nodes' "compiling ..." lines are shown.
 * warm-up: `python -m auv_sim.warmup --batch --suite` into an empty cache, with its
@@ -43,6 +52,8 @@ from _common import parser, report
 
 ROOT = Path(__file__).resolve().parents[1]  # the code under test (--root)
 PROBE = 'bench_startup_probe'
+TRACE_DIR = Path(__file__).resolve().parent / 'startup_trace'  # its sitecustomize.py
+PHASES = ('process', 'interpreter', 'imports', 'rclpy_init', 'node', 'first_publish', 'first_wrench')
 TARGETS = {'launch': 1.0, 'warm': 3.0, 'cold': 20.0, 'warmup': 60.0}  # issue 12.3, idle machine
 
 LAUNCH_SNIPPET = r'''
@@ -165,9 +176,13 @@ def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path, ti
                              QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     cmd = [sys.executable, '-m', 'auv_sim.cli.bringup', '--duration', '2', '--log-dir', str(log_dir),
            '--wait-for', PROBE]
+    trace = log_dir / 'trace'
+    trace.mkdir(parents=True, exist_ok=True)
+    env = _env(domain, **extra_env, AUV_STARTUP_TRACE=str(trace))
+    env['PYTHONPATH'] = str(TRACE_DIR) + os.pathsep + env['PYTHONPATH']
     t0 = time.monotonic()
-    proc = subprocess.Popen(cmd, env=_env(domain, **extra_env), cwd=ROOT, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    wall0 = time.time()
+    proc = subprocess.Popen(cmd, env=env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         while not got and proc.poll() is None and time.monotonic() - t0 < timeout:
             rclpy.spin_once(node, timeout_sec=0.05)
@@ -184,6 +199,7 @@ def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path, ti
     if not got:
         raise RuntimeError(f'no control step within {timeout} s (bringup exit {proc.returncode}): {err[-400:]}; '
                            f'logs in {log_dir}')
+    (log_dir / 'bringup_start').write_text(repr(wall0))
     return got[0] - t0
 
 
@@ -194,33 +210,102 @@ def _compiling_lines(log_dir: Path) -> list[str]:
     return lines
 
 
-def start(kind: str, repeat: int, domain: int, cache_dir: str = '') -> dict:
-    """Warm or cold start (median of `repeat` runs) to the first control step; a warm start
-    with cache_dir uses that NUMBA_CACHE_DIR."""
-    runs, notes = [], []
+def start(kind: str, repeat: int, domain: int, cache_dir: str = '',
+          roots: list[tuple[str, Path, str]] | None = None) -> dict:
+    """Warm or cold start (median of `repeat` runs) to the first control step, with its
+    per-process breakdown; a warm start with cache_dir uses that NUMBA_CACHE_DIR. ``roots``:
+    (tag, checkout, its NUMBA_CACHE_DIR or '') measured alternately, run by run."""
+    roots = roots or [('', ROOT, cache_dir)]
+    runs: dict[str, list[float]] = {tag: [] for tag, _r, _c in roots}
+    traces: dict[str, list[dict]] = {tag: [] for tag, _r, _c in roots}
+    notes = []
     for i in range(repeat):
-        with tempfile.TemporaryDirectory(prefix=f'auv_bench_{kind}_') as tmp:
-            extra = {'NUMBA_CACHE_DIR': str(Path(tmp) / 'numba_cache')} if kind == 'cold' else {}
-            if kind == 'warm' and cache_dir:
-                extra = {'NUMBA_CACHE_DIR': cache_dir}
-            log_dir = Path(tmp) / 'logs'
-            runs.append(_run_child(kind, domain, extra, log_dir))
-            notes += [f'run {i + 1}, {ln}' for ln in _compiling_lines(log_dir)]
+        for tag, root, cache in roots:
+            with tempfile.TemporaryDirectory(prefix=f'auv_bench_{kind}_') as tmp:
+                extra = {'NUMBA_CACHE_DIR': str(Path(tmp) / 'numba_cache')} if kind == 'cold' else {}
+                if kind == 'warm' and cache:
+                    extra = {'NUMBA_CACHE_DIR': cache}
+                log_dir = Path(tmp) / 'logs'
+                runs[tag].append(_run_child(kind, domain, extra, log_dir, root))
+                traces[tag].append(read_trace(log_dir))
+                notes += [f'{tag}run {i + 1}, {ln}' for ln in _compiling_lines(log_dir)]
     for ln in notes:
         print(f'  {kind} start, {ln}')
-    return {'median_s': float(np.median(runs)), 'max_s': float(np.max(runs)), 'runs': len(runs),
-            'target_s': TARGETS[kind]}
+    out = {}
+    for tag, _root, _cache in roots:
+        print(f'  {kind} start, {tag or "this checkout"}: per process, median of {repeat} run(s)')
+        for line in breakdown(traces[tag]):
+            print(f'    {line}')
+        out[tag] = {'median_s': float(np.median(runs[tag])), 'max_s': float(np.max(runs[tag])),
+                    'runs': len(runs[tag]), 'target_s': TARGETS[kind]}
+    if len(roots) == 2:
+        base = roots[1][0]
+        out[''][f'ratio_to_{base.strip()}'] = out['']['median_s'] / out[base]['median_s']
+    return out
 
 
-def _run_child(kind: str, domain: int, extra: dict[str, str], log_dir: Path) -> float:
+def read_trace(log_dir: Path) -> dict[str, dict[str, dict]]:
+    """process name -> phase -> {t: s after the bringup start, cpu: CPU s at the mark,
+    numba: {group: compiler-lock s in the phase}} of one start (bench/startup_trace)."""
+    import json
+    t0 = float((log_dir / 'bringup_start').read_text())
+    out: dict[str, dict[str, dict]] = {}
+    for f in sorted((log_dir / 'trace').glob('*.jsonl')):
+        rows = [json.loads(ln) for ln in f.read_text().splitlines() if ln.strip()]
+        if not rows:
+            continue
+        name = rows[0]['process']
+        out[name] = {r['phase']: {'t': r['wall'] - t0, 'cpu': r['cpu'], 'numba': r['numba_s']} for r in rows}
+    return out
+
+
+def breakdown(traces: list[dict[str, dict[str, dict]]]) -> list[str]:
+    """One line per process: each phase's end (s after the bringup start) and [CPU s in it],
+    medians over the runs; then the numba compiler-lock seconds by kernel group."""
+    lines = []
+    names = sorted({n for tr in traces for n in tr}, key=lambda n: (n != 'bringup', n))
+    for name in names:
+        per = [tr[name] for tr in traces if name in tr]
+        cells, numba = [], {}
+        for ph in PHASES + ('exit',):
+            have = [p for p in per if ph in p]
+            if not have:
+                continue
+            t = float(np.median([p[ph]['t'] for p in have]))
+            prev = [max((q['cpu'] for k, q in p.items() if k != ph and q['t'] <= p[ph]['t']), default=0.0)
+                    for p in have]
+            cpu = float(np.median([p[ph]['cpu'] - c for p, c in zip(have, prev, strict=True)]))
+            cells.append(f'{ph} {t:.2f} [{cpu:.2f}]')
+            for p in have:
+                for g, sec in p[ph]['numba'].items():
+                    numba.setdefault(f'{g} ({ph})', []).append(sec)
+        lines.append(f'{name:<11} ' + ' | '.join(cells))
+        loads = {k: sum(v) / len(per) for k, v in numba.items() if sum(v) / len(per) >= 0.005}
+        if loads:
+            lines.append(f'{"":<11} numba: ' + ', '.join(f'{k} {v:.2f} s' for k, v in
+                                                        sorted(loads.items(), key=lambda kv: -kv[1])))
+    return lines
+
+
+def _run_child(kind: str, domain: int, extra: dict[str, str], log_dir: Path, root: Path | None = None) -> float:
     """One start in a child process (rclpy can be initialised once per process cleanly)."""
     import json
-    cmd = [sys.executable, __file__, '--root', str(ROOT), '--child',
+    cmd = [sys.executable, __file__, '--root', str(root or ROOT), '--child',
            json.dumps({'domain': domain, 'env': extra, 'log_dir': str(log_dir)})]
     res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=1800, check=False)
     if res.returncode != 0:
         raise RuntimeError(f'{kind} start failed: {res.stderr.strip()[-600:]}')
     return float(res.stdout.strip().splitlines()[-1])
+
+
+def _fill_cache(root: Path, cache: str, domain: int) -> None:
+    """`python -m auv_sim.warmup --suite` of checkout ``root``, into NUMBA_CACHE_DIR=cache
+    (or its own cache when cache is '')."""
+    extra = {'NUMBA_CACHE_DIR': cache} if cache else {}
+    res = subprocess.run([sys.executable, '-m', 'auv_sim.warmup', '--suite'], cwd=root,
+                         env=_env(domain, root, **extra), capture_output=True, text=True, check=False)
+    if res.returncode != 0:
+        raise RuntimeError(f'warmup of {root} failed: {res.stderr.strip()[-600:]}')
 
 
 def warmup(domain: int) -> dict:
@@ -240,12 +325,15 @@ def main() -> None:
     ap = parser(__doc__)
     ap.add_argument('--only', nargs='+', choices=('launch', 'imports', 'warm', 'cold', 'warmup'),
                     default=['launch', 'imports', 'warm', 'cold', 'warmup'])
-    ap.add_argument('--baseline', default='', help='checkout measured alternately for the node imports (e.g. main)')
+    ap.add_argument('--baseline', default='', help='checkout measured alternately for the node imports and the '
+                    'warm start (e.g. main)')
     ap.add_argument('--repeat', type=int, default=3, help='runs per start figure (median)')
     ap.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0')))
     ap.add_argument('--root', default=str(ROOT), help='checkout whose code is measured (default: this one)')
     ap.add_argument('--cache-dir', default='', help='warm start from this NUMBA_CACHE_DIR (filled by one '
                     'uncounted start) instead of the checkout cache that the warm-up fills')
+    ap.add_argument('--baseline-cache', default='', help="the baseline's warm NUMBA_CACHE_DIR (default: a new "
+                    'one; a warm-up stamp in it skips the fill when it already holds that checkout\'s kernels)')
     ap.add_argument('--child', default='', help=argparse_hidden())
     args = ap.parse_args()
     ROOT = Path(args.root).resolve()
@@ -259,22 +347,29 @@ def main() -> None:
     figs = {}
     if 'launch' in args.only:
         figs['import launch file + generate_launch_description'] = launch_import(args.repeat, args.domain)
+    base = Path(args.baseline).resolve() if args.baseline else None
     if 'imports' in args.only:
-        base = Path(args.baseline).resolve() if args.baseline else None
         for key, fig in node_imports(args.repeat, args.domain, base).items():
             figs[f'node {key}'] = fig
     if 'warm' in args.only:
-        if args.cache_dir:  # fill it with what the nodes load: one start, not counted
-            start('warm', 1, args.domain, args.cache_dir)
+        if base is not None:  # each from its cache, filled by its warm-up: this checkout's own,
+            # the baseline's a fresh NUMBA_CACHE_DIR (never written into the baseline checkout)
+            tmp = args.baseline_cache or tempfile.mkdtemp(prefix='auv_bench_warm_cache_')
+            print(f'baseline warm cache: {tmp}', flush=True)
+            roots = [('', ROOT, ''), ('baseline ', base, tmp)]
+            for _tag, root, cache in roots:
+                _fill_cache(root, cache, args.domain)
+            for tag, fig in start('warm', args.repeat, args.domain, roots=roots).items():
+                figs[f'{tag}warm start to first control step'] = fig
         else:
-            res = subprocess.run([sys.executable, '-m', 'auv_sim.warmup', '--suite'], cwd=ROOT,
-                                 env=_env(args.domain), capture_output=True, text=True, check=False)
-            if res.returncode != 0:
-                raise RuntimeError(f'warmup failed: {res.stderr.strip()[-600:]}')
-        figs['warm start to first control step'] = start('warm', args.repeat, args.domain, args.cache_dir)
+            if args.cache_dir:  # fill it with what the nodes load: one start, not counted
+                start('warm', 1, args.domain, args.cache_dir)
+            else:
+                _fill_cache(ROOT, '', args.domain)
+            figs['warm start to first control step'] = start('warm', args.repeat, args.domain, args.cache_dir)['']
     if 'cold' in args.only:
         figs['cold start (empty cache) to first control step'] = start('cold', max(1, args.repeat // 2),
-                                                                        args.domain)
+                                                                        args.domain)['']
     if 'warmup' in args.only:
         figs['warmup --batch --suite, empty cache'] = warmup(args.domain)
     print(f'load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}')
