@@ -1,5 +1,5 @@
 """Scenario files (config/scenarios/*.yaml): vehicle, references, duration, seed, and the
-lab's part (disturbances, failed thrusters), kept here as raw mappings.
+lab's part (disturbances, failed thrusters, plant profile), kept here as raw values.
 
 This is the mission side that a vehicle needs (the reference the trajectory node plays);
 `auv_sim.scenario` adds the plant's side: it validates and builds the disturbance schedule.
@@ -16,7 +16,7 @@ from auv_control.errors import ConfigError
 from auv_control.trajectory import Reference, reference_from_config
 
 KNOWN_KEYS = {'name', 'description', 'vehicle', 'duration', 'seed', 'initial', 'reference',
-              'disturbance', 'failed_thrusters', 'controller'}
+              'disturbance', 'failed_thrusters', 'controller', 'plant_profile'}
 
 
 @dataclass(frozen=True)

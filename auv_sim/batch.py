@@ -19,6 +19,11 @@ noise is drawn inside the kernel from the counter-based stream of the case's see
 k * n_draw + i of the stream, on any thread and chunk. The current's Gauss-Markov noise
 comes from the schedule's own numpy generator, two normals per plant substep, drawn per
 chunk in Python for the vehicles that have a current.
+
+The plant profile (`LoopConfig.plant_profile`, docs/realism.md) is shared by the batch: its
+thruster and sensor stages run in the kernel (`auv_sim.realism_kernels`), its noise levels
+replace the config's where set (`realism.sensor_noise`), and a case without an explicit plant
+gets the profile's hydrodynamic draw of its seed (`realism.draw_plant(model, profile, seed)`).
 """
 from __future__ import annotations
 
@@ -54,6 +59,8 @@ from auv_sim.closed_loop import DEFAULT_LOOP, LoopConfig, LoopResult
 from auv_sim.disturbance import DisturbanceSchedule, pack_pushes
 from auv_sim.plant import initial_state as plant_initial_state
 from auv_sim.plant_kernels import stream_key_k
+from auv_sim.realism import draw_plant, sensor_noise
+from auv_sim.realism_kernels import BIAS_ROWS, SENSOR_WIDTH, profile_record
 
 __all__ = ['BatchCase', 'BatchResult', 'simulate_batch']
 
@@ -64,8 +71,10 @@ TILE = 16  # vehicles per lane array: 2 SIMD words of 8 doubles, or 4 of 4; 8 la
 
 @dataclass(frozen=True)
 class BatchCase:
-    """One vehicle of a batch: nominal model, simulated plant (default: model), gains, sensor
-    seed, disturbance schedule (None: none) and initial pose (None: the LoopConfig's)."""
+    """One vehicle of a batch: nominal model, simulated plant (None: the plant profile's draw
+    of the seed, `draw_plant(model, cfg.plant_profile, seed)`, which is the model under
+    `ideal`), gains, sensor and plant seed, disturbance schedule (None: none) and initial pose
+    (None: the LoopConfig's)."""
 
     model: VehicleParams
     params: ControllerParams
@@ -125,9 +134,11 @@ def _distinct(objs: Sequence[Any], fn) -> list[Any]:
     return [fn(o) for o in {id(o): o for o in objs}.values()]
 
 
-def _noise_counts(noise) -> tuple[int, list[int]]:
-    """Columns drawn per step by simulate's sensors, in order, and where they go in a row of 10."""
+def _noise_counts(noise, bias_walk: bool = False) -> tuple[int, list[int]]:
+    """Columns drawn per step by the sensors, in order, and where they go in a row of N_ROWS:
+    attitude, gyro, accel, pressure (white noise), then the gyro bias walk's normals."""
     cols = ([0, 1, 2] if noise.attitude > 0 else []) + [3, 4, 5, 6, 7, 8] + ([9] if noise.pressure > 0 else [])
+    cols += list(BIAS_ROWS) if bias_walk else []
     return len(cols), cols
 
 
@@ -135,8 +146,8 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
                    record: bool = True, chunk: int = 250, threads: int | None = None) -> BatchResult:
     """Run every case for cfg.duration (cfg.seed and cfg.initial_eta are per case here).
 
-    Shared by the batch: the reference, timing, noise levels, depth-rate estimator, failed
-    thrusters and the thruster layout (of the first case's plant). With record=False only the
+    Shared by the batch: the reference, timing, noise levels, plant profile, depth-rate
+    estimator, failed thrusters and the thruster layout (of the first case's plant). With record=False only the
     final state is kept (memory O(N)); logs are (N, steps, ...) otherwise.
     """
     import numba
@@ -158,7 +169,8 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
     L = TILE
     Np = -(-N // L) * L
     pad = np.minimum(np.arange(Np), N - 1)  # padded vehicle -> case
-    plants = [c.plant or c.model for c in cases]
+    profile = cfg.plant_profile
+    plants = [draw_plant(c.model, profile, c.seed) if c.plant is None else c.plant for c in cases]
     th = plants[0].thrusters
     n = th.n
     alloc = Allocator(th.positions, th.directions, th.f_min, th.f_max)
@@ -180,10 +192,11 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
     CT = np.array([CONTROLLER_CODES[p.controller_type] for p in tables], dtype=np.int64)[pad]
     ST = np.zeros((Np, S_LEN))
     PVM = _rows([c.model for c in cases], lambda v: v.pv)[pad]
-    sdv = cfg.noise
+    sdv = sensor_noise(profile, cfg.noise)
     sd = np.array([sdv.pressure, sdv.attitude, sdv.gyro, sdv.accel], dtype=float)
     KEY = np.array([stream_key_k(int(c.seed)) for c in cases], dtype=np.uint64)[pad]
-    COLS = np.array(_noise_counts(sdv)[1], dtype=np.int64)
+    prof = profile_record(profile, cfg.dt)
+    COLS = np.array(_noise_counts(sdv, prof.bias_sd > 0)[1], dtype=np.int64)
 
     dists = [c.disturbance for c in cases] + [None] * (Np - N)  # padding: no disturbance
     HASD = np.array([d is not None for d in dists])
@@ -225,7 +238,8 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
     nt = Np // L
     XL, PVPL, PVML, GL, KL = (to_lanes(a, L) for a in (X, _rows(plants, lambda v: v.pv)[pad], PVM, G, K1))
     LIML, STL, CTL, KEYL = to_lanes(LIM, L), to_lanes(ST, L), to_lanes(CT, L), to_lanes(KEY, L)
-    tiles = Tiles(XL, np.zeros((nt, n * L)), np.zeros((nt, 6 * L)), KL, np.zeros((nt, 6 * L)), np.zeros((nt, 6 * L)), STL)
+    tiles = Tiles(XL, np.zeros((nt, n * L)), np.zeros((nt, 6 * L)), KL, np.zeros((nt, 6 * L)), np.zeros((nt, 6 * L)),
+                  STL, np.zeros((nt, prof.thruster_delay * n * L)), np.zeros((nt, prof.sensor_delay * SENSOR_WIDTH * L)))
     vehicles = Vehicles(PVPL, PVML, GL.reshape(nt, len(GAIN_ROWS), 6 * L), LIML, CTL, KEYL)
     loop = Loop(float(cfg.dt), int(cfg.substeps), mask, sd, COLS,
                 *estimator_record(EstimatorParams(depth_rate=cfg.depth_rate, levant_L=cfg.levant_L,
@@ -248,8 +262,8 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
             if STL[i // L, S_FAIL * L + i % L] == 0.0:
                 CNZ[m] = cur_rngs[i].standard_normal((K * cfg.substeps, 2))
         dist = Disturbances(HASD, CUR, CNZ, CROW, PUSH, NPUSH, WAVES, NWAVES)
-        run_chunk_k(a, b, loop, tiles, vehicles, dist, alloc_rec, thr, np.ascontiguousarray(R_all[a:b]), LOG, record,
-                    (0,) * L)
+        run_chunk_k(a, b, loop, prof, tiles, vehicles, dist, alloc_rec, thr, np.ascontiguousarray(R_all[a:b]), LOG,
+                    record, (0,) * L)
     logs: dict[str, np.ndarray] = {}
     if record:
         LOG = LOG[:N]

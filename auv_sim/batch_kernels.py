@@ -1,7 +1,8 @@
 """The batch core's kernels: the closed-loop step of one tile of TILE vehicles in lane arrays
 (component c of vehicle l at c * TILE + l, `auv_sim.plant_kernels`), written once. `run_tile_k`
-runs, per control period: sensors, the controller step (the one the controller node runs:
-`auv_control.estimation_kernels.controller_step_t`), constrained allocation, the log, and
+runs, per control period: sensors (with the plant profile's sensor stages), the controller
+step (the one the controller node runs: `auv_control.estimation_kernels.controller_step_t`),
+constrained allocation, the log, the profile's thruster chain (`auv_sim.realism_kernels`), and
 the plant over the period (thruster lag, disturbances, RK4 substeps). `auv_sim.batch`
 packs the cases into the records below.
 """
@@ -47,14 +48,16 @@ from auv_sim.plant_kernels import (
     thruster_lag_t,
     wave_wrench_add,
 )
+from auv_sim.realism_kernels import BIAS_ROWS, sensor_chain_t, thruster_chain_t
 
 GIMBAL_TOL_K = GIMBAL_TOL
 SAT_TOL_K = SAT_TOL
 
 # per-vehicle scalar state: the estimator's (EST_LEN rows, `auv_control.estimation_kernels.estimate_t`),
-# failed flag, current speed V and direction beta
-S_FAIL, S_CV, S_CB = EST_LEN, EST_LEN + 1, EST_LEN + 2
-S_LEN = EST_LEN + 3
+# failed flag, current speed V and direction beta, gyro bias (3 rows from S_BG)
+S_FAIL, S_CV, S_CB, S_BG = EST_LEN, EST_LEN + 1, EST_LEN + 2, EST_LEN + 3
+S_LEN = EST_LEN + 6
+N_ROWS = BIAS_ROWS[-1] + 1  # rows of a step's noise: attitude, gyro, accel, pressure, gyro bias
 # current parameters (CUR rows; mean speed < 0: no current)
 (C_SPEED, C_DIRECTION, C_MU, C_SIGMA, C_VMIN, C_VMAX, C_DIRECTION_MU, C_DIRECTION_SIGMA,
  C_VERTICAL) = range(9)
@@ -66,11 +69,12 @@ LOG6 = ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'la
 # row in `run_tile_k`; per vehicle: one row per vehicle, the tile's rows in `run_tile_k`).
 Loop = namedtuple('Loop', ('dt', 'substeps', 'mask', 'sd', 'cols', 'depth_mode', 'levant_L', 'bandwidth'))
 """Shared by the batch: control period, plant substeps, axis mask, noise sd (pressure, attitude,
-gyro, accel), the noise rows drawn per step (of 10), the fields of the `Estimator` record
+gyro, accel), the noise rows drawn per step (of N_ROWS), the fields of the `Estimator` record
 (flat: numba's parallel loop takes no record of scalars inside a record)."""
-Tiles = namedtuple('Tiles', ('X', 'TH', 'TT', 'K1', 'LAM', 'INT', 'ST'))
+Tiles = namedtuple('Tiles', ('X', 'TH', 'TT', 'K1', 'LAM', 'INT', 'ST', 'TD', 'SD'))
 """State (lane arrays): plant x (13), thrusts (n), total wrench (6), k1, lambda, PID integral
-(6 each), scalar state (S_LEN)."""
+(6 each), scalar state (S_LEN), the delay lines of the thruster commands and of the sensor
+samples (`auv_sim.realism_kernels`: N n and N SENSOR_WIDTH)."""
 Vehicles = namedtuple('Vehicles', ('PVP', 'PVM', 'G', 'LIM', 'CT', 'KEY'))
 """Parameters (lane arrays): plant and nominal model vectors, gains (16, 6 L), wrench limits,
 controller codes, noise stream keys."""
@@ -85,19 +89,23 @@ Allocation = namedtuple('Allocation', ('P', 'WB', 'w', 'lo', 'hi', 'active', 'N'
 
 
 @njit(**JIT_INLINE)
-def sense_t(t_k, tile, par, loop, scratch, sensors, L):
+def sense_t(t_k, tile, par, loop, prof, scratch, sensors, L):
     """Sensors at t (specific force from the dynamics of the wrench acting now, no current):
-    IMU and pressure depth with the noise of draws k * n_draw .. of each lane's stream."""
-    XD, FSP, NZ, Z3 = scratch
+    IMU and pressure with the noise of draws k * n_draw .. of each lane's stream, the
+    profile's sensor stages (`sensor_chain_t`), depth from the pressure."""
+    XD, FSP, NZ, Z3, PR = scratch
     normals_t(par.KEY, t_k * loop.cols.shape[0], loop.cols, NZ, L)
     plant_dynamics_t(tile.X, 0, par.PVP, tile.TT, Z3, Z3, XD, 0, L)
     specific_force_t(par.PVP, tile.X, XD, FSP, L)
     sd = loop.sd
     imu_t(tile.X, FSP, sd[1], sd[2], sd[3], NZ, sensors.q, sensors.omega, sensors.f, L)
     for l in range(L):
-        p = pressure_k(tile.X[2 * L + l], lane_s(par.PVP, PV_RHO, l, L), lane_s(par.PVP, PV_G, l, L), sd[0],
-                       NZ[9 * L + l])
-        sensors.depth[l] = depth_from_pressure_k(p, lane_s(par.PVM, PV_RHO, l, L), lane_s(par.PVM, PV_G, l, L))
+        PR[l] = pressure_k(tile.X[2 * L + l], lane_s(par.PVP, PV_RHO, l, L), lane_s(par.PVP, PV_G, l, L), sd[0],
+                           NZ[9 * L + l])
+    sensor_chain_t(prof, PR, sensors.q, sensors.omega, sensors.f, NZ[BIAS_ROWS[0] * L:N_ROWS * L],
+                   tile.ST[S_BG * L:(S_BG + 3) * L], tile.SD, t_k, L)
+    for l in range(L):
+        sensors.depth[l] = depth_from_pressure_k(PR[l], lane_s(par.PVM, PV_RHO, l, L), lane_s(par.PVM, PV_G, l, L))
 
 
 @njit(**JIT_INLINE)
@@ -160,10 +168,11 @@ def plant_period_t(c, t, loop, tile, par, dist, thr, cmd, gain, alive, scratch, 
 
 
 @njit(**JIT)
-def run_tile_k(k0, k1, loop, tile, par, dist, alloc, thr, REF, LOG, do_log, lanes):
+def run_tile_k(k0, k1, loop, prof, tile, par, dist, alloc, thr, REF, LOG, do_log, lanes):
     """Control periods k0..k1-1 of the len(lanes) vehicles of one tile, in place (records
-    above). REF (K, 3, 6) the reference of the chunk; LOG per vehicle of the tile. A vehicle
-    stopped at the Euler singularity keeps its state and is no longer logged."""
+    above; prof the plant profile's `auv_sim.realism_kernels.Profile`). REF (K, 3, 6) the
+    reference of the chunk; LOG per vehicle of the tile. A vehicle stopped at the Euler
+    singularity keeps its state and is no longer logged."""
     L = len(lanes)
     n = thr.B.shape[1]
     h = loop.dt / loop.substeps
@@ -171,7 +180,7 @@ def run_tile_k(k0, k1, loop, tile, par, dist, alloc, thr, REF, LOG, do_log, lane
     for i in range(n):
         gain[i] = lag_gain_k(thr.time_constant[i], h)
     Z3 = np.zeros(3 * L)
-    sense_scratch = (np.zeros(13 * L), np.zeros(3 * L), np.zeros(10 * L), Z3)
+    sense_scratch = (np.zeros(13 * L), np.zeros(3 * L), np.zeros(N_ROWS * L), Z3, np.zeros(L))
     plant_scratch = (np.zeros(n * L), np.zeros(3 * L), Z3, np.zeros(13 * L), np.zeros(52 * L), np.zeros((3, 3)),
                      np.zeros(6))
     sensors = Sensors(np.zeros(L), np.zeros(4 * L), np.zeros(3 * L), np.zeros(3 * L))
@@ -185,7 +194,7 @@ def run_tile_k(k0, k1, loop, tile, par, dist, alloc, thr, REF, LOG, do_log, lane
     INNER = np.zeros((6, 6 * L))
     out = LawOut(np.zeros(6 * L), LawInternals(INNER[0], INNER[1], INNER[2], INNER[3], INNER[4], INNER[5]),
                  np.zeros(6 * L), np.zeros(7 * L))
-    CMD = np.zeros(n * L)
+    CMD, TGT = np.zeros(n * L), np.zeros(n * L)  # commanded forces, thrust targets of the lag
     NEED, ALIVE = np.zeros(L, np.bool_), np.zeros(L, np.bool_)
     tau1, u1 = np.zeros(6), np.zeros(n)
     ST = tile.ST
@@ -197,7 +206,7 @@ def run_tile_k(k0, k1, loop, tile, par, dist, alloc, thr, REF, LOG, do_log, lane
         if alive == 0:
             break
         c = k - k0
-        sense_t(k, tile, par, loop, sense_scratch, sensors, L)
+        sense_t(k, tile, par, loop, prof, sense_scratch, sensors, L)
         for r in range(18):
             v = REF[c, r // 6, r % 6]
             for l in range(L):
@@ -215,7 +224,8 @@ def run_tile_k(k0, k1, loop, tile, par, dist, alloc, thr, REF, LOG, do_log, lane
         state.k1[:] = nxt.k1
         state.lam[:] = nxt.lam
         state.integral[:] = nxt.integral
-        plant_period_t(c, k * loop.dt, loop, tile, par, dist, thr, CMD, gain, ALIVE, plant_scratch, L)
+        thruster_chain_t(prof, CMD, thr.f_min, thr.f_max, tile.TD, k, TGT, L)
+        plant_period_t(c, k * loop.dt, loop, tile, par, dist, thr, TGT, gain, ALIVE, plant_scratch, L)
 
 
 @njit(**JIT_INLINE)
@@ -247,15 +257,16 @@ def _log_row(row, l, L, tile, RF, pose, out, CMD, B):
 
 
 @njit(cache=True, error_model='numpy', parallel=True)
-def run_chunk_k(k0, k1, loop, tiles, vehicles, dist, alloc, thr, REF, LOG, do_log, lanes):
+def run_chunk_k(k0, k1, loop, prof, tiles, vehicles, dist, alloc, thr, REF, LOG, do_log, lanes):
     """Steps k0..k1-1 of every tile (prange over tiles): `run_tile_k` on row b of the lane
     arrays of `tiles` and `vehicles`, and on the tile's rows of the per-vehicle arrays."""
     L = len(lanes)
     for b in prange(tiles.X.shape[0]):
         a, e = b * L, (b + 1) * L
-        tile = Tiles(tiles.X[b], tiles.TH[b], tiles.TT[b], tiles.K1[b], tiles.LAM[b], tiles.INT[b], tiles.ST[b])
+        tile = Tiles(tiles.X[b], tiles.TH[b], tiles.TT[b], tiles.K1[b], tiles.LAM[b], tiles.INT[b], tiles.ST[b],
+                     tiles.TD[b], tiles.SD[b])
         par = Vehicles(vehicles.PVP[b], vehicles.PVM[b], vehicles.G[b], vehicles.LIM[b], vehicles.CT[b],
                        vehicles.KEY[b])
         d = Disturbances(dist.HAS[a:e], dist.CUR[a:e], dist.CNZ, dist.CROW[a:e], dist.PUSH[a:e], dist.NPUSH[a:e],
                          dist.WAVES[a:e], dist.NWAVES[a:e])
-        run_tile_k(k0, k1, loop, tile, par, d, alloc, thr, REF, LOG[a:e], do_log, lanes)
+        run_tile_k(k0, k1, loop, prof, tile, par, d, alloc, thr, REF, LOG[a:e], do_log, lanes)

@@ -13,6 +13,7 @@ from auv_control.kinematics import GIMBAL_TOL
 from auv_control.params import ControllerParams, EstimatorParams
 from auv_control.trajectory import Reference
 from auv_control.vehicle import VehicleParams
+from auv_sim.realism import IDEAL, PlantProfile
 from auv_sim.sensors import SensorNoise
 
 if TYPE_CHECKING:
@@ -23,7 +24,7 @@ _ESTIMATOR = EstimatorParams()
 
 @dataclass(frozen=True)
 class LoopConfig:
-    """Timing, noise and initial condition of a headless run."""
+    """Timing, noise, plant profile and initial condition of a headless run."""
 
     duration: float = 60.0
     dt: float = 0.01                  # control and sensor period (s)
@@ -36,6 +37,9 @@ class LoopConfig:
     observer_bandwidth: float = _ESTIMATOR.observer_bandwidth
     initial_eta: tuple[float, ...] = (0.0, 0.0, 0.3, 0.0, 0.0, 0.0)
     failed_thrusters: tuple[int, ...] = ()
+    # the thruster and sensor hardware and the hydrodynamic bands (docs/realism.md); a run
+    # without an explicit plant gets the profile's draw of its seed (auv_sim.realism.draw_plant)
+    plant_profile: PlantProfile = IDEAL
 
 
 DEFAULT_LOOP = LoopConfig()  # the defaults of a run
@@ -71,7 +75,8 @@ def simulate(model: VehicleParams, params: ControllerParams, reference: Referenc
              cfg: LoopConfig = DEFAULT_LOOP, plant: VehicleParams | None = None,
              disturbance: DisturbanceSchedule | None = None) -> LoopResult:
     """Run the closed loop for cfg.duration; `model` is the controller's nominal model and
-    `plant` (default: the same) the simulated vehicle; `disturbance` a DisturbanceSchedule.
+    `plant` the simulated vehicle (default: `draw_plant(model, cfg.plant_profile, cfg.seed)`,
+    the model itself under `ideal`); `disturbance` a DisturbanceSchedule.
 
     The batch core with one vehicle (`auv_sim.batch.simulate_batch`): the loop's step
     order is written once, in `auv_sim.batch_kernels.run_tile_k`. Raises SingularityError when

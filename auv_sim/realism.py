@@ -10,6 +10,7 @@ counter-based streams (plant_kernels.normals_into) and agree sample for sample.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -23,7 +24,7 @@ from auv_control.vehicle import VehicleParams
 __all__ = [
     'IDEAL', 'PLANT_STREAM', 'DelayLine', 'PlantProfile', 'command_from_force', 'delay_line',
     'delay_samples', 'delay_step', 'draw_plant', 'gyro_bias_step', 'load_profile', 'plant_rng',
-    'pressure_measurement', 'profile_from_config', 'quantise', 'thrust_from_command',
+    'pressure_measurement', 'profile_from_config', 'quantise', 'sensor_noise', 'thrust_from_command',
 ]
 
 # Spawn key of the plant-draw stream: SeedSequence(seed, spawn_key=(PLANT_STREAM,)) is
@@ -251,6 +252,14 @@ def delay_step(line: DelayLine, x: np.ndarray) -> tuple[np.ndarray, DelayLine]:
 
 
 # --- sensors ----------------------------------------------------------------------------
+
+def sensor_noise(profile: PlantProfile, noise: Any) -> Any:
+    """The white-noise levels of a run (an `auv_sim.sensors.SensorNoise`): the profile's
+    pressure, attitude and gyro noise where set, `noise` otherwise (`noise` itself if none is)."""
+    own = {k: v for k, v in (('pressure', profile.pressure_noise), ('attitude', profile.attitude_noise),
+                             ('gyro', profile.gyro_noise)) if v is not None}
+    return dataclasses.replace(noise, **own) if own else noise
+
 
 def pressure_measurement(p: np.ndarray, noise: float, step: float, z: np.ndarray) -> np.ndarray:
     """MS5837-like reading (Pa): true pressure plus noise * z, on the output grid of `step`."""

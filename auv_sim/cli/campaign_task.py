@@ -68,17 +68,19 @@ def _build(cases, duration):
     from auv_sim.batch import BatchCase
     from auv_sim.closed_loop import LoopConfig
     from auv_sim.disturbance import schedule_from_config
+    from auv_sim.realism import draw_plant
     from auv_sim.scenario import load_scenario
     sc = load_scenario(cases[0]['scenario'])
     v = load_vehicle(sc.vehicle)
+    profile = sc.plant_profile()  # the scenario's (docs/realism.md); ideal by default
     cfg = LoopConfig(duration=duration or sc.duration, initial_eta=tuple(sc.initial_eta),
-                     failed_thrusters=sc.failed_thrusters)
+                     failed_thrusters=sc.failed_thrusters, plant_profile=profile)
     batch: list[Any] = []
     for c in cases:
         try:
-            plant = v.with_changes(added_mass_scale=c['added_mass_scale'],
-                                   damping_scale=np.full(6, c['damping_scale']),
-                                   buoyancy_offset=c['buoyancy_offset'])
+            plant = draw_plant(v.with_changes(added_mass_scale=c['added_mass_scale'],
+                                              damping_scale=np.full(6, c['damping_scale']),
+                                              buoyancy_offset=c['buoyancy_offset']), profile, c['seed'])
             params = params_from_flat({**sc.controller, 'controller_type': c['controller'], **c['gains']})
             # the scenario's own seed reuses its disturbance as is
             dist = sc.disturbance() if c['seed'] == sc.seed else schedule_from_config(sc.disturbance_cfg,

@@ -1,6 +1,9 @@
 """Headless comparison (no ROS): IAGSTA vs AGSTA on the nominal and parametric cases.
 
-Usage: closed_loop [--duration S] [--vehicle NAME] [--out DIR]
+Usage: closed_loop [--duration S] [--vehicle NAME] [--plant-profile NAME] [--seed N] [--out DIR]
+
+With a plant profile (docs/realism.md) each case's plant is the profile's hydrodynamic draw of
+the seed around that case's plant, and the profile's thruster and sensor stages run.
 """
 from __future__ import annotations
 
@@ -16,6 +19,7 @@ from auv_control.params import params_from_flat
 from auv_control.trajectory import Reference, Sinusoid, Waypoints
 from auv_control.vehicle import load_vehicle
 from auv_sim.closed_loop import LoopConfig, simulate
+from auv_sim.realism import draw_plant, load_profile
 
 
 def paper_reference() -> Reference:
@@ -28,10 +32,15 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--duration', type=float, default=60.0)
     ap.add_argument('--vehicle', default='leonard')
+    ap.add_argument('--plant-profile', default='ideal', help='ideal, pool (config/profiles) or a path')
+    ap.add_argument('--seed', type=int, default=0, help='sensor noise and plant-draw seed')
     ap.add_argument('--out', type=Path, default=Path('out/closed_loop'))
     args = ap.parse_args(argv)
     try:
         model = load_vehicle(args.vehicle)
+        profile = load_profile(args.plant_profile)
+        if args.seed < 0:
+            raise ConfigError(f'--seed must be >= 0, got {args.seed}')
     except ConfigError as err:
         print(f'closed_loop: {err}', file=sys.stderr)
         return 2
@@ -44,7 +53,8 @@ def main(argv: list[str] | None = None) -> int:
         series_z, series_psi = [], []
         for ctype in ('iagsta', 'agsta'):
             r = simulate(model, params_from_flat({'controller_type': ctype}), paper_reference(),
-                         LoopConfig(duration=args.duration), plant=plant)
+                         LoopConfig(duration=args.duration, seed=args.seed, plant_profile=profile),
+                         plant=draw_plant(plant, profile, args.seed))
             e = r.error
             rows.append(f'| {case} | {ctype.upper()} | {metrics.rmse(e[:, 2]):.4f} | '
                         f'{np.rad2deg(metrics.rmse(e[:, 5])):.4f} | {metrics.int_criterion(r.tau[:, 2]):.0f} | '

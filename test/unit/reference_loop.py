@@ -2,7 +2,8 @@
 one step after the other, written apart from the kernel that production runs
 (`auv_sim.batch_kernels.run_tile_k`): its own step order, the public core functions (one vehicle
 each), scipy's allocation (`alloc_oracle`), and the current's Gauss-Markov noise drawn per
-substep from the schedule's generator."""
+substep from the schedule's generator; the plant profile's stages from the numpy functions of
+`auv_sim.realism`, not its kernels."""
 from __future__ import annotations
 
 from typing import Any
@@ -29,6 +30,18 @@ from auv_control.vehicle import VehicleParams
 from auv_sim.closed_loop import DEFAULT_LOOP, LoopConfig, LoopResult
 from auv_sim.plant import NU, Q, eta_of, plant_dynamics, plant_step, specific_force
 from auv_sim.plant import initial_state as plant_initial_state
+from auv_sim.realism import (
+    IDEAL,
+    command_from_force,
+    delay_line,
+    delay_samples,
+    delay_step,
+    draw_plant,
+    gyro_bias_step,
+    quantise,
+    sensor_noise,
+    thrust_from_command,
+)
 from auv_sim.sensors import NoiseStream, imu_reading, pressure_reading
 from auv_sim.thrusters import thrust_wrench, thruster_step
 
@@ -40,7 +53,9 @@ def reference_loop(model: VehicleParams, params: ControllerParams, reference: Re
     functions (estimation, law, plant, sensors, thrusters) and scipy's allocation. With
     node_step the controller is `auv_control.step.controller_step`, as the controller node
     runs it, instead of the estimation and law functions one after the other."""
-    plant = model if plant is None else plant
+    prof = cfg.plant_profile
+    plant = draw_plant(model, prof, cfg.seed) if plant is None else plant
+    noise = sensor_noise(prof, cfg.noise)
     th = plant.thrusters
     alloc = Allocator(th.positions, th.directions, th.f_min, th.f_max)
     failed = np.zeros(th.n, dtype=bool)
@@ -66,6 +81,10 @@ def reference_loop(model: VehicleParams, params: ControllerParams, reference: Re
     estimator, est = EstimatorParams(depth_rate=cfg.depth_rate, levant_L=cfg.levant_L,
                                      observer_bandwidth=cfg.observer_bandwidth), EstimatorState()
     current = disturbance.current_run() if disturbance is not None else None
+    bias = np.zeros(3)                                                     # gyro bias (docs/realism.md S4)
+    sensor_line = None                                                     # latency S6, from the first sample
+    # thruster delay T4
+    thrust_line = delay_line(delay_samples(prof.thruster_delay, cfg.dt), np.zeros(th.n))
     for k in range(n_steps):
         t = t_log[k]
         if disturbance is not None:
@@ -73,9 +92,19 @@ def reference_loop(model: VehicleParams, params: ControllerParams, reference: Re
                 plant = plant.with_changes(**change)
         # sensors at t (specific force from the dynamics of the wrench acting now)
         f_sp = specific_force(plant, x, plant_dynamics(t, x, plant, tau_total))
-        imu = imu_reading(x, f_sp, cfg.noise, rng)
-        depth = depth_from_pressure(pressure_reading(x[2], plant.rho, plant.gravity, cfg.noise.pressure, rng),
-                                    model.rho, model.gravity)
+        imu = imu_reading(x, f_sp, noise, rng)
+        pressure = pressure_reading(x[2], plant.rho, plant.gravity, noise.pressure, rng)
+        if prof != IDEAL:
+            z_bias = rng.standard_normal(3) if prof.gyro_bias_walk > 0 else np.zeros(3)
+            sample = np.concatenate([[quantise(pressure, prof.pressure_step)], imu.orientation,
+                                     imu.angular_velocity + bias, imu.linear_acceleration])
+            bias = gyro_bias_step(bias, prof.gyro_bias_walk, cfg.dt, z_bias)
+            if sensor_line is None:
+                sensor_line = delay_line(delay_samples(prof.sensor_delay, cfg.dt), sample)
+            sample, sensor_line = delay_step(sensor_line, sample)
+            pressure = float(sample[0])
+            imu = type(imu)(sample[1:5], sample[5:8], sample[8:11])
+        depth = depth_from_pressure(pressure, model.rho, model.gravity)
         ref = reference.sample(t)
         if node_step:
             step = controller_step(table, model, estimator, est, cst, ref,
@@ -108,9 +137,14 @@ def reference_loop(model: VehicleParams, params: ControllerParams, reference: Re
         thrust_cmd_log[k] = u
         thrust_log[k] = thrust
         cst = cst_next
+        target = u
+        if prof != IDEAL:  # docs/realism.md T1-T4
+            esc, thrust_line = delay_step(thrust_line, quantise(command_from_force(u, th.f_min, th.f_max),
+                                                                prof.esc_step))
+            target = thrust_from_command(esc, th.f_max, th.f_min, prof.deadband, prof.curve_exponent)
         # plant over [t, t + dt]
         for j in range(cfg.substeps):
-            thrust = thruster_step(thrust, u, th, h, failed)
+            thrust = thruster_step(thrust, target, th, h, failed)
             tau_total = thrust_wrench(alloc.B, thrust)
             v_c = None
             if disturbance is not None:

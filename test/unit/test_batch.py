@@ -8,6 +8,7 @@ from auv_control.params import params_from_flat
 from auv_control.vehicle import load_vehicle
 from auv_sim.batch import BatchCase, simulate_batch
 from auv_sim.closed_loop import LoopConfig
+from auv_sim.realism import load_profile
 from auv_sim.scenario import load_scenario
 
 FIELDS = ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'lam', 'tau', 'unmet',
@@ -116,3 +117,36 @@ def test_a_batch_leaves_its_cases_as_they_were():
     sc, cfg, cases = _cases('current', ('iagsta',), duration=2.0)
     a, b = (simulate_batch(cases, sc.reference(), cfg) for _ in range(2))
     assert np.array_equal(a.logs['eta'], b.logs['eta']) and np.array_equal(a.logs['nu'], b.logs['nu'])
+
+
+@pytest.mark.parametrize('name', ['nominal', 'pushes', 'thruster_failure'])
+def test_batch_equals_the_reference_loop_under_the_pool_profile(name):
+    # the profile's stages in the kernel = the numpy functions of auv_sim.realism in the
+    # reference loop; cases without a plant get the profile's hydrodynamic draw of their seed
+    pool = load_profile('pool')
+    sc = load_scenario(name)
+    v = load_vehicle(sc.vehicle)
+    cfg = LoopConfig(duration=6.0, seed=sc.seed, initial_eta=tuple(sc.initial_eta),
+                     failed_thrusters=sc.failed_thrusters, plant_profile=pool)
+    cases = [BatchCase(model=v, params=params_from_flat({**sc.controller, 'controller_type': ct}), seed=sc.seed + i,
+                       disturbance=sc.disturbance()) for i, ct in enumerate(('iagsta', 'pid', 'agsta'))]
+    batch = simulate_batch(cases, sc.reference(), cfg, chunk=97)
+    assert not batch.status.any()
+    for i, c in enumerate(cases):
+        one = reference_loop(c.model, c.params, sc.reference(), LoopConfig(**{**cfg.__dict__, 'seed': c.seed}),
+                             disturbance=load_scenario(name).disturbance())
+        got = batch.result(i)
+        for f in FIELDS:
+            np.testing.assert_allclose(getattr(got, f), getattr(one, f), rtol=0, atol=1e-9, err_msg=f'{name} {i} {f}')
+
+
+def test_pool_profile_changes_the_run_and_ideal_does_not():
+    sc, cfg, cases = _cases('nominal', ('iagsta',), duration=3.0)
+    ideal = simulate_batch(cases, sc.reference(), cfg)
+    same = simulate_batch(cases, sc.reference(), LoopConfig(**{**cfg.__dict__, 'plant_profile': load_profile('ideal')}))
+    pool = simulate_batch(cases, sc.reference(), LoopConfig(**{**cfg.__dict__, 'plant_profile': load_profile('pool')}))
+    for f in FIELDS:
+        assert ideal.logs[f].tobytes() == same.logs[f].tobytes(), f
+    assert np.abs(pool.logs['eta'] - ideal.logs['eta']).max() > 1e-4
+    # 30 ms of thruster delay: the first 3 periods produce no thrust, whatever is commanded
+    assert not pool.logs['thrust'][0, :4].any() and pool.logs['thrust_cmd'][0, :3].any()

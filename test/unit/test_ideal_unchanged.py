@@ -1,0 +1,64 @@
+"""Runs under the `ideal` plant profile are bit for bit those of before the profile was wired
+into the plant (commit 73a9ae1): sha256 of every logged array of a batch over every scenario,
+recorded by `python test/unit/test_ideal_unchanged.py OUT.json` on that commit's tree.
+
+Bits depend on the CPU's instruction set (FMA contraction, vector width is neutral), so the
+digests are compared on a CPU with the recorded features and the test is skipped elsewhere;
+the 1e-9 agreement tests (test_batch.py) cover every machine."""
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+DATA = Path(__file__).resolve().parents[1] / 'data' / 'ideal_digests.json'
+SCENARIOS = ('nominal', 'current', 'pushes', 'parametric', 'thruster_failure')
+CONTROLLERS = ('iagsta', 'agsta', 'gsta', 'pid')
+
+
+def cpu_features() -> str:
+    import llvmlite.binding as llvm
+    return llvm.get_host_cpu_features().flatten()
+
+
+def digests() -> dict[str, str]:
+    """sha256 per scenario and logged series of a 3 s batch (4 controllers, own seeds and plants)."""
+    from auv_control.params import params_from_flat
+    from auv_control.vehicle import load_vehicle
+    from auv_sim.batch import BatchCase, simulate_batch
+    from auv_sim.closed_loop import LoopConfig
+    from auv_sim.scenario import load_scenario
+    out = {}
+    for name in SCENARIOS:
+        sc = load_scenario(name)
+        v = load_vehicle(sc.vehicle)
+        cfg = LoopConfig(duration=3.0, seed=sc.seed, initial_eta=tuple(sc.initial_eta),
+                         failed_thrusters=sc.failed_thrusters)
+        cases = [BatchCase(model=v, plant=v.with_changes(buoyancy_offset=0.5 * i) if i else None,
+                           params=params_from_flat({**sc.controller, 'controller_type': ct}), seed=sc.seed + i,
+                           disturbance=sc.disturbance()) for i, ct in enumerate(CONTROLLERS)]
+        res = simulate_batch(cases, sc.reference(), cfg, chunk=97)
+        for key in sorted(res.logs):
+            out[f'{name}/{key}'] = hashlib.sha256(np.ascontiguousarray(res.logs[key]).tobytes()).hexdigest()
+        out[f'{name}/x'] = hashlib.sha256(np.ascontiguousarray(res.x).tobytes()).hexdigest()
+    return out
+
+
+def test_ideal_runs_are_bit_identical_to_before_the_profile():
+    import pytest
+    rec = json.loads(DATA.read_text())
+    if rec['cpu_features'] != cpu_features():
+        pytest.skip('digests were recorded on a CPU with other features')
+    got = digests()
+    assert sorted(got) == sorted(rec['digests'])
+    changed = [k for k in got if got[k] != rec['digests'][k]]
+    assert not changed, f'ideal runs changed: {changed}'
+
+
+if __name__ == '__main__':
+    DATA.parent.mkdir(exist_ok=True)
+    Path(sys.argv[1]).write_text(json.dumps({'commit': sys.argv[2] if len(sys.argv) > 2 else '',
+                                             'cpu_features': cpu_features(), 'digests': digests()}, indent=1) + '\n')
