@@ -39,6 +39,7 @@ GROUPS = (('batch core', 'auv_sim.batch_kernels', ('',)),
           ('disturbance', 'auv_sim.plant_kernels', ('push', 'wave', 'ou_step', 'gauss_markov')),
           ('thrusters', 'auv_sim.plant_kernels', ('thrust', 'lag')),
           ('plant', 'auv_sim.plant_kernels', ('',)),
+          ('plant profile (sensor and thruster chains)', 'auv_sim.realism_kernels', ('',)),
           ('elementary functions', 'auv_control.vecmath', ('',)))
 ROOT = Path(__file__).resolve().parents[1]  # the directory holding the packages
 
