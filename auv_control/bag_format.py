@@ -8,6 +8,13 @@ PROVENANCE_TYPE = 'std_msgs/msg/String'
 PROVENANCE_KEY = 'auv_control.provenance'
 COUNTS_KEY = 'auv_control.counts'          # messages received and written per topic (JSON)
 RUN_STATUS_KEY = 'auv_control.run_status'  # the last simulator/status (JSON text)
+#: the metadata's ros_distro: the distro whose rosbag2 recorder the bag's layout and times follow
+ROS_DISTRO = 'jazzy'
+#: the two MCAP times of a message (docs/recording.md, Times); the recorder's provenance
+#: ('recorder' mapping, keys 'log_time' and 'publish_time') says which log time a bag has
+LOG_TIME_SIM = 'receive time, sim (the last /clock received)'
+LOG_TIME_RECEIVED = 'receive time, system clock (rmw received_timestamp)'
+PUBLISH_TIME = 'header stamp (a Clock: its time), else the log time'
 #: the simulator's status topic (latched; its last sample goes to RUN_STATUS_KEY)
 STATUS_TOPIC = 'simulator/status'
 

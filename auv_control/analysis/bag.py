@@ -6,7 +6,8 @@ The ``.mcap`` is read record by record with mcap's stream reader and decoded wit
 first broken record, keeps what came before and says so in ``Run.warnings`` and
 ``Run.truncated``.
 
-All times come from message stamps (sim time): ``Series.stamp_ns`` in integer ns,
+All times come from message stamps (sim time; the rows carry each message's MCAP
+``publish_time``, its header stamp, not the receive time ``log_time``): ``Series.stamp_ns`` in integer ns,
 ``Series.t`` in s. Samples of a topic are sorted by stamp and de-duplicated (the
 controller answers the lockstep handshake again with the same wrench: one control sample
 per stamp; the last copy wins). A stamp of ``controller/wrench`` or ``thrusters/command``
@@ -205,7 +206,7 @@ def answered_twice(msgs: Sequence[Any], rows: Sequence[tuple[int, str, bytes]]) 
 
     Args:
         msgs: Decoded messages with a header.
-        rows: Their (log_time, msgtype, CDR bytes), in the same order.
+        rows: Their (publish_time, msgtype, CDR bytes), in the same order.
     """
     payloads: dict[int, set[bytes]] = {}
     for m, row in zip(msgs, rows, strict=True):
@@ -221,7 +222,7 @@ def failsafe_stamps(msgs: Sequence[Any]) -> Stamps:
 def controller_events(msgs: Sequence[Any], rows: Sequence[tuple[int, str, bytes]]) -> list[tuple[int, str]]:
     """(time ns, value) of every ``controller_type`` declared or set in ParameterEvents, in
     time order; the time is the event's stamp (the node clock: sim time in the suite), else
-    its log time."""
+    its publish time (the recorder's log time)."""
     out = []
     for m, row in zip(msgs, rows, strict=True):
         t = int(m.stamp.sec) * NS + int(m.stamp.nanosec) or row[0]
@@ -297,7 +298,7 @@ def read_run(bag_dir: str | Path) -> Run:
             n = sum(len(r) for r in raw.messages.values())
             last = max((row[0] for r in raw.messages.values() for row in r), default=0) / NS
             warnings.append(f'{path.name} is truncated ({raw.size} bytes, no footer; '
-                            f'{raw.error or "ends early"}): {n} messages readable, up to log time '
+                            f'{raw.error or "ends early"}): {n} messages readable, up to time '
                             f'{last:.3f} s; analysing those')
     if not any(messages.values()):
         msg = f'{bag}: the bag holds no messages'

@@ -1,7 +1,12 @@
 """Reading the files of a recorded bag (ROS-free): MCAP records with mcap's stream reader,
 stopping at the first broken record (a recorder killed mid-chunk), CDR decoding with the ROS 2
 Jazzy type store, and the bag's custom data (``metadata.yaml`` or the MCAP ``rosbag2``
-metadata record). `auv_control.analysis.bag` builds a `Run` from these."""
+metadata record). `auv_control.analysis.bag` builds a `Run` from these.
+
+Times: a recorder bag holds two per message (docs/recording.md, Times): ``log_time``, the
+receive time, and ``publish_time``, the header stamp (else the log time). The analysis rows
+(`RawFile.messages`) carry ``publish_time``, sim time in the suite, which is what the
+signals' semantics need; `BagMessage` carries both (file order sorted by log time)."""
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -23,10 +28,11 @@ _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 @dataclass
 class RawFile:
-    """Messages of one file: topic -> list of (log_time, msgtype, data)."""
+    """Messages of one file: topic -> list of (publish_time, msgtype, data), and every
+    message in file order as (log_time, topic, msgtype, data, publish_time)."""
 
     messages: dict[str, list[tuple[int, str, bytes]]] = field(default_factory=dict)
-    order: list[tuple[int, str, str, bytes]] = field(default_factory=list)  # file order
+    order: list[tuple[int, str, str, bytes, int]] = field(default_factory=list)
     truncated: bool = False
     error: str = ''
     size: int = 0
@@ -55,8 +61,8 @@ def read_mcap(path: Path) -> RawFile:
                 elif isinstance(rec, Message) and rec.channel_id in channels:
                     topic, msgtype = channels[rec.channel_id]
                     data = bytes(rec.data)
-                    raw.messages.setdefault(topic, []).append((rec.log_time, msgtype, data))
-                    raw.order.append((rec.log_time, topic, msgtype, data))
+                    raw.messages.setdefault(topic, []).append((rec.publish_time, msgtype, data))
+                    raw.order.append((rec.log_time, topic, msgtype, data, rec.publish_time))
                 elif isinstance(rec, Metadata):
                     raw.metadata[rec.name] = dict(rec.metadata)
                 elif isinstance(rec, Footer):
@@ -101,12 +107,14 @@ def mcap_files(bag: Path, warnings: list[str]) -> list[Path]:
 
 @dataclass(frozen=True)
 class BagMessage:
-    """One recorded message, undecoded: log time (ns), topic, 'pkg/msg/Type', CDR bytes."""
+    """One recorded message, undecoded: log time (ns, receive time), topic, 'pkg/msg/Type',
+    CDR bytes, publish time (ns: the header stamp, else the log time)."""
 
     log_time: int
     topic: str
     msgtype: str
     data: bytes
+    publish_time: int
 
 
 def read_messages(bag_dir: str | Path) -> tuple[list[BagMessage], list[str]]:
@@ -128,7 +136,7 @@ def read_messages(bag_dir: str | Path) -> tuple[list[BagMessage], list[str]]:
 
 
 def decode(rows: list[tuple[int, str, bytes]]) -> list[Any]:
-    """The messages of (log_time, msgtype, CDR bytes) rows, decoded."""
+    """The messages of (time, msgtype, CDR bytes) rows, decoded."""
     return [_TYPESTORE.deserialize_cdr(data, msgtype) for _, msgtype, data in rows]
 
 

@@ -1,6 +1,12 @@
 """The recorder's rosbag2 plumbing (ROS message types, no node): QoS profiles translated to
 what rosbags stores, a profile compatible with every publisher, message classes by type
-name, values read straight from CDR bytes, and MCAP chunk flushes.
+name, values read straight from CDR bytes, the bag writer, and MCAP chunk flushes.
+
+Writer (`BagWriter`): rosbags' Writer writes one timestamp into both MCAP times and
+``ros_distro: rosbags``; rosbag2 (Jazzy) writes the receive time as ``log_time``, a second
+time as ``publish_time`` and its distro. `BagWriter.write_times` stores both times (its MCAP
+storage writes the Message record as rosbags does, with the two times) and its close writes
+``ros_distro: jazzy`` into metadata.yaml and the MCAP ``rosbag2`` metadata record.
 
 Chunks: rosbags' MCAP writer closes a chunk only at 1 MiB and has no knob for it, so the
 recorder's writer thread closes the pending chunk and flushes the file every
@@ -11,16 +17,23 @@ from __future__ import annotations
 
 import importlib
 import json
+import re
 import struct
+from io import BytesIO
 from typing import Any
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
-from rosbags.rosbag2 import Writer
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2.storage_mcap import McapWriter, write_record, write_uint16, write_uint32, write_uint64
+
+from auv_control.bag_format import ROS_DISTRO
 
 DEPTH = 1000  # history depth of KEEP_LAST subscriptions (best-effort) and of transient-local ones
 
-__all__ = ['bag_qos', 'cdr_stamp_ns', 'compatible_profile', 'flush_chunk', 'has_leading_stamp', 'message_class',
+_DISTRO_LINE = re.compile(r'^(\s*)ros_distro: .*$', re.MULTILINE)
+
+__all__ = ['BagWriter', 'bag_qos', 'cdr_stamp_ns', 'compatible_profile', 'flush_chunk', 'has_leading_stamp', 'message_class',
            'profile', 'provenance_arg', 'string_data', 'supports_flush']
 
 _QOS_REL = {ReliabilityPolicy.RELIABLE: QosReliability.RELIABLE,
@@ -131,3 +144,61 @@ def string_data(cdr: bytes) -> str:
     """std_msgs/String CDR -> its text (4-byte encapsulation, uint32 length incl. NUL)."""
     (n,) = struct.unpack_from('<I' if cdr[1] == 1 else '>I', cdr, 4)
     return cdr[8:8 + max(0, n - 1)].decode('utf-8', errors='replace')
+
+
+class _McapStorage(McapWriter):
+    """rosbags' MCAP storage writing ``publish_time`` apart from ``log_time`` (the record is
+    laid out as rosbags' own ``write`` lays it out; the message index and the chunk and
+    file time ranges follow log time, as rosbag2's do) and ``ros_distro: jazzy``."""
+
+    publish_time: int | None = None  # set by BagWriter.write_times for the next write
+
+    def write(self, connection: Any, timestamp: int, data: bytes | memoryview) -> None:
+        publish_time = timestamp if self.publish_time is None else self.publish_time
+        self.publish_time = None
+        self.message_start_time = min(timestamp, self.message_start_time)
+        self.message_end_time = max(timestamp, self.message_end_time)
+        self.channel_stats[connection.id] += 1
+        chunk = self.chunk
+        chunk.message_start_time = min(timestamp, chunk.message_start_time)
+        chunk.message_end_time = max(timestamp, chunk.message_end_time)
+        chunk.msgs[connection.id].append((timestamp, chunk.bio.tell()))
+        rec = BytesIO()
+        write_uint16(rec, connection.id)
+        write_uint32(rec, 0)  # sequence
+        write_uint64(rec, timestamp)  # log_time
+        write_uint64(rec, publish_time)
+        rec.write(data)
+        write_record(chunk.bio, 0x05, rec)  # Message
+        if chunk.bio.tell() > 2**20:
+            self.close_chunk()
+
+    def close(self, version: int, metadata: str) -> None:
+        super().close(version, jazzy_metadata(metadata))
+
+
+class BagWriter(Writer):
+    """rosbags' Writer (MCAP storage) writing bags as rosbag2 Jazzy does: see the module docstring."""
+
+    STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: _McapStorage}
+
+    def write_times(self, connection: Any, log_time: int, publish_time: int, data: bytes) -> None:
+        """Write one message with its receive time (``log_time``) and ``publish_time`` (ns)."""
+        self.storage.publish_time = publish_time  # type: ignore[union-attr]
+        self.write(connection, log_time, data)
+
+    def close(self) -> None:
+        super().close()
+        self.metapath.write_text(jazzy_metadata(self.metapath.read_text(encoding='utf-8')), encoding='utf-8')
+
+
+def jazzy_metadata(text: str) -> str:
+    """rosbag2 metadata YAML with ``ros_distro: jazzy`` (rosbags writes ``rosbags``).
+
+    >>> jazzy_metadata('a: 1\\n  ros_distro: rosbags\\n')
+    'a: 1\\n  ros_distro: jazzy\\n'
+    """
+    out, n = _DISTRO_LINE.subn(lambda m: f'{m.group(1)}ros_distro: {ROS_DISTRO}', text)
+    if n != 1:
+        raise ValueError(f'rosbag2 metadata with {n} ros_distro lines (expected 1): has rosbags changed?')
+    return out

@@ -2,8 +2,12 @@
 (docs/recording.md has the whole design; the rosbag2 plumbing is `auv_control.nodes.bag_io`).
 
 * Receive path: raw subscriptions (CDR bytes) whose callback is one deque append, on rclpy's
-  EventsExecutor; a writer thread does the rest: log time (the header stamp, else the
-  last `/clock`), the rosbags MCAP Writer, sequence bookkeeping, chunk flushes.
+  EventsExecutor; a writer thread does the rest: the two times, the MCAP writer
+  (`bag_io.BagWriter`), sequence bookkeeping, chunk flushes.
+* Times, as rosbag2 (Jazzy) records them: ``log_time`` is the receive time (with
+  use_sim_time the recorder's clock, i.e. the last /clock received; else the middleware's
+  receive timestamp); ``publish_time`` is the header stamp (or a Clock's time), else the
+  log time. The bag's ``ros_distro`` is ``jazzy``.
 * QoS: each contract topic subscribed reliable with the durability its publishers offer,
   stored with the QoS they offer; reliable subscriptions are KEEP_ALL. The matched
   publishers go out on `recorder/matched` for the simulator's start-up handshake.
@@ -29,6 +33,7 @@ import time
 from collections import deque
 from collections.abc import Callable
 from datetime import datetime, timezone
+from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
@@ -36,7 +41,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import StoragePlugin
 from rosbags.typesys import Stores, get_typestore
 from std_msgs.msg import String
 
@@ -87,7 +92,7 @@ class Recorder(Node):
         self.done = False
         self.exit_code = 0
         self._closed = False
-        self._writer: Writer | None = None
+        self._writer: bag_io.BagWriter | None = None
         self._thread: threading.Thread | None = None
         stamp = datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%S')
         p = NodeParams(self, RecorderParams(output=f'bags/run_{stamp}', topics=tuple(fmt.CONTRACT_TOPICS))).value
@@ -100,7 +105,7 @@ class Recorder(Node):
                               'never overwritten, pass a new one')
 
         self.typestore = get_typestore(Stores.ROS2_JAZZY)
-        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._writer = bag_io.BagWriter(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         text = json.dumps(self.provenance, sort_keys=True)
         self._writer.set_custom_data(fmt.PROVENANCE_KEY, text)
         try:
@@ -170,9 +175,12 @@ class Recorder(Node):
             raise ConfigError(f"parameter 'provenance' is not JSON ({err.msg} at char {err.pos})") from None
         if not isinstance(prov, dict):
             raise ConfigError(f"parameter 'provenance' must be a JSON object, got {type(prov).__name__}")
+        sim = bool(self.get_parameter('use_sim_time').value)
         prov.setdefault('recorder', {
             'output': output, 'namespace': self.get_namespace(), 'flush_period': flush_period,
-            'started_wall': datetime.now(timezone.utc).isoformat(timespec='seconds')})
+            'started_wall': datetime.now(timezone.utc).isoformat(timespec='seconds'),
+            'log_time': fmt.LOG_TIME_SIM if sim else fmt.LOG_TIME_RECEIVED,
+            'publish_time': fmt.PUBLISH_TIME, 'writer': f'rosbags {version("rosbags")}'})
         return prov
 
     # --- subscriptions (executor thread) ---------------------------------------------------
@@ -252,6 +260,15 @@ class Recorder(Node):
                                              offered_qos_profiles=offered)
         return t.conn
 
+    def _receive_time(self, info: Any) -> int:
+        """log_time as rosbag2 (Jazzy) records it: with use_sim_time the recorder's clock at
+        receipt (the last /clock received before the message, this one included; the node
+        clock before any), else the middleware's receive time (system clock)."""
+        if self._sim_time:
+            return self._last_clock if self._last_clock is not None else self.get_clock().now().nanoseconds
+        received = info.get('received_timestamp', 0) if info else 0
+        return int(received) if received > 0 else self.get_clock().now().nanoseconds
+
     def _write_batch(self) -> int:
         """Write what is queued now; returns the number of messages written."""
         q, topics, writer, n = self._queue, self._topics, self._writer, 0
@@ -261,18 +278,14 @@ class Recorder(Node):
                 key, args = q.popleft()
                 data, info = args[0] if len(args) == 1 else args
                 t = topics[key]
-                if t.stamped:
-                    t_ns = bag_io.cdr_stamp_ns(data)
-                    if key == self._clock_topic:
-                        self._last_clock = t_ns
-                elif self._sim_time and self._last_clock is not None:
-                    t_ns = self._last_clock
-                else:
-                    t_ns = self.get_clock().now().nanoseconds
+                stamp = bag_io.cdr_stamp_ns(data) if t.stamped else None
+                if key == self._clock_topic:
+                    self._last_clock = stamp
+                log_ns = self._receive_time(info)
                 if not self._prov_written:
-                    writer.write(self._prov_conn, t_ns, self._prov_data)
+                    writer.write_times(self._prov_conn, log_ns, log_ns, self._prov_data)
                     self._prov_written = True
-                writer.write(t.conn or self._connection(t), t_ns, data)
+                writer.write_times(t.conn or self._connection(t), log_ns, log_ns if stamp is None else stamp, data)
                 self.counts[key] += 1
                 n += 1
                 if t.seq.add(info.get('publication_sequence_number') if info else None):
@@ -340,7 +353,8 @@ class Recorder(Node):
         if self.writer_error:
             self.get_logger().error(f'{self.path}: writing the bag failed: {self.writer_error}')
         if not self._prov_written:
-            self._writer.write(self._prov_conn, self.get_clock().now().nanoseconds, self._prov_data)
+            now = self._receive_time(None)
+            self._writer.write_times(self._prov_conn, now, now, self._prov_data)
         tally = self.tally()
         self._writer.set_custom_data(fmt.COUNTS_KEY, json.dumps(tally, sort_keys=True))
         if self.run_status is not None:

@@ -1,12 +1,17 @@
 """replay: publish a recorded bag back onto the graph, or re-run its data through a controller.
 
-    replay BAG [--rate R] [--topics T ...] [--exclude T ...] [--remap FROM:=TO ...] [--prefix NS]
+    replay BAG [--rate R] [--time-base log|header] [--topics T ...] [--exclude T ...]
+           [--remap FROM:=TO ...] [--prefix NS]
     replay BAG --through-controller --out NEW_BAG [--controller TYPE] [-p NAME:=VALUE ...]
            [--params-file F ...]
 
 Plain replay (no rosbag2 needed) publishes every selected message, undecoded (raw CDR
 bytes, unchanged), at its original timing: message i goes out at wall time
-``start + (log_time_i - log_time_0) / rate``; ``--rate 0`` publishes as fast as possible.
+``start + (t_i - t_0) / rate``; ``--rate 0`` publishes as fast as possible. ``--time-base``
+picks t: ``log`` (default, as ``ros2 bag play``) the MCAP log time, when the recorder received
+the message, in receive order; ``header`` the publish time, the header stamp (else the log
+time), in stamp order (stable). A bag recorded with use_sim_time (the suite's) has sim time
+in both; without it, log times are the system clock and the header base replays sim time.
 The bag's ``/clock`` goes out with the rest, so nodes with ``use_sim_time`` follow the bag's
 sim time. ``/rosout`` and ``/parameter_events`` are left out unless named in ``--topics``.
 ``reference`` and the provenance topic are published as latched (depth 1), the rest with the
@@ -126,13 +131,30 @@ def wait_for_graph(executor: SingleThreadedExecutor, node: Player, wait_for: lis
         executor.spin_once(timeout_sec=0.05)
 
 
-def play(executor: SingleThreadedExecutor, node: Player, messages: list[BagMessage], rate: float) -> float:
-    """Publish ``messages`` at their log-time spacing divided by ``rate``; wall seconds taken."""
+TIME_BASES = ('log', 'header')
+
+
+def bag_time(m: BagMessage, base: str) -> int:
+    """The time of ``m`` in the time base: 'log' (receive time) or 'header' (publish time)."""
+    return m.log_time if base == 'log' else m.publish_time
+
+
+def in_time_base(messages: list[BagMessage], base: str) -> list[BagMessage]:
+    """``messages`` (receive order) in the order of ``base``: sorted by its time, stable."""
+    if base not in TIME_BASES:
+        raise ConfigError(f'time base {base!r}: expected one of {TIME_BASES}')
+    return sorted(messages, key=lambda m: bag_time(m, base))
+
+
+def play(executor: SingleThreadedExecutor, node: Player, messages: list[BagMessage], rate: float,
+         base: str = 'log') -> float:
+    """Publish ``messages`` (in ``base`` order) at their spacing in ``base`` divided by
+    ``rate``; wall seconds taken."""
     start = time.monotonic()
-    t0 = messages[0].log_time if messages else 0
+    t0 = bag_time(messages[0], base) if messages else 0
     for m in messages:
         if rate > 0:
-            due = start + (m.log_time - t0) * 1e-9 / rate
+            due = start + (bag_time(m, base) - t0) * 1e-9 / rate
             while (left := due - time.monotonic()) > 0:
                 executor.spin_once(timeout_sec=min(left, 0.005))
         node.publish(m)
@@ -171,19 +193,19 @@ def _source_args(prov: dict[str, Any], exe: str) -> tuple[list[str], list[str]]:
 def _controller_inputs(messages: list[BagMessage]) -> list[list[BagMessage]]:
     """Steps of the re-evaluation: for each stamp with both sensors, the messages to publish
     (clock first, then reference windows due, ground truth, sensors; one copy per topic and
-    stamp). Messages after the last sensor pair form a last step."""
+    stamp; by publish time, the header stamp). Messages after the last sensor pair form a last step."""
     by_stamp: dict[int, dict[str, BagMessage]] = {}
     windows: list[BagMessage] = []
     for m in messages:
         if _matches(m.topic, ['reference']):
             windows.append(m)
         elif m.topic == '/clock' or _matches(m.topic, list(CONTROLLER_INPUTS)):
-            by_stamp.setdefault(m.log_time, {})[m.topic] = m  # the last copy of a stamp wins
+            by_stamp.setdefault(m.publish_time, {})[m.topic] = m  # the last copy of a stamp wins
     steps: list[list[BagMessage]] = []
     pending: list[BagMessage] = []
     w = 0
     for t_ns in sorted(by_stamp):
-        while w < len(windows) and windows[w].log_time <= t_ns:
+        while w < len(windows) and windows[w].publish_time <= t_ns:
             pending.append(windows[w])
             w += 1
         group = by_stamp[t_ns]
@@ -250,7 +272,7 @@ def through_controller(args: argparse.Namespace, messages: list[BagMessage], sou
         wait_for_graph(executor, player, [], args.wait_timeout)
         start = time.monotonic()
         for i, step in enumerate(steps):
-            t_ns = max(m.log_time for m in step if _matches(m.topic, ['sensors/imu']))
+            t_ns = max(m.publish_time for m in step if _matches(m.topic, ['sensors/imu']))
             for m in step:
                 player.publish(m)
             deadline = time.monotonic() + args.step_timeout
@@ -291,6 +313,8 @@ def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
     ap.add_argument('bag', metavar='BAG', help='bag directory (or .mcap) written by the recorder')
     ap.add_argument('--rate', type=_rate, default=1.0, help='time factor (2: twice as fast; 0: no waiting)')
+    ap.add_argument('--time-base', choices=TIME_BASES, default='log',
+                    help='log: receive time, receive order (as ros2 bag play); header: header stamps, stamp order')
     ap.add_argument('--topics', nargs='+', default=[], metavar='T',
                     help='replay only these (absolute, or relative names matched in any namespace)')
     ap.add_argument('--exclude', nargs='+', default=[], metavar='T', help='leave these out')
@@ -328,7 +352,7 @@ def main(argv: list[str] | None = None) -> int:
             if not args.out:
                 raise ConfigError('--through-controller needs --out NEW_BAG')
             return through_controller(args, messages, provenance_of(args.bag, messages, []))
-        chosen = select(messages, args.topics, args.exclude)
+        chosen = in_time_base(select(messages, args.topics, args.exclude), args.time_base)
         if not chosen:
             raise ConfigError(f'no messages of {args.topics or "any topic"} in {args.bag}')
         return _play_main(args, chosen)
@@ -345,10 +369,10 @@ def _play_main(args: argparse.Namespace, chosen: list[BagMessage]) -> int:
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         wait_for_graph(executor, node, args.wait_for, args.wait_timeout)
-        wall = play(executor, node, chosen, args.rate)
-        span = (chosen[-1].log_time - chosen[0].log_time) * 1e-9
+        wall = play(executor, node, chosen, args.rate, args.time_base)
+        span = (bag_time(chosen[-1], args.time_base) - bag_time(chosen[0], args.time_base)) * 1e-9
         print(f'{PROG}: {sum(node.sent.values())} messages on {len(node.pubs)} topics, '
-              f'{span:.2f} s of bag time in {wall:.2f} s wall', file=sys.stderr)
+              f'{span:.2f} s of bag time ({args.time_base} time) in {wall:.2f} s wall', file=sys.stderr)
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130
