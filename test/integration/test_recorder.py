@@ -42,9 +42,11 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
-from auv_control.analysis.bag import read_run  # noqa: E402
+from auv_control.analysis.bag import read_messages, read_run  # noqa: E402
 from auv_control.bag_format import (
     CONTRACT_TOPICS,  # noqa: E402
+    LOG_TIME_RECEIVED,  # noqa: E402
+    LOG_TIME_SIM,  # noqa: E402
     PROVENANCE_TOPIC,  # noqa: E402
 )
 from auv_control.nodes.bag_io import provenance_arg  # noqa: E402
@@ -224,6 +226,7 @@ def test_everything_published_is_in_the_bag_after_a_signal(ros, recorder, sig, c
     assert 'closed' in proc.output() and "/controller/wrench: 50" in proc.output()
     assert 'lost 0 messages' in proc.output()
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert meta['ros_distro'] == 'jazzy'
     assert json.loads(meta['custom_data']['auv_control.counts']) == counts
     last_status = {'reproducible': False, 'faults': n - 1, 'steps': n}
     assert json.loads(meta['custom_data']['auv_control.run_status']) == last_status
@@ -245,19 +248,29 @@ def test_everything_published_is_in_the_bag_after_a_signal(ros, recorder, sig, c
                 for c, _, raw in reader.messages() if c.topic == PROVENANCE_TOPIC]
     assert len(prov) == 1 and json.loads(prov[0].data)['git_revision'] == PROVENANCE['git_revision']
     assert json.loads((bag / 'provenance.json').read_text())['controller_type'] == 'iagsta'
+    assert json.loads((bag / 'provenance.json').read_text())['recorder']['log_time'] == LOG_TIME_SIM
 
     seen: dict[str, int] = {}  # mcap-ros2-support decodes with the ros2msg schemas in the file
     fake_events = []
+    ticks = {SIM_T0_NS + k * 10_000_000 for k in range(n)}
+    log_times = []
     for m in read_ros2_messages(str(next(bag.glob('*.mcap')))):
         seen[m.channel.topic] = seen.get(m.channel.topic, 0) + 1
+        if m.channel.topic != PROVENANCE_TOPIC:
+            log_times.append(m.log_time_ns)
         if m.channel.topic == '/controller/wrench':
-            assert m.log_time_ns == m.ros_msg.header.stamp.sec * 1_000_000_000 + m.ros_msg.header.stamp.nanosec
+            # publish time: the header stamp; log time: the recorder's sim clock at receipt
+            assert m.publish_time_ns == m.ros_msg.header.stamp.sec * 1_000_000_000 + m.ros_msg.header.stamp.nanosec
+            assert m.log_time_ns in ticks | {0}  # 0: received before the recorder had any /clock
+        if m.channel.topic == '/clock':
+            assert m.log_time_ns == m.publish_time_ns  # the clock's own time once received
         if m.channel.topic == '/parameter_events' and m.ros_msg.node == '/fake_node':
-            fake_events.append(m.log_time_ns)
+            fake_events.append((m.log_time_ns, m.publish_time_ns))
     assert {t: seen[t] for t in expected} == expected
+    assert log_times == sorted(log_times)  # receive order: the sim clock never goes back
     assert len(fake_events) == 3
     last_tick = SIM_T0_NS + (n - 1) * 10_000_000
-    assert all(t == last_tick for t in fake_events)  # node clock = sim time (use_sim_time)
+    assert all(t == (last_tick, last_tick) for t in fake_events)  # unstamped: publish time = log time
 
     run = read_run(bag)
     assert len(run.t) == n and not run.truncated
@@ -302,4 +315,12 @@ def test_after_sigkill_read_run_recovers_all_but_the_last_flush_period(ros, reco
               f'recovered was stamped {lag:.3f} s before the kill')
     assert lag < 1.0
     assert run.t_ns.tolist() == published[:recovered]  # a prefix, in order, nothing invented
+    # without use_sim_time the log time is the middleware's receive time (system clock), after
+    # the publish time (the header stamp, the system clock just before publishing)
+    rows, _ = read_messages(proc.bag)
+    odom = [m for m in rows if m.topic == '/odometry/ground_truth']
+    assert [m.publish_time for m in odom] == published[:recovered]
+    delays = [(m.log_time - m.publish_time) * 1e-9 for m in odom]
+    assert all(0 <= d < 30.0 for d in delays), (min(delays), max(delays))
+    assert json.loads((proc.bag / 'provenance.json').read_text())['recorder']['log_time'] == LOG_TIME_RECEIVED
     assert math.isclose(run.eta[-1, 2], 0.01 * (recovered - 1), abs_tol=1e-12)
