@@ -9,6 +9,10 @@ Figures (each run `--repeat` times, median reported with every run's value):
   process's CPU time (os.wait4) between a run of `--duration` and one of a fifth of it, over
   the difference in simulated time, so start-up does not count;
 * the same with `--compose` (all nodes in one process; the line is on its stdout/stderr);
+* the viewer's cost: the separate-process lockstep run with the Foxglove viewer
+  (`auv_control/nodes/viewer.py`, bringup's `--viewer`, no client connected) as one more
+  process, as a ratio to the separate-process runs without it of the same invocation
+  (interleaved), and the viewer process's CPU s per simulated s (start-up included);
 * the middleware's ceiling, as the baseline of the lockstep figures: a bare ring of 3
   processes (as many as the lockstep loop has hops: simulator -> controller -> allocator ->
   simulator) that pass one sensor_msgs/Imu round and round with the suite's QoS and executor
@@ -18,14 +22,17 @@ Figures (each run `--repeat` times, median reported with every run's value):
   receive time of each sensors/imu sample and of the thrusters/command with the same header
   stamp (both carry the sensor time); latency = command receive - sample receive.
 
-Runs on its own ROS domain (100-119) with localhost discovery.
+Runs on its own ROS domain (100-119) with localhost discovery. `--cases` runs a subset (the
+viewer ratio needs `separate` too; default: all).
 Usage: .venv/bin/python bench/graph.py [--duration 20] [--repeat 3] [--domain 107] [--json out.json]
+       [--cases ring separate single compose viewer latency cpu]
 """
 from __future__ import annotations
 
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -42,7 +49,14 @@ ROOT = Path(__file__).resolve().parent.parent
 FINISHED = re.compile(r'finished: (\d+) steps.*real-time factor ([0-9.]+)\), watchdog fired (\d+) times')
 LISTENER = 'bench_latency'
 RING_WARM = 50  # round trips before the ring's clock starts
+CASES = ('ring', 'separate', 'single', 'compose', 'viewer', 'latency', 'cpu')
 
+
+def free_port() -> int:
+    """A free TCP port on localhost (for the viewer's WebSocket server)."""
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
 
 
 def bringup_cmd(duration: str, *extra: str, log_dir: Path, compose: bool) -> list[str]:
@@ -71,18 +85,20 @@ def _bringup(args: list[str], domain: int, compose: bool = False) -> dict:
             'process_wall_s': wall, 'unclean_exit': int(res.returncode != 0)}
 
 
-def separate_run(duration: float, domain: int, executor: str = 'events') -> dict:
+def separate_run(duration: float, domain: int, executor: str = 'events', viewer: bool = False) -> dict:
     """One lockstep run with every node a process started here (bringup's plan, as launch
-    starts them); the simulator's figures and each process's CPU seconds."""
+    starts them; with ``viewer`` the Foxglove viewer too, which the simulator awaits); the
+    simulator's figures and each process's CPU seconds."""
     from auv_sim.cli.bringup import parser as bringup_parser
     from auv_sim.cli.bringup import plan
-    ros_args = plan(bringup_parser().parse_args(['--scenario', 'nominal', '--duration', str(duration)])).ros_args
+    argv = ['--scenario', 'nominal', '--duration', str(duration), *(['--viewer', str(free_port())] if viewer else [])]
+    ros_args = plan(bringup_parser().parse_args(argv)).ros_args
     env = ros_env(domain)
     if executor == 'single':
         env['AUV_EXECUTOR'] = 'single'
     with tempfile.TemporaryDirectory(prefix='bench_graph_') as tmp:
         procs = {}
-        for exe in ('trajectory', 'disturbance', 'controller', 'allocator', 'simulator'):
+        for exe in ('viewer', 'trajectory', 'disturbance', 'controller', 'allocator', 'simulator'):
             if exe in ros_args:
                 out = open(Path(tmp) / f'{exe}.log', 'w')
                 procs[exe] = subprocess.Popen([sys.executable, '-m', 'auv_sim.entry', exe, '--ros-args',
@@ -228,36 +244,59 @@ def main() -> None:
     ap.add_argument('--duration', type=float, default=20.0, help='simulated seconds per run')
     ap.add_argument('--repeat', type=int, default=3)
     ap.add_argument('--domain', type=int, default=100 + os.getpid() % 20, help='ROS_DOMAIN_ID (100-119)')
+    ap.add_argument('--cases', nargs='+', choices=CASES, default=list(CASES), help='what to measure (default: all)')
     args = ap.parse_args()
-    runs: dict[str, list[dict]] = {'separate': [], 'single': [], 'compose': [], 'latency': []}
+    cases = set(args.cases) | ({'separate'} if 'viewer' in args.cases else set())
+    runs: dict[str, list[dict]] = {k: [] for k in ('separate', 'single', 'compose', 'viewer', 'latency')}
     cpu: list[dict[str, float]] = []
     ring: list[float] = []
     for _ in range(args.repeat):  # interleaved, so machine load hits the figures alike
-        ring.append(ring_ceiling(args.domain))
-        runs['separate'].append(separate_run(args.duration, args.domain))
-        runs['single'].append(separate_run(args.duration, args.domain, executor='single'))
-        runs['compose'].append(lockstep_rtf(args.duration, args.domain, compose=True))
-        runs['latency'].append(realtime_latency(args.duration, args.domain))
-        cpu.append(cpu_per_sim_second(args.duration, args.domain))
-    figs: dict[str, dict] = {'baseline: bare 3-process ring, one Imu per hop (the ceiling)': {
-        'median_round_trips_per_s': float(np.median(ring)), 'runs': [round(r, 1) for r in ring],
-        'rtf_ceiling_at_100_Hz': float(np.median(ring)) / 100.0}}
+        if 'ring' in cases:
+            ring.append(ring_ceiling(args.domain))
+        if 'separate' in cases:
+            runs['separate'].append(separate_run(args.duration, args.domain))
+        if 'viewer' in cases:
+            runs['viewer'].append(separate_run(args.duration, args.domain, viewer=True))
+        if 'single' in cases:
+            runs['single'].append(separate_run(args.duration, args.domain, executor='single'))
+        if 'compose' in cases:
+            runs['compose'].append(lockstep_rtf(args.duration, args.domain, compose=True))
+        if 'latency' in cases:
+            runs['latency'].append(realtime_latency(args.duration, args.domain))
+        if 'cpu' in cases:
+            cpu.append(cpu_per_sim_second(args.duration, args.domain))
+    figs: dict[str, dict] = {}
+    if ring:
+        figs['baseline: bare 3-process ring, one Imu per hop (the ceiling)'] = {
+            'median_round_trips_per_s': float(np.median(ring)), 'runs': [round(r, 1) for r in ring],
+            'rtf_ceiling_at_100_Hz': float(np.median(ring)) / 100.0}
     for key, name in (('separate', 'lockstep RTF 100 Hz, nodes as separate processes'),
                       ('single', 'baseline: the same with SingleThreadedExecutor'),
+                      ('viewer', 'lockstep RTF 100 Hz, separate processes + viewer (no client)'),
                       ('compose', 'lockstep RTF 100 Hz, composed in one process')):
+        if not runs[key]:
+            continue
         rtf = [r['rtf'] for r in runs[key]]
         figs[name] = {'median_rtf': float(np.median(rtf)), 'runs': rtf,
                       'watchdog_fired': sum(r['watchdog_fired'] for r in runs[key]),
                       'unclean_exits': sum(r.get('unclean_exit', 0) for r in runs[key]), 'sim_s': args.duration}
-    figs['CPU s per simulated s, separate processes (median)'] = {
-        exe: float(np.median([c[exe] for c in cpu])) for exe in cpu[0]}
+        if key == 'viewer':
+            without = float(np.median([r['rtf'] for r in runs['separate']]))
+            figs[name]['vs_without_viewer'] = float(np.median(rtf)) / without
+            figs[name]['viewer_cpu_s_per_sim_s'] = float(np.median([r['cpu_s']['viewer'] for r in runs[key]])
+                                                         / args.duration)
+    if cpu:
+        figs['CPU s per simulated s, separate processes (median)'] = {
+            exe: float(np.median([c[exe] for c in cpu])) for exe in cpu[0]}
     lat = runs['latency']
-    figs['sensor-to-thrust latency, realtime mode'] = {
-        'median_p50_ms': float(np.median([r['p50_ms'] for r in lat])),
-        'median_p99_ms': float(np.median([r['p99_ms'] for r in lat])),
-        'p50_runs': [round(r['p50_ms'], 3) for r in lat], 'p99_runs': [round(r['p99_ms'], 3) for r in lat],
-        'pairs': sum(r['pairs'] for r in lat), 'samples': sum(r['samples'] for r in lat),
-        'achieved_rtf_runs': [r['achieved_rtf'] for r in lat], 'unclean_exits': sum(r['unclean_exit'] for r in lat)}
+    if lat:
+        figs['sensor-to-thrust latency, realtime mode'] = {
+            'median_p50_ms': float(np.median([r['p50_ms'] for r in lat])),
+            'median_p99_ms': float(np.median([r['p99_ms'] for r in lat])),
+            'p50_runs': [round(r['p50_ms'], 3) for r in lat], 'p99_runs': [round(r['p99_ms'], 3) for r in lat],
+            'pairs': sum(r['pairs'] for r in lat), 'samples': sum(r['samples'] for r in lat),
+            'achieved_rtf_runs': [r['achieved_rtf'] for r in lat],
+            'unclean_exits': sum(r['unclean_exit'] for r in lat)}
     report(figs, args.json)
 
 

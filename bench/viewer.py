@@ -16,7 +16,6 @@ Usage: .venv/bin/python bench/viewer.py [--duration 20] [--repeat 3] [--domain 1
 from __future__ import annotations
 
 import os
-import socket
 import subprocess
 import sys
 import tempfile
@@ -26,7 +25,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import parser, report, ros_env  # noqa: E402
-from graph import FINISHED  # noqa: E402
+from graph import FINISHED, free_port  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 NO_VISUALS = """/**/simulator:
@@ -36,12 +35,6 @@ NO_VISUALS = """/**/simulator:
   ros__parameters:
     path_horizon: 0.0
 """
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 def ground_truth(bag: Path) -> np.ndarray:
@@ -64,7 +57,7 @@ def run(setup: str, duration: float, domain: int) -> dict:
             (Path(tmp) / 'off.yaml').write_text(NO_VISUALS)
             extra = ['--params-file', str(Path(tmp) / 'off.yaml')]
         elif setup == 'viewer':
-            extra = ['--viewer', str(_free_port())]
+            extra = ['--viewer', str(free_port())]
         cmd = [sys.executable, '-m', 'auv_sim.cli.bringup', '--scenario', 'nominal', '--duration', str(duration),
                '--log-dir', tmp, '--record', str(Path(tmp) / 'bag'), *extra]
         res = subprocess.run(cmd, env=ros_env(domain), cwd=ROOT, capture_output=True, text=True, timeout=900)
