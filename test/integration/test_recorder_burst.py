@@ -190,8 +190,9 @@ def test_messages_the_middleware_overwrites_while_the_recorder_is_frozen_are_cou
                 pub.publish(j)
                 published += 1
 
-        burst(20)
-        assert pub.wait_for_all_acked(_dur(DEADLINE))
+        for _ in range(4):  # 5 at a time: the 5-deep history must not overrun before the freeze
+            burst(5)  # (under load it did: the tracker counts an overrun head as before the start)
+            assert pub.wait_for_all_acked(_dur(DEADLINE))
         os.kill(proc.pid, signal.SIGSTOP)  # frozen: the 5-deep history overruns
         try:
             burst(2000)  # 16 MB
