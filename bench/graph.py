@@ -12,7 +12,8 @@ Figures (each run `--repeat` times, median reported with every run's value):
 * the viewer's cost: the separate-process lockstep run with the Foxglove viewer
   (`auv_control/nodes/viewer.py`, bringup's `--viewer`, no client connected) as one more
   process, as a ratio to the separate-process runs without it of the same invocation
-  (interleaved), and the viewer process's CPU s per simulated s (start-up included);
+  (interleaved: the ratio of the medians, and the median of each viewer run over the run
+  just before it), and the viewer process's CPU s per simulated s (start-up included);
 * the middleware's ceiling, as the baseline of the lockstep figures: a bare ring of 3
   processes (as many as the lockstep loop has hops: simulator -> controller -> allocator ->
   simulator) that pass one sensor_msgs/Imu round and round with the suite's QoS and executor
@@ -283,6 +284,10 @@ def main() -> None:
         if key == 'viewer':
             without = float(np.median([r['rtf'] for r in runs['separate']]))
             figs[name]['vs_without_viewer'] = float(np.median(rtf)) / without
+            # each viewer run against the run without it just before (the same load, roughly)
+            pairs = [v / w['rtf'] for v, w in zip(rtf, runs['separate'], strict=True)]
+            figs[name]['pair_ratios'] = [round(r, 3) for r in pairs]
+            figs[name]['median_pair_ratio'] = float(np.median(pairs))
             figs[name]['viewer_cpu_s_per_sim_s'] = float(np.median([r['cpu_s']['viewer'] for r in runs[key]])
                                                          / args.duration)
     if cpu:
