@@ -8,7 +8,8 @@
 * the analysis of the run equals that of the same messages rewritten with the recorder's
   former single time (log = publish) and with system-clock receive times (a recorder
   without use_sim_time): nothing reads the receive time where sim time is meant;
-* replay works from either time base (``--time-base log`` and ``header``).
+* replay works from either time base (``--time-base log`` and ``header``);
+* `BagWriter` on its own (no ROS): both times and the distro read back.
 """
 from __future__ import annotations
 
@@ -178,6 +179,31 @@ def test_through_controller_follows_the_header_time_of_a_system_clock_bag(bag, t
     assert len(b.tau) == len(a.tau) >= DURATION * 100
     np.testing.assert_array_equal(b.tau.stamp_ns, a.tau.stamp_ns)
     np.testing.assert_allclose(b.tau.values, a.tau.values, rtol=0, atol=1e-9)
+
+
+def test_bag_writer_stores_both_times_and_the_distro(tmp_path):
+    """BagWriter alone (no ROS): rosbags and mcap read back each message's two times, the
+    index and the bag's time range follow log time, ros_distro is jazzy in both metadata."""
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    msgtype = 'std_msgs/msg/String'
+    data = bytes(typestore.serialize_cdr(typestore.types[msgtype](data='x'), msgtype))
+    times = [(5_000, 30), (6_000, 10), (7_000, 20)]  # (log, publish): publish out of log order
+    writer = BagWriter(tmp_path / 'b', version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.open()
+    conn = writer.add_connection('/s', msgtype, typestore=typestore)
+    for log_time, publish_time in times:
+        writer.write_times(conn, log_time, publish_time, data)
+    writer.close()
+    with Reader(tmp_path / 'b') as reader:
+        assert [t for _c, t, _d in reader.messages()] == [lt for lt, _pt in times]
+        assert (reader.ros_distro, reader.start_time, reader.end_time) == ('jazzy', 5_000, 7_001)
+    with (tmp_path / 'b' / 'b.mcap').open('rb') as f:
+        mcap = make_reader(f, decoder_factories=[DecoderFactory()])
+        got = [(m.log_time, m.publish_time, d.data) for _s, _c, m, d in mcap.iter_decoded_messages()]
+        (record,) = list(mcap.iter_metadata())
+    assert got == [(lt, pt, 'x') for lt, pt in times]
+    assert yaml.safe_load(record.metadata['serialized_metadata'])['ros_distro'] == 'jazzy'
+    assert [(m.log_time, m.publish_time) for m in read_messages(tmp_path / 'b')[0]] == times
 
 
 def test_time_bases_order_by_receive_or_header_time():
