@@ -184,7 +184,9 @@ class BagWriter(Writer):
 
     def write_times(self, connection: Any, log_time: int, publish_time: int, data: bytes) -> None:
         """Write one message with its receive time (``log_time``) and ``publish_time`` (ns)."""
-        self.storage.publish_time = publish_time  # type: ignore[union-attr]
+        storage = self.storage
+        assert isinstance(storage, _McapStorage), 'BagWriter writes MCAP only'
+        storage.publish_time = publish_time
         self.write(connection, log_time, data)
 
     def close(self) -> None:
