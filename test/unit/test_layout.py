@@ -149,7 +149,8 @@ LONG_MODULES = {
     'auv_sim/nodes/simulator.py': '507 lines: its split is a change of its own, under way (issue 13)',
     'auv_sim/disturbance.py': ('402 lines since its kernels are imported where they step (bringup checks a '
                                'scenario without numba); its config parsing (schedule_from_config) is the seam'),
-    'auv_control/analysis/bag.py': '404 lines: under edit for the bag timestamps (issue 12); split after that lands',
+    'auv_control/analysis/bag.py': ('405 lines: just changed for the bag timestamps (issue 12, merged while this '
+                                    'test was written); its split is the next layout step'),
 }
 
 
