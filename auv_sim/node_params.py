@@ -36,7 +36,9 @@ class SimulatorParams:
                                    'step, a fault', lo=0.01, hi=600.0, units='s', read_only=True)
     fault_timeout: float = spec(10.0, 'Lockstep: only failsafe commands for this long (wall time) -> the failsafe '
                                 'is applied, a fault', lo=0.01, hi=600.0, units='s', read_only=True)
-    seed: int = spec(-1, "Noise seed (-1: the scenario's)", lo=-1, hi=2**31 - 1, read_only=True)
+    seed: int = spec(-1, "Noise and plant-draw seed (-1: the scenario's)", lo=-1, hi=2**31 - 1, read_only=True)
+    plant_profile: str = spec('', "Plant profile: a name in config/profiles or a path to a YAML file (empty: the "
+                              "scenario's; docs/realism.md)", read_only=True)
     wait_for: tuple[str, ...] = spec(('',), 'Node names to wait for before the first step', read_only=True)
     lockstep_disturbance: bool = spec(False, 'Also wait for disturbance/wrench stamped t_k each step',
                                       read_only=True)

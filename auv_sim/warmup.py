@@ -82,6 +82,18 @@ def warm_closed_loop() -> None:
                     res = alloc.allocate(step.tau, failed=list(sc.failed_thrusters))
                     x = plant_step(x, v, alloc.B @ res.thrust, 0.005)
         alloc.allocate(np.full(6, 1e3))  # bounded path
+        _warm_hardware(th, x, rng)
+
+
+def _warm_hardware(th, x, rng) -> None:
+    """The simulator's plant-profile stages (`auv_sim.hardware`, one record type for every profile)."""
+    from auv_sim.hardware import Hardware
+    from auv_sim.realism import load_profile
+    from auv_sim.sensors import SensorNoise, imu_reading
+    hw = Hardware(load_profile('pool'), 0.01, th)
+    for k in range(3):
+        hw.thrust_targets(np.zeros(th.n), k)
+        hw.readings(101325.0, imu_reading(x, np.zeros(3), SensorNoise(), rng), rng, k)
 
 
 def warm_batch() -> None:

@@ -1,7 +1,7 @@
 """Start the whole suite for one scenario and controller, run it to the scenario's end in
 lockstep, shut every process down cleanly, exit with the simulator's code.
 
-    bringup --scenario nominal --controller iagsta [--record BAG_DIR] [--compose]
+    bringup --scenario nominal --controller iagsta [--record BAG_DIR] [--compose] [--plant-profile pool]
 
 One process per node, or with ``--compose`` every node in this process on one executor
 (`run_composed`).
@@ -83,6 +83,10 @@ def plan(args: argparse.Namespace) -> Plan:
     if any(i >= n for i in sc.failed_thrusters):
         raise ConfigError(f'{sc.path}: failed_thrusters {list(sc.failed_thrusters)} outside 0..{n - 1} '
                           f'of vehicle {vehicle}')
+    profile = getattr(args, 'plant_profile', '')
+    if profile.endswith(('.yaml', '.yml')):
+        profile = str(Path(profile).resolve())  # the nodes may run elsewhere
+    sc.plant_profile(profile)  # a bad profile fails here, in one line
     for f in args.params_file:
         check_params_file(f)
     scenario_path = sc.path
@@ -110,6 +114,8 @@ def plan(args: argparse.Namespace) -> Plan:
         waited.append('viewer')
     ros['simulator'] += (_p('scenario', scenario_path) + _p('vehicle', vehicle) + _p('mode', args.mode)
                          + _p('wait_for', waited) + _p('lockstep_disturbance', has_disturbance))
+    if profile:
+        ros['simulator'] += _p('plant_profile', profile)
     run_length = _p('duration', float(sc.duration if args.duration is None else args.duration))
     for exe in ros:  # one run length for every node (0: forever), after the params files
         ros[exe] += run_length
@@ -225,6 +231,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument('--scenario', default='nominal', help='name in config/scenarios or a path')
     ap.add_argument('--controller', default='iagsta', choices=CONTROLLER_TYPES)
     ap.add_argument('--vehicle', default='', help='override the scenario\'s vehicle preset')
+    ap.add_argument('--plant-profile', default='', help="override the scenario's plant profile: ideal, pool "
+                    '(config/profiles) or a path (docs/realism.md)')
     ap.add_argument('--duration', type=float, default=None, help='override the scenario duration (s)')
     ap.add_argument('--mode', default='lockstep', choices=('lockstep', 'realtime'))
     ap.add_argument('--record', default='', help='record an MCAP bag into this (new) directory')

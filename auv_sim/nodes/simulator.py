@@ -20,6 +20,14 @@ valid command, the watchdog then steps with the last accepted one). If the plant
 becomes non-finite the node logs the cause (step, time, wrench, disturbance, the first
 non-finite state components) and stops with exit code 1; bringup exits with that code.
 `fail_thruster` (run time) makes one more thruster produce no thrust: a physical fault.
+
+Plant profile (docs/realism.md): the scenario's ``plant_profile`` or the parameter of that
+name. The plant is the profile's hydrodynamic draw of the seed around the nominal vehicle
+with the plant parameters; the thruster chain (ESC map, grid, delay, curve) runs before the
+lag and the sensor stages (pressure grid, gyro bias walk, latency) after the white noise,
+in the kernels the batch core runs (`auv_sim.hardware`). The noise is the counter-based
+stream of the seed that the batch core draws (`auv_sim.sensors.NoiseStream`), in the same
+layout, so a lockstep run and `auv_sim.closed_loop.simulate` on the same inputs agree.
 """
 from __future__ import annotations
 
@@ -68,10 +76,12 @@ from auv_control.urdf import robot_description
 from auv_control.validation import check_command
 from auv_control.vehicle import load_vehicle
 from auv_control.visual import thrust_arrows
+from auv_sim.hardware import Hardware
 from auv_sim.node_params import SimulatorParams
 from auv_sim.plant import NU, P, Q, initial_state, plant_dynamics, plant_step, specific_force
+from auv_sim.realism import draw_plant, sensor_noise
 from auv_sim.scenario import load_scenario
-from auv_sim.sensors import imu_reading, pressure_reading
+from auv_sim.sensors import NoiseStream, imu_reading, pressure_reading
 from auv_sim.thrusters import thruster_step
 
 MATCH_TIMEOUT = 30.0  # wall s the start waits for subscribers seen in the graph to match
@@ -104,10 +114,10 @@ class SimulatorNode(Node):
         self.period, self.substeps, self.mode = p.period, p.substeps, p.mode
         self.duration = self.scenario.duration if p.duration < 0 else p.duration
         self.watchdog_timeout, self.fault_timeout = p.watchdog_timeout, p.fault_timeout
-        seed = p.seed
         self.wait_for = [n for n in p.wait_for if n]
         self.lockstep_disturbance = p.lockstep_disturbance
-        self.noise = p.noise
+        self.profile = self.scenario.plant_profile(p.plant_profile)
+        self.noise = sensor_noise(self.profile, p.noise)
         th = self.nominal.thrusters
         self.B = allocation_matrix(th.positions, th.directions)
         self.scenario_failed = np.zeros(th.n, dtype=bool)
@@ -116,7 +126,8 @@ class SimulatorNode(Node):
         self.plant = self._plant_of(p)
         visual_period = p.visual_period
 
-        self.rng = np.random.default_rng(self.scenario.seed if seed < 0 else seed)
+        self.rng = NoiseStream(self._seed_of(p))  # the batch core's stream (module docstring)
+        self.hardware = Hardware(self.profile, self.period, th)
         self.x = initial_state(self.scenario.initial_eta)
         self.thrust = np.zeros(th.n)
         self.cmd = np.zeros(th.n)
@@ -166,7 +177,7 @@ class SimulatorNode(Node):
         tick = self.period if self.mode == 'realtime' else 0.05
         self.create_timer(tick, self._on_timer)
         self.get_logger().info(f'{self.mode} simulation of {self.nominal.name}, scenario '
-                               f'{self.scenario.name}, {self.duration:g} s')
+                               f'{self.scenario.name}, plant profile {self.profile.name}, {self.duration:g} s')
 
     # --- parameters ------------------------------------------------------------------
     def _vehicle(self, scenario: str, vehicle: str) -> dict[str, tuple[int, int]]:
@@ -179,10 +190,16 @@ class SimulatorNode(Node):
                               f'outside 0..{n - 1} of {self.nominal.name}')
         return {'fail_thruster': (-1, n - 1)}
 
+    def _seed_of(self, p: SimulatorParams) -> int:
+        return self.scenario.seed if p.seed < 0 else p.seed
+
     def _plant_of(self, p: SimulatorParams):
-        """The plant of parameters ``p`` (on-set: built and checked, not yet in effect)."""
-        return self.nominal.with_changes(buoyancy_offset=p.buoyancy_offset, damping_scale=np.asarray(p.damping_scale),
-                                         added_mass_scale=p.added_mass_scale)
+        """The plant of parameters ``p`` (on-set: built and checked, not yet in effect): the
+        profile's draw of the seed around the nominal vehicle with the plant parameters."""
+        changed = self.nominal.with_changes(buoyancy_offset=p.buoyancy_offset,
+                                            damping_scale=np.asarray(p.damping_scale),
+                                            added_mass_scale=p.added_mass_scale)
+        return draw_plant(changed, self.scenario.plant_profile(p.plant_profile), self._seed_of(p))
 
     def _failed_of(self, fail_thruster: int) -> np.ndarray:
         failed = self.scenario_failed.copy()
@@ -352,8 +369,9 @@ class SimulatorNode(Node):
         x = self.x
         try:
             with np.errstate(all='ignore'):
+                target = self.hardware.thrust_targets(self.cmd, self.k)  # the profile's thruster chain
                 for _ in range(self.substeps):
-                    self.thrust = thruster_step(self.thrust, self.cmd, th, h, self.failed)
+                    self.thrust = thruster_step(self.thrust, target, th, h, self.failed)
                     self.tau_total = self.B @ self.thrust + self.dist
                     x = plant_step(x, self.plant, self.tau_total, h, self.current)
             error = '' if np.all(np.isfinite(x)) else 'non-finite state'
@@ -443,9 +461,11 @@ class SimulatorNode(Node):
         x = self.x
         f_sp = specific_force(self.plant, x, plant_dynamics(0.0, x, self.plant, self.tau_total, self.current))
         imu = imu_reading(x, f_sp, self.noise, self.rng)
+        pressure = pressure_reading(x[2], self.plant.rho, self.plant.gravity, self.noise.pressure, self.rng)
+        pressure, imu = self.hardware.readings(pressure, imu, self.rng, self.k)  # the profile's sensor stages
         p = FluidPressure()
         p.header.stamp, p.header.frame_id = stamp, BODY_FRAME
-        p.fluid_pressure = pressure_reading(x[2], self.plant.rho, self.plant.gravity, self.noise.pressure, self.rng)
+        p.fluid_pressure = pressure
         p.variance = self.noise.pressure ** 2
         m = Imu()
         m.header.stamp, m.header.frame_id = stamp, BODY_FRAME

@@ -26,3 +26,17 @@ def test_every_node_gets_the_same_run_length_after_its_params_files(argv, expect
         files = [j for j, a in enumerate(args) if a == '--params-file']
         last = max(j for j, a in enumerate(args) if a.startswith('duration:='))
         assert all(j < last for j in files), f'{exe}: a params file after the run length would override it'
+
+
+def test_plant_profile_goes_to_the_simulator_and_a_bad_one_fails_in_the_plan(tmp_path):
+    from auv_control.errors import ConfigError
+    plan = bringup.plan(bringup.parser().parse_args(['--scenario', 'nominal', '--plant-profile', 'pool']))
+    assert 'plant_profile:=pool' in plan.ros_args['simulator']
+    assert not any(a.startswith('plant_profile:=') for a in bringup.plan(
+        bringup.parser().parse_args(['--scenario', 'nominal'])).ros_args['simulator'])  # the scenario's
+    with pytest.raises(ConfigError, match='plant profile not found'):
+        bringup.plan(bringup.parser().parse_args(['--scenario', 'nominal', '--plant-profile', 'no_such']))
+    f = tmp_path / 'tank.yaml'
+    f.write_text('name: tank\ndeadband: 0.05\n')
+    plan = bringup.plan(bringup.parser().parse_args(['--scenario', 'nominal', '--plant-profile', str(f)]))
+    assert f'plant_profile:={f.resolve()}' in plan.ros_args['simulator']

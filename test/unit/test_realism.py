@@ -2,6 +2,7 @@
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -282,3 +283,30 @@ def test_gyro_bias_random_walk_variance_grows_linearly():
 def test_gyro_bias_step_without_noise_keeps_the_bias():
     b = np.array([1e-3, -2e-3, 0.0])
     np.testing.assert_array_equal(gyro_bias_step(b, 0.01, 0.01, np.zeros(3)), b)
+
+
+# --- selection by scenario ----------------------------------------------------------------
+
+def _scenario_file(tmp_path, extra: str):
+    from auv_sim.scenario import load_scenario
+    base = (Path(__file__).resolve().parents[2] / 'config' / 'scenarios' / 'nominal.yaml').read_text()
+    f = tmp_path / 'sc.yaml'
+    f.write_text(base + extra)
+    return load_scenario(f)
+
+
+def test_a_scenario_names_its_profile_and_a_run_may_override_it(tmp_path):
+    from auv_sim.scenario import load_scenario
+    assert load_scenario('nominal').plant_profile() is IDEAL
+    sc = _scenario_file(tmp_path, 'plant_profile: pool\n')
+    assert sc.plant_profile() == POOL
+    assert sc.plant_profile('ideal') is IDEAL
+    (tmp_path / 'tank.yaml').write_text('name: tank\ndeadband: 0.05\n')
+    assert _scenario_file(tmp_path, 'plant_profile: tank.yaml\n').plant_profile().deadband == 0.05  # beside the file
+
+
+def test_a_scenario_with_an_unknown_profile_fails_at_load_naming_the_file(tmp_path):
+    with pytest.raises(ConfigError, match=r'sc\.yaml.*plant profile not found'):
+        _scenario_file(tmp_path, 'plant_profile: no_such_profile\n')
+    with pytest.raises(ConfigError, match='plant_profile'):
+        _scenario_file(tmp_path, 'plant_profile: 3\n')
