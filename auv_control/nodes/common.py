@@ -3,10 +3,12 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 from pathlib import Path
 from typing import Callable
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterException, ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -247,3 +249,15 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
             executor.shutdown()
         rclpy.try_shutdown()
     return code
+
+
+def wait_acked(pubs, timeout: float) -> list[str]:
+    """Wait up to `timeout` wall s in all until every reliable subscriber of `pubs` has
+    acknowledged their messages; the topics still unacknowledged then."""
+    deadline = time.monotonic() + timeout
+    late = []
+    for pub in pubs:
+        left = max(0.0, deadline - time.monotonic())
+        if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+            late.append(pub.topic_name)
+    return late

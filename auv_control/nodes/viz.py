@@ -15,12 +15,22 @@ import numpy as np
 from geometry_msgs.msg import Point, PoseStamped, TransformStamped
 from nav_msgs.msg import Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from std_msgs.msg import ColorRGBA
+from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker, MarkerArray
 
-from auv_control.frames import BASE_LINK_FSD, ODOM_NED, Transform, quats_from_euler
-from auv_control.nodes.common import ns_to_stamp
+from auv_control.frames import (
+    BASE_LINK_FSD,
+    ODOM_NED,
+    Transform,
+    odom_to_base_link,
+    quats_from_euler,
+    static_transforms,
+)
+from auv_control.nodes.common import QOS_DATA, QOS_LATCHED, ns_to_stamp
 from auv_control.nodes.convert import array_to_quat_msg, to_vector3
+from auv_control.urdf import robot_description
+from auv_control.vehicle import VehicleParams
+from auv_control.visual import thrust_arrows
 
 try:
     from tf2_msgs.msg import TFMessage
@@ -116,3 +126,24 @@ class TfOutput:
     def publish(self, transforms: Sequence[Transform], stamp_ns: int) -> None:
         if self.available:
             self._tf.publish(TFMessage(transforms=[transform_stamped(t, stamp_ns) for t in transforms]))
+
+
+class VehicleView:
+    """A simulated vehicle's visual outputs (docs/visualisation.md): at start the static frames
+    and the robot description (latched, as robot_state_publisher does), then the ground-truth
+    pose on /tf and the thrust arrows on THRUST_MARKERS."""
+
+    def __init__(self, node, vehicle: VehicleParams) -> None:
+        self.thrusters = vehicle.thrusters
+        self.tf = TfOutput(node)
+        self.tf.publish_static(static_transforms())
+        self.pub_markers = node.create_publisher(MarkerArray, THRUST_MARKERS, QOS_DATA)
+        self.markers = ThrustMarkers(self.thrusters.n)
+        self.pub_description = node.create_publisher(String, 'robot_description', QOS_LATCHED)
+        self.pub_description.publish(String(data=robot_description(vehicle)))
+
+    def publish(self, p: np.ndarray, q: np.ndarray, thrust: np.ndarray, stamp_ns: int) -> None:
+        """The pose (position p in odom_ned, quaternion q body -> NED) and the thrusts at stamp_ns."""
+        th = self.thrusters
+        self.tf.publish([odom_to_base_link(p, q)], stamp_ns)
+        self.pub_markers.publish(self.markers(thrust_arrows(th.positions, th.directions, thrust), thrust, stamp_ns))

@@ -13,44 +13,32 @@ command returns. Unanswered step messages are re-sent every RESEND wall s (same 
 sample lost to a full queue cannot stall the run).
 Real time: integrate on a wall timer with the latest command (failsafe ones included).
 
-Reliability: a thrust command of the wrong size, non-finite, or beyond a thruster limit by
-more than 1 % is rejected and counted (`rejected_commands` on `diagnostics`); it is not
-applied: the last accepted command stays in effect (in lockstep the step keeps waiting for a
-valid command, the watchdog then steps with the last accepted one). If the plant state
-becomes non-finite the node logs the cause (step, time, wrench, disturbance, the first
-non-finite state components) and stops with exit code 1; bringup exits with that code.
-`fail_thruster` (run time) makes one more thruster produce no thrust: a physical fault.
+Reliability (docs/interfaces.md): a malformed thrust command is rejected and counted, and the
+last accepted one stays; a non-finite plant state is logged with its cause and stops the node
+with exit code 1. `fail_thruster` (run time) makes one more thruster produce no thrust.
 
-Plant profile (docs/realism.md): the scenario's ``plant_profile`` or the parameter of that
-name. The plant is the profile's hydrodynamic draw of the seed around the nominal vehicle
-with the plant parameters; the thruster chain (ESC map, grid, delay, curve) runs before the
-lag and the sensor stages (pressure grid, gyro bias walk, latency) after the white noise,
-in the kernels the batch core runs (`auv_sim.hardware`). The noise is the counter-based
-stream of the seed that the batch core draws (`auv_sim.sensors.NoiseStream`), in the same
-layout, so a lockstep run and `auv_sim.closed_loop.simulate` on the same inputs agree.
+Plant profile (docs/realism.md): the scenario's ``plant_profile`` or the parameter of that name,
+run by the batch core's kernels (`auv_sim.hardware`) on the batch core's noise stream
+(`auv_sim.sensors.NoiseStream`), so that a lockstep run and `auv_sim.closed_loop.simulate` on
+the same inputs agree. The start-up handshake is `auv_sim.nodes.start_gate`.
 """
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from nav_msgs.msg import Odometry
-from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu, JointState
 from std_msgs.msg import String
-from visualization_msgs.msg import MarkerArray
 
 from auv_control.allocation import allocation_matrix
-from auv_control.bag_format import MATCHED_TOPIC
 from auv_control.errors import ConfigError
-from auv_control.frames import odom_to_base_link, static_transforms
 from auv_control.nodes.common import (
     QOS_CLOCK,
     QOS_DATA,
@@ -60,49 +48,33 @@ from auv_control.nodes.common import (
     ns_to_stamp,
     run_node,
     stamp_to_ns,
+    wait_acked,
 )
-from auv_control.nodes.convert import (
-    BODY_FRAME,
-    WORLD_FRAME,
-    array_to_quat_msg,
-    joint_state,
-    to_vector3,
-    vec3,
-    wrench_to_array,
-)
+from auv_control.nodes.convert import joint_state, vec3, wrench_to_array
 from auv_control.nodes.params_bridge import NodeParams
-from auv_control.nodes.viz import THRUST_MARKERS, TfOutput, ThrustMarkers
-from auv_control.urdf import robot_description
+from auv_control.nodes.viz import VehicleView
 from auv_control.validation import check_command
 from auv_control.vehicle import load_vehicle
-from auv_control.visual import thrust_arrows
 from auv_sim.hardware import Hardware
 from auv_sim.node_params import SimulatorParams
-from auv_sim.plant import NU, P, Q, initial_state, plant_dynamics, plant_step, specific_force
+from auv_sim.nodes.sim_messages import (
+    finished_line,
+    process_start,
+    run_status,
+    sensor_messages,
+    simulator_diagnostics,
+)
+from auv_sim.nodes.start_gate import StartGate
+from auv_sim.plant import P, Q, initial_state, plant_dynamics, plant_step, specific_force
 from auv_sim.realism import draw_plant, sensor_noise
 from auv_sim.scenario import load_scenario
 from auv_sim.sensors import NoiseStream, imu_reading, pressure_reading
 from auv_sim.thrusters import thruster_step
 
-MATCH_TIMEOUT = 30.0  # wall s the start waits for subscribers seen in the graph to match
-START_SETTLE = 1.0    # wall s the graph must stay unchanged before step 0
 FLUSH_TIMEOUT = 2.0   # wall s the end of a run waits for the last messages to be acknowledged
 RESEND = 1.0          # wall s without an answer before the step's messages are re-sent (0.5 s at step 0)
 PLANT_PARAMS = ('buoyancy_offset', 'damping_scale', 'added_mass_scale')
 FAILSAFE_FRAME = 'failsafe'  # header.frame_id of a command a timer or fault path produced
-
-
-def process_start() -> float:
-    """time.monotonic() of this process's start (Linux /proc), else of this call."""
-    now = time.monotonic()
-    try:
-        with open('/proc/self/stat') as f:
-            start_ticks = int(f.read().rsplit(')', 1)[1].split()[19])
-        with open('/proc/uptime') as f:
-            uptime = float(f.read().split()[0])
-        return now - max(0.0, uptime - start_ticks / os.sysconf('SC_CLK_TCK'))
-    except (OSError, ValueError, IndexError):
-        return now
 
 
 class SimulatorNode(Node):
@@ -138,9 +110,6 @@ class SimulatorNode(Node):
         self.period_ns = int(round(self.period * 1e9))
         self.have_cmd = self.have_dist = False
         self.started = False
-        self.match_since: float | None = None
-        self.graph_seen: tuple = ()
-        self.graph_since = 0.0
         self.commands = self.watchdog_fired = self.rejected = 0
         self.faults = self.fault_timeouts = self.failsafe_commands = self.failsafe_steps = 0
         self.in_fault = False
@@ -159,18 +128,11 @@ class SimulatorNode(Node):
         self.pub_thrust = self.create_publisher(JointState, 'thrusters/state', QOS_DATA)
         self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', QOS_DIAGNOSTICS)
         self.pub_status = self.create_publisher(String, 'simulator/status', QOS_LATCHED)
-        # the start-up handshake with recorders (auv_control.bag_format.MATCHED_TOPIC)
-        self.recorder_reports: dict[str, dict[str, int]] = {}
-        self.sub_recorders = self.create_subscription(String, MATCHED_TOPIC, self._on_recorder_matched,
-                                                      QOS_LATCHED)
+        self.start_gate = StartGate(self, (self.pub_clock, self.pub_pressure, self.pub_imu, self.pub_odom,
+                                           self.pub_thrust))
         # visualisation (docs/visualisation.md): not awaited by the start-up, never read back
         self.visual_every = max(1, round(visual_period / self.period)) if visual_period > 0 else 0
-        self.tf_out = TfOutput(self)
-        self.tf_out.publish_static(static_transforms())
-        self.pub_markers = self.create_publisher(MarkerArray, THRUST_MARKERS, QOS_DATA)
-        self.thrust_markers = ThrustMarkers(th.n)
-        self.pub_description = self.create_publisher(String, 'robot_description', QOS_LATCHED)
-        self.pub_description.publish(String(data=robot_description(self.nominal)))
+        self.view = VehicleView(self, self.nominal)
         self.create_subscription(JointState, 'thrusters/command', self._on_command, QOS_DATA_IN)
         self.create_subscription(WrenchStamped, 'disturbance/wrench', self._on_disturbance, QOS_DATA_IN)
         self.create_subscription(Vector3Stamped, 'disturbance/current', self._on_current, QOS_DATA_IN)
@@ -285,7 +247,7 @@ class SimulatorNode(Node):
             return
         if not self.started:
             names = {n for n, _ in self.get_node_names_and_namespaces()}
-            if all(n in names for n in self.wait_for) and self._outputs_matched():
+            if all(n in names for n in self.wait_for) and self.start_gate.ready():
                 self.started = True
                 self._publish_step()
                 self._status()
@@ -321,43 +283,6 @@ class SimulatorNode(Node):
             return
         if idle > RESEND:
             self._publish(self.step_msgs)  # unanswered: the same messages again (a lost sample cannot stall)
-
-    def _outputs_matched(self) -> bool:
-        """Start condition after the awaited nodes are present: every subscriber the graph
-        shows for the simulator's data topics has matched, and the graph (every endpoint of
-        every topic) has not changed for START_SETTLE wall s, so that the other nodes have
-        matched each other too (the recorder sees the controller); gives up after
-        MATCH_TIMEOUT wall s."""
-        now = time.monotonic()
-        if self.match_since is None:
-            self.match_since = now
-        pubs = (self.pub_clock, self.pub_pressure, self.pub_imu, self.pub_odom, self.pub_thrust)
-        graph = tuple(sorted((t, self.count_publishers(t), self.count_subscribers(t))
-                             for t, _ in self.get_topic_names_and_types()))
-        if graph != self.graph_seen:
-            self.graph_seen, self.graph_since = graph, now
-        matched = all(p.get_subscription_count() >= self.count_subscribers(p.topic_name) for p in pubs)
-        if matched and now - self.graph_since >= START_SETTLE and self._recorders_matched():
-            return True
-        if now - self.match_since > MATCH_TIMEOUT:
-            self.get_logger().warn(f'starting although the graph did not settle within {MATCH_TIMEOUT} s')
-            return True
-        return False
-
-    def _on_recorder_matched(self, msg: String) -> None:
-        try:
-            report = json.loads(msg.data)
-            self.recorder_reports[str(report['node'])] = {str(t): int(n) for t, n in report['matched'].items()}
-        except (ValueError, KeyError, TypeError, AttributeError):
-            self.get_logger().warn(f'ignoring a malformed {self.sub_recorders.topic_name} message')
-
-    def _recorders_matched(self) -> bool:
-        """Every recorder in the graph has reported, and has matched every publisher the graph
-        shows on each data topic it records (the data topics are volatile: a recorder that
-        matched a publisher after step 0 would miss the start of the run)."""
-        if self.count_publishers(self.sub_recorders.topic_name) > len(self.recorder_reports):
-            return False
-        return all(n >= self.count_publishers(t) for rep in self.recorder_reports.values() for t, n in rep.items())
 
     def _try_advance(self) -> None:
         if self.have_cmd and (self.have_dist or not self.lockstep_disturbance):
@@ -397,14 +322,7 @@ class SimulatorNode(Node):
             self._publish_step()
             self._report()
             self._status(final=True)
-            st = self.status()
-            self.get_logger().info(
-                f'finished: {self.k} steps, {self.k * self.period:.2f} s sim, start-up {st["startup_s"]:.2f} s, '
-                f'stepping {st["stepping_wall_s"]:.2f} s wall (real-time factor {st["stepping_rtf"]:.2f}), '
-                f'watchdog fired {self.watchdog_fired} times, {self.fault_timeouts} fault timeouts, '
-                f'{self.failsafe_commands} failsafe commands ({self.failsafe_steps} applied), '
-                f'{self.rejected} commands rejected; '
-                + ('reproducible' if st['reproducible'] else f'NOT reproducible ({self.faults} faults)'))
+            self.get_logger().info(finished_line(self.status()))
             self._flush()
             self.done = True
             return
@@ -418,31 +336,20 @@ class SimulatorNode(Node):
         self.last_pub_wall = time.monotonic()
 
     def _flush(self) -> None:
-        """Before exiting: wait (up to FLUSH_TIMEOUT wall s in all) until every reliable
-        subscriber has acknowledged the last messages, so that a recorder gets the final step too."""
-        deadline = time.monotonic() + FLUSH_TIMEOUT
-        late = []
-        for pub in (self.pub_pressure, self.pub_imu, self.pub_odom, self.pub_thrust, self.pub_status):
-            left = max(0.0, deadline - time.monotonic())
-            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
-                late.append(pub.topic_name)
+        """Before exiting: let every reliable subscriber acknowledge the last messages, so that
+        a recorder gets the final step too."""
+        late = wait_acked((self.pub_pressure, self.pub_imu, self.pub_odom, self.pub_thrust, self.pub_status),
+                          FLUSH_TIMEOUT)
         if late:
             self.get_logger().warn(f'{", ".join(late)}: the last messages were not all acknowledged within '
                                    f'{FLUSH_TIMEOUT:g} s')
 
     def status(self) -> dict:
         """The run's fault counters and figures (the `simulator/status` JSON)."""
-        now = time.monotonic()
-        start = self.wall_stepping if self.wall_stepping is not None else now
-        stepping_wall = now - start
-        stepped = max(self.k - 1, 0) * self.period  # the steps after step 0 (which includes the start-up)
-        return {'reproducible': self.mode == 'lockstep' and self.faults == 0, 'mode': self.mode,
-                'faults': self.faults, 'failsafe_commands': self.failsafe_commands,
-                'failsafe_steps': self.failsafe_steps, 'fault_timeouts': self.fault_timeouts,
-                'watchdog_steps': self.watchdog_fired, 'rejected_commands': self.rejected, 'steps': self.k,
-                't': round(self.k * self.period, 9), 'stepping_rtf': round(stepped / stepping_wall, 4)
-                if stepping_wall > 0 else 0.0, 'stepping_wall_s': round(stepping_wall, 3),
-                'startup_s': round(start - self.t_process, 3) if self.wall_stepping is not None else -1.0}
+        return run_status(self.mode, self.k, self.period, self.t_process, self.wall_stepping,
+                          faults=self.faults, failsafe_commands=self.failsafe_commands,
+                          failsafe_steps=self.failsafe_steps, fault_timeouts=self.fault_timeouts,
+                          watchdog_steps=self.watchdog_fired, rejected_commands=self.rejected)
 
     def _status(self, final: bool = False) -> None:
         """Publish simulator/status when a fault counter changed (and at the end)."""
@@ -463,61 +370,19 @@ class SimulatorNode(Node):
         imu = imu_reading(x, f_sp, self.noise, self.rng)
         pressure = pressure_reading(x[2], self.plant.rho, self.plant.gravity, self.noise.pressure, self.rng)
         pressure, imu = self.hardware.readings(pressure, imu, self.rng, self.k)  # the profile's sensor stages
-        p = FluidPressure()
-        p.header.stamp, p.header.frame_id = stamp, BODY_FRAME
-        p.fluid_pressure = pressure
-        p.variance = self.noise.pressure ** 2
-        m = Imu()
-        m.header.stamp, m.header.frame_id = stamp, BODY_FRAME
-        array_to_quat_msg(imu.orientation, m.orientation)
-        m.angular_velocity = to_vector3(imu.angular_velocity)
-        m.linear_acceleration = to_vector3(imu.linear_acceleration)
-        m.orientation_covariance[0::4] = [self.noise.attitude ** 2] * 3
-        m.angular_velocity_covariance[0::4] = [self.noise.gyro ** 2] * 3
-        m.linear_acceleration_covariance[0::4] = [self.noise.accel ** 2] * 3
-        o = Odometry()
-        o.header.stamp, o.header.frame_id, o.child_frame_id = stamp, WORLD_FRAME, BODY_FRAME
-        o.pose.pose.position.x, o.pose.pose.position.y, o.pose.pose.position.z = (float(v) for v in x[P])
-        array_to_quat_msg(x[Q], o.pose.pose.orientation)
-        o.twist.twist.linear = to_vector3(x[NU][:3])
-        o.twist.twist.angular = to_vector3(x[NU][3:])
+        p, m, o = sensor_messages(stamp, x, pressure, imu, self.noise)
         self.step_msgs = (Clock(clock=stamp), p, m, o,
                           joint_state(self.nominal.thrusters.names, t_ns, effort=self.thrust))
         self._publish(self.step_msgs)
         self.step_wall = self.last_pub_wall
         if self.visual_every and self.k % self.visual_every == 0:
-            self._publish_visual(t_ns)
+            self.view.publish(self.x[P], self.x[Q], self.thrust, t_ns)
         if self.k % 100 == 0:
             self._report()
 
-    def _publish_visual(self, t_ns: int) -> None:
-        """The ground-truth pose on /tf (odom -> base_link) and the thrust arrows."""
-        self.tf_out.publish([odom_to_base_link(self.x[P], self.x[Q])], t_ns)
-        th = self.nominal.thrusters
-        self.pub_markers.publish(self.thrust_markers(thrust_arrows(th.positions, th.directions, self.thrust),
-                                                     self.thrust, t_ns))
-
     def _report(self) -> None:
-        level, text = DiagnosticStatus.OK, 'ok'
-        if self.rejected:
-            level, text = DiagnosticStatus.WARN, 'commands rejected'
-        if self.faults:
-            level, text = DiagnosticStatus.WARN, f'{self.faults} faults: run not reproducible'
-        if self.exit_code:
-            level, text = DiagnosticStatus.ERROR, 'plant state diverged: stopped'
-        st = DiagnosticStatus(name='simulator', hardware_id=self.nominal.name, level=level, message=text)
-        figures = self.status()
-        st.values = [KeyValue(key='t', value=f'{self.k * self.period:.3f}'),
-                     KeyValue(key='watchdog_fired', value=str(self.watchdog_fired)),
-                     KeyValue(key='rejected_commands', value=str(self.rejected)),
-                     KeyValue(key='in_fault', value=str(self.in_fault).lower())]
-        st.values += [KeyValue(key=k, value=str(v).lower() if isinstance(v, bool) else str(v))
-                      for k, v in figures.items() if k not in ('t', 'watchdog_steps', 'rejected_commands')]
-        d = DiagnosticArray()
-        d.header.stamp = ns_to_stamp(self.k * self.period_ns)
-        d.status = [st]
-        self.pub_diag.publish(d)
-
+        self.pub_diag.publish(simulator_diagnostics(self.nominal.name, self.k * self.period, self.k * self.period_ns, self.status(),
+                                                    self.rejected, self.faults, self.exit_code, self.in_fault))
 
 def main(args=None) -> int:
     return run_node(SimulatorNode, args)
