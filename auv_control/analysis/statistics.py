@@ -1,0 +1,216 @@
+"""Statistics of the paper's comparison over seeds (issue 14.3; ROS-free, numpy + scipy.stats).
+
+Each seed runs both laws on the same plant draw and the same sensor noise, so a metric gives
+pairs (a_i, b_i) = (IAGSTA, AGSTA) and the paired differences d_i = a_i - b_i:
+* `spread`: the median of one law with a 95 % percentile-bootstrap confidence interval of
+  the median, and the 2.5-97.5 % quantiles of the seeds (where 95 % of the runs fall);
+* `paired_test`: the Wilcoxon signed-rank test of d (two-sided), and the Hodges-Lehmann
+  estimate of the shift (the median of the Walsh averages (d_i + d_j) / 2, i <= j) with its
+  distribution-free 95 % interval (order statistics of the Walsh averages at the signed-rank
+  critical value, normal approximation; Hollander & Wolfe, Nonparametric Statistical
+  Methods, 3rd ed., section 3.2);
+* `verdict`: "reproduced (p = ...)" when p < alpha and the shift has the claimed sign, "not
+  reproduced (p = ...)" when p < alpha and it has the other, "no significant difference
+  (p = ...)" otherwise;
+* `share_test`: for a yes/no criterion per seed (a gain settles), the share of seeds of
+  each law with its 95 % Wilson interval, and the exact McNemar test of the pairs (a
+  two-sided binomial test on the seeds where the laws disagree);
+* `percentile_of`: where one value (the node-suite run of a case) falls among the seeds.
+
+The gain criteria of a single run (`gain_drift`, `push_response`) are here too, so the bags
+and the Monte Carlo are judged by the same functions.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy import stats
+
+from auv_control.analysis.gains import GAIN_TAIL_FRACTION, gain_stats
+
+__all__ = [
+    'ALPHA', 'GAIN_TAIL', 'GROWING_DRIFT', 'SETTLED_DRIFT', 'Paired', 'Share', 'Spread',
+    'format_p', 'gain_drift', 'holm', 'paired_test', 'percentile_of', 'push_response', 'push_rises_and_falls',
+    'share_test', 'spread', 'verdict',
+]
+
+#: Significance level of every verdict (per claim; `holm` gives the family-wise view).
+ALPHA = 0.05
+#: Gain-claim criteria: a line is fitted to k1 over the last GAIN_TAIL of the run; IAGSTA's
+#: sign-switching law wanders in a band (it never stops), so "settled" is a drift below
+#: SETTLED_DRIFT of max k1, and AGSTA (monotone) "keeps growing" above GROWING_DRIFT.
+GAIN_TAIL, SETTLED_DRIFT, GROWING_DRIFT = GAIN_TAIL_FRACTION, 0.05, 0.01
+#: Push claim: k1 must rise by more than PUSH_RISE within PUSH_PEAK s of the push and be
+#: PUSH_RISE below that peak PUSH_AFTER s after the push (paper Fig. 10).
+PUSH_RISE, PUSH_PEAK, PUSH_AFTER = 0.05, 5.0, 10.0
+BOOTSTRAP = 2000  # resamples of the bootstrap interval of the median
+
+
+def _vector(name: str, x: ArrayLike) -> np.ndarray:
+    a = np.asarray(x, dtype=float)
+    if a.ndim != 1 or a.size < 1:
+        raise ValueError(f'{name}: must be a 1-D array of at least one value, got shape {a.shape}')
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f'{name}: must be finite')
+    return a
+
+
+@dataclass(frozen=True)
+class Spread:
+    """Median of a sample, the 95 % bootstrap interval of the median, and the 2.5-97.5 %
+    quantiles of the sample itself."""
+
+    n: int
+    median: float
+    ci_lo: float
+    ci_hi: float
+    q_lo: float
+    q_hi: float
+
+
+def spread(x: ArrayLike, seed: int = 0, resamples: int = BOOTSTRAP) -> Spread:
+    """`Spread` of x: percentile bootstrap of the median (`resamples` draws of numpy's
+    generator on `seed`: the same input gives the same interval)."""
+    a = _vector('x', x)
+    rng = np.random.default_rng(seed)
+    meds = np.median(a[rng.integers(0, a.size, (resamples, a.size))], axis=1)
+    lo, hi = np.percentile(meds, [2.5, 97.5])
+    q_lo, q_hi = np.percentile(a, [2.5, 97.5])
+    return Spread(int(a.size), float(np.median(a)), float(lo), float(hi), float(q_lo), float(q_hi))
+
+
+@dataclass(frozen=True)
+class Paired:
+    """Paired comparison of a and b over the same seeds: d = a - b."""
+
+    n: int
+    p: float            # Wilcoxon signed-rank, two-sided (1 when every d is 0)
+    statistic: float    # scipy's W (the smaller rank sum)
+    hl: float           # Hodges-Lehmann shift of d
+    hl_lo: float        # its 95 % distribution-free interval
+    hl_hi: float
+    median_diff: float  # plain median of d
+
+
+def _walsh(d: np.ndarray) -> np.ndarray:
+    i, j = np.triu_indices(d.size)
+    return np.sort(0.5 * (d[i] + d[j]))
+
+
+def paired_test(a: ArrayLike, b: ArrayLike, confidence: float = 0.95) -> Paired:
+    """Wilcoxon signed-rank test of a - b and the Hodges-Lehmann shift with its interval."""
+    x, y = _vector('a', a), _vector('b', b)
+    if x.size != y.size:
+        raise ValueError(f'a and b must pair up: {x.size} vs {y.size} values')
+    d = x - y
+    n = d.size
+    if np.all(d == 0):
+        p, w = 1.0, 0.0
+    else:
+        r = stats.wilcoxon(d, zero_method='wilcox', alternative='two-sided')
+        p, w = float(r.pvalue), float(r.statistic)
+    walsh = _walsh(d)
+    m = walsh.size  # n (n + 1) / 2
+    z = stats.norm.ppf(0.5 + confidence / 2)
+    k = int(math.floor(m / 2 - z * math.sqrt(n * (n + 1) * (2 * n + 1) / 24.0)))
+    k = min(max(k, 0), m - 1)  # few seeds: the interval is the whole range of the averages
+    return Paired(n, p, w, float(np.median(walsh)), float(walsh[k]), float(walsh[m - 1 - k]), float(np.median(d)))
+
+
+def verdict(test: Paired, claim: str, alpha: float = ALPHA) -> str:
+    """'reproduced (p = ...)', 'not reproduced (p = ...)' or 'no significant difference
+    (p = ...)' for the claim 'a < b' (claim='less') or 'a > b' (claim='greater')."""
+    if claim not in ('less', 'greater'):
+        raise ValueError(f"claim must be 'less' or 'greater', got {claim!r}")
+    p = f'p = {format_p(test.p)}'
+    if test.p >= alpha or test.hl == 0:
+        return f'no significant difference ({p})'
+    holds = test.hl < 0 if claim == 'less' else test.hl > 0
+    return f'reproduced ({p})' if holds else f'not reproduced ({p}, the opposite holds)'
+
+
+def format_p(p: float) -> str:
+    """p to two significant digits (scientific below 1e-3)."""
+    return f'{p:.2g}' if p >= 1e-3 else f'{p:.1e}'
+
+
+@dataclass(frozen=True)
+class Share:
+    """How often a yes/no criterion holds per seed, for two laws on the same seeds."""
+
+    n: int
+    share_a: float
+    a_lo: float
+    a_hi: float
+    share_b: float
+    b_lo: float
+    b_hi: float
+    only_a: int     # seeds where it holds for a and not for b
+    only_b: int
+    p: float        # exact McNemar (binomial test of only_a vs only_b); 1 when they never disagree
+
+
+def _wilson(k: int, n: int) -> tuple[float, float]:
+    ci = stats.binomtest(k, n).proportion_ci(confidence_level=0.95, method='wilson')
+    return float(ci.low), float(ci.high)
+
+
+def share_test(a: ArrayLike, b: ArrayLike) -> Share:
+    """Shares of seeds where a (and b) holds, their Wilson intervals, exact McNemar p."""
+    x, y = np.asarray(a, dtype=bool), np.asarray(b, dtype=bool)
+    if x.ndim != 1 or x.shape != y.shape or x.size < 1:
+        raise ValueError(f'a and b must be 1-D yes/no arrays of the same length, got {x.shape} and {y.shape}')
+    n = int(x.size)
+    only_a, only_b = int(np.sum(x & ~y)), int(np.sum(~x & y))
+    p = 1.0 if only_a + only_b == 0 else float(stats.binomtest(only_a, only_a + only_b, 0.5).pvalue)
+    ka, kb = int(x.sum()), int(y.sum())
+    return Share(n, ka / n, *_wilson(ka, n), kb / n, *_wilson(kb, n), only_a, only_b, p)
+
+
+def percentile_of(value: float, sample: ArrayLike) -> float:
+    """Percentile (0-100) of value among the sample: the share below it plus half the share
+    equal to it (mid-rank), so the sample's median is at 50."""
+    s = _vector('sample', sample)
+    if not math.isfinite(value):
+        raise ValueError(f'value must be finite, got {value!r}')
+    return float(100.0 * (np.sum(s < value) + 0.5 * np.sum(s == value)) / s.size)
+
+
+def holm(pvalues: ArrayLike) -> np.ndarray:
+    """Holm-Bonferroni adjusted p-values (family-wise error rate), in the input order."""
+    p = np.asarray(pvalues, dtype=float)
+    order = np.argsort(p)
+    m = p.size
+    adj = np.maximum.accumulate((m - np.arange(m)) * p[order])
+    out = np.empty(m)
+    out[order] = np.minimum(adj, 1.0)
+    return out
+
+
+# --------------------------------------------------------------------------- per-run criteria
+
+
+def gain_drift(t: ArrayLike, k: ArrayLike, tail: float = GAIN_TAIL) -> float:
+    """Rise of the line fitted to k over the last `tail` of the run, as a share of max k
+    (the gain claims' input: |drift| < SETTLED_DRIFT settled, > GROWING_DRIFT growing)."""
+    g = gain_stats(t, k, tail=tail)
+    ta = np.asarray(t, dtype=float)
+    return g.tail_slope * tail * float(ta[-1] - ta[0]) / max(abs(g.max), 1e-12)
+
+
+def push_response(t: ArrayLike, k: ArrayLike, t0: float) -> tuple[float, float, float] | None:
+    """k1 at the push t0, its peak within PUSH_PEAK s, and its value PUSH_AFTER s later
+    (None when the run ends before that)."""
+    ta, ka = np.asarray(t, dtype=float), np.asarray(k, dtype=float)
+    if t0 + PUSH_AFTER > ta[-1]:
+        return None
+    window = (ta >= t0) & (ta <= t0 + PUSH_PEAK)
+    return float(np.interp(t0, ta, ka)), float(ka[window].max()), float(np.interp(t0 + PUSH_AFTER, ta, ka))
+
+
+def push_rises_and_falls(before: float, peak: float, after: float) -> bool:
+    """The push claim on one push: k1 rises by PUSH_RISE and falls PUSH_RISE below the peak."""
+    return peak > before + PUSH_RISE and after < peak - PUSH_RISE
