@@ -62,9 +62,12 @@ class LoopResult:
 
     @property
     def error(self) -> np.ndarray:
-        """eta_d - eta with wrapped angles (N, 6)."""
-        from auv_control.law import tracking_error
-        return np.array([tracking_error(a, b) for a, b in zip(self.eta_d, self.eta, strict=True)])
+        """eta_d - eta with wrapped angles (N, 6): `auv_control.law.tracking_error` on every row
+        at once (wrap_angle is elementwise)."""
+        from auv_control.kinematics import wrap_angle
+        e = self.eta_d - self.eta
+        e[:, 3:] = wrap_angle(e[:, 3:])
+        return e
 
 
 def simulate(model: VehicleParams, params: ControllerParams, reference: Reference,

@@ -13,11 +13,14 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
 from auv_control.analysis.metrics import iae, int_criterion, ise, rmse
+
+if TYPE_CHECKING:
+    from auv_sim.closed_loop import LoopResult
 
 METRIC_AXES = {'z': 2, 'psi': 5}
 CASE_COLUMNS = ('case', 'scenario', 'controller', 'seed', 'draw', 'added_mass_scale', 'damping_scale',
@@ -27,9 +30,14 @@ COLUMNS = CASE_COLUMNS + ('status', 'reason') + METRIC_COLUMNS  # one row per ca
 STATUSES = ('ok', 'diverged', 'error')
 
 
-def run_task(cases: Sequence[dict[str, Any]], duration: float | None, threads: int = 1) -> list[dict[str, Any]]:
+def run_task(cases: Sequence[dict[str, Any]], duration: float | None, threads: int = 1,
+             extra: Callable[[dict[str, Any], LoopResult], dict[str, Any]] | None = None) -> list[dict[str, Any]]:
     """Rows (COLUMNS) of cases of one scenario, evaluated together by the batch core on
-    `threads` threads (numba prange over tiles of 16 cases)."""
+    `threads` threads (numba prange over tiles of 16 cases).
+
+    A case may name a `plant_profile` (auv_sim.realism): its plant is then
+    draw_plant(perturbed plant, profile, seed). `extra(case, result)` adds its own fields to
+    the row of each case that ran (the Monte Carlo's chatter and gain trajectories)."""
     from auv_sim.batch import simulate_batch
     try:
         batch, reference, cfg = _build(cases, duration)
@@ -55,7 +63,7 @@ def run_task(cases: Sequence[dict[str, Any]], duration: float | None, threads: i
             continue
         for i, (c, _) in enumerate(group):
             try:
-                rows[c['case']] = _row(c, res, i)
+                rows[c['case']] = _row(c, res, i, extra)
             except Exception as err:  # noqa: BLE001 (a metric that cannot be computed)
                 rows[c['case']] = _failed(c, 'error', err)
     return [rows[c['case']] for c in cases]
@@ -68,17 +76,23 @@ def _build(cases, duration):
     from auv_sim.batch import BatchCase
     from auv_sim.closed_loop import LoopConfig
     from auv_sim.disturbance import schedule_from_config
+    from auv_sim.realism import draw_plant, load_profile
     from auv_sim.scenario import load_scenario
     sc = load_scenario(cases[0]['scenario'])
     v = load_vehicle(sc.vehicle)
     cfg = LoopConfig(duration=duration or sc.duration, initial_eta=tuple(sc.initial_eta),
                      failed_thrusters=sc.failed_thrusters)
     batch: list[Any] = []
+    profiles: dict[str, Any] = {}
     for c in cases:
         try:
             plant = v.with_changes(added_mass_scale=c['added_mass_scale'],
                                    damping_scale=np.full(6, c['damping_scale']),
                                    buoyancy_offset=c['buoyancy_offset'])
+            if c.get('plant_profile'):
+                name = c['plant_profile']
+                profile = profiles[name] = profiles.get(name) or load_profile(name)
+                plant = draw_plant(plant, profile, c['seed'])
             params = params_from_flat({**sc.controller, 'controller_type': c['controller'], **c['gains']})
             # the scenario's own seed reuses its disturbance as is
             dist = sc.disturbance() if c['seed'] == sc.seed else schedule_from_config(sc.disturbance_cfg,
@@ -105,7 +119,7 @@ def _failed(c: dict[str, Any], status: str, why: Exception | str) -> dict[str, A
     return {k: row[k] for k in COLUMNS}
 
 
-def _row(c: dict[str, Any], res, i: int) -> dict[str, Any]:
+def _row(c: dict[str, Any], res, i: int, extra=None) -> dict[str, Any]:
     if int(res.status[i]) == 1:
         return _failed(c, 'diverged', 'stopped at the Euler singularity (theta = +-90 deg)')
     if not np.all(np.isfinite(res.x[i])):
@@ -122,4 +136,4 @@ def _row(c: dict[str, Any], res, i: int) -> dict[str, Any]:
         row[f'int_{axis}'] = float(int_criterion(r.tau[:, j]))
     if not all(math.isfinite(row[m]) for m in METRIC_COLUMNS):
         return _failed(c, 'diverged', 'non-finite metric')
-    return {k: row[k] for k in COLUMNS}
+    return {**{k: row[k] for k in COLUMNS}, **(extra(c, r) if extra else {})}

@@ -1,7 +1,12 @@
-"""The paper's comparison on the full node suite: scenarios 1-3 with IAGSTA and AGSTA, each
-run recorded to MCAP in lockstep, then tables, figures and a claim-by-claim report.
+"""The paper's comparison: scenarios 1-3 with IAGSTA and AGSTA on the full node suite (one run
+each, recorded to MCAP in lockstep) and as a Monte Carlo over seeds on the batch core, then
+tables, figures and a report whose first screen is the claims judged over the seeds.
 
-    paper [--out DIR] [--duration S] [--jobs N]
+    paper [--out DIR] [--duration S] [--jobs N] [--mc-seeds N] [--plant-profile NAME]
+
+Gains: config/params/controller_<law>_tuned.yaml when both laws have one (the node-suite
+runs take it as a params file; the Monte Carlo runs once with it and once with the defaults,
+"how much tuning matters"), else the defaults. docs/statistics.md describes the statistics.
 """
 from __future__ import annotations
 
@@ -13,19 +18,25 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-import numpy as np
-
 from auv_control.analysis import plots
 from auv_control.analysis.bag import read_run
 from auv_control.analysis.figures import figures
-from auv_control.analysis.metrics import GAIN_TAIL_FRACTION
 from auv_control.analysis.report import analyze_run
+from auv_control.analysis.statistics import (  # the gain criteria, shared with the Monte Carlo
+    GAIN_TAIL,
+    GROWING_DRIFT,
+    SETTLED_DRIFT,
+    push_response,
+    push_rises_and_falls,
+)
 from auv_control.analysis.tables import csv_text, json_text, markdown, paper_tables
+from auv_control.paths import config_dir
 
-#: Gain-claim criteria: a line is fitted to k1 over the last GAIN_TAIL of the run; IAGSTA's
-#: sign-switching law wanders in a band (it never stops), so "settled" is a drift below
-#: SETTLED_DRIFT of max k1, and AGSTA (monotone) "keeps growing" above GROWING_DRIFT.
-GAIN_TAIL, SETTLED_DRIFT, GROWING_DRIFT = GAIN_TAIL_FRACTION, 0.05, 0.01
+__all__ = ['GAIN_TAIL', 'GROWING_DRIFT', 'PAPER', 'RUNS', 'SETTLED_DRIFT', 'claims', 'main', 'tuned_files']
+
+#: The plant profile of the Monte Carlo (auv_sim.realism); `pool` once the batch core runs
+#: its thruster and sensor hardware (docs/statistics.md).
+DEFAULT_PROFILE = 'ideal'
 MAX_DOMAIN_ID = 232  # the largest ROS_DOMAIN_ID Fast DDS accepts
 RUNS = [(s, c) for s in ('nominal', 'parametric', 'pushes') for c in ('iagsta', 'agsta')]
 PAPER = {  # Tables I and IV of the paper (real pool, Leonard): (IAGSTA, AGSTA)
@@ -36,12 +47,20 @@ PAPER = {  # Tables I and IV of the paper (real pool, Leonard): (IAGSTA, AGSTA)
 }
 
 
+def tuned_files() -> dict[str, Path] | None:
+    """law -> config/params/controller_<law>_tuned.yaml when both laws have one, else None."""
+    files = {law: config_dir() / 'params' / f'controller_{law}_tuned.yaml' for law in ('iagsta', 'agsta')}
+    return files if all(f.is_file() for f in files.values()) else None
+
+
 def _run_one(job: tuple[int, str, str], out: Path, duration: float | None,
-             compose: bool = False) -> tuple[str, str, int, float]:
+             compose: bool = False, params: dict[str, Path] | None = None) -> tuple[str, str, int, float]:
     i, scenario, controller = job
     bag = out / 'bags' / f'{scenario}_{controller}'
     args = ['--scenario', scenario, '--controller', controller, '--record', str(bag),
             '--log-dir', str(out / 'logs' / f'{scenario}_{controller}')]
+    if params:
+        args += ['--params-file', str(params[controller])]
     if duration is not None:
         args += ['--duration', str(duration)]
     if compose:
@@ -142,12 +161,11 @@ def push_claim(runs) -> list[str]:
         t, k = k1
         for p in load_scenario('pushes').disturbance_cfg.get('pushes', []):
             t0 = p['start']
-            if t0 + 10 > t[-1]:
+            resp = push_response(t, k, t0)
+            if resp is None:
                 continue
-            before = np.interp(t0, t, k)
-            peak = k[(t >= t0) & (t <= t0 + 5)].max()
-            after = np.interp(t0 + 10, t, k)
-            ok = peak > before + 0.05 and after < peak - 0.05
+            before, peak, after = resp
+            ok = push_rises_and_falls(before, peak, after)
             lines.append(f'* pushes: depth k1 rises and falls again after the push at {t0:g} s: '
                          f'**{"reproduced" if ok else "not reproduced"}** (k1 {before:.2f} -> peak {peak:.2f} '
                          f'-> {after:.2f} 10 s later)')
@@ -155,35 +173,91 @@ def push_claim(runs) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description='The paper\'s IAGSTA vs AGSTA comparison on the node suite.')
+    ap = argparse.ArgumentParser(description='The paper\'s IAGSTA vs AGSTA comparison: node suite and Monte Carlo.')
     ap.add_argument('--out', type=Path, default=Path('out/paper'))
     ap.add_argument('--duration', type=float, default=None, help='override every scenario\'s duration (s)')
     ap.add_argument('--jobs', type=int, default=2, help='runs in parallel (each on its own ROS domain)')
     ap.add_argument('--compose', action='store_true',
                     help='the nodes of each run composed in one process (default: one process per node)')
-    ap.add_argument('--report-only', action='store_true', help='re-analyse the bags already in --out')
+    ap.add_argument('--report-only', action='store_true',
+                    help='re-analyse the bags already in --out (the Monte Carlo runs again)')
+    ap.add_argument('--mc-seeds', type=int, default=100,
+                    help='Monte Carlo seeds per scenario and law on the batch core (0: none; default 100)')
+    ap.add_argument('--plant-profile', default=DEFAULT_PROFILE,
+                    help=f'plant profile of the Monte Carlo: ideal, pool, or a YAML path (default {DEFAULT_PROFILE})')
     args = ap.parse_args(argv)
+    if args.mc_seeds < 0:
+        ap.error('--mc-seeds must be >= 0')
+    from auv_control.errors import ConfigError
+    from auv_sim.realism import load_profile
+    try:
+        load_profile(args.plant_profile)
+    except ConfigError as err:
+        print(f'paper: {err}', file=sys.stderr)
+        return 2
+    walls: dict[str, float] = {}
+    params = tuned_files()
     if args.report_only:
-        return write_report(args.out, [], None, None)
+        return write_report(args.out, [], walls, None, args, params)
     if (args.out / 'bags').exists():
         print(f'paper: {args.out / "bags"} exists; choose another --out', file=sys.stderr)
         return 2
     t_start = time.monotonic()
     jobs = [(i, s, c) for i, (s, c) in enumerate(RUNS)]
-    print(f'paper: {len(jobs)} runs on the node suite, {args.jobs} at a time', file=sys.stderr)
+    print(f'paper: {len(jobs)} runs on the node suite, {args.jobs} at a time, gains: '
+          f'{"tuned" if params else "defaults"}', file=sys.stderr)
     failed = []
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        for n, (sc, ctrl, code, wall) in enumerate(pool.map(lambda j: _run_one(j, args.out, args.duration, args.compose), jobs), 1):
+        for n, (sc, ctrl, code, wall) in enumerate(pool.map(
+                lambda j: _run_one(j, args.out, args.duration, args.compose, params), jobs), 1):
             print(f'paper: [{n}/{len(jobs)}] {sc} {ctrl}: {"ok" if code == 0 else f"exit {code}"} ({wall:.1f} s)',
                   file=sys.stderr)
             if code != 0:
                 failed.append((sc, ctrl, code))
-    return write_report(args.out, failed, time.monotonic() - t_start, args.compose)
+    walls['node-suite runs'] = time.monotonic() - t_start
+    print(f'paper: node-suite runs: {walls["node-suite runs"]:.0f} s', file=sys.stderr)
+    return write_report(args.out, failed, walls, args.compose, args, params)
 
 
-def write_report(out: Path, failed: list, run_wall: float | None, compose: bool | None) -> int:
-    """Analyse the bags in out/bags and write the tables, figures and report.md."""
-    t_start = time.monotonic() - (run_wall or 0.0)
+def _monte_carlo(args, params: dict[str, Path] | None, walls: dict[str, float]):
+    """The Monte Carlo (tuned gains when there are, then the defaults too), or (None, None)."""
+    from auv_sim.cli.montecarlo import gains_from_params_file, run_montecarlo
+    if not args.mc_seeds:
+        return None, None
+    runs = {}
+    gain_sets = [('defaults', None)]
+    if params:
+        gain_sets.insert(0, ('tuned (' + ', '.join(str(p.relative_to(config_dir().parent)) if p.is_relative_to(
+            config_dir().parent) else str(p) for p in params.values()) + ')',
+            {law: gains_from_params_file(p, law) for law, p in params.items()}))
+    for label, gains in gain_sets:
+        t0 = time.monotonic()
+        runs[label] = run_montecarlo(args.mc_seeds, args.plant_profile, gains, label, args.duration)
+        key = 'Monte Carlo' + (f', {label.split(" ")[0]} gains' if params else '')
+        walls[key] = time.monotonic() - t0
+        n = sum(len(r) for r in runs[label].seeds.values()) * 2
+        print(f'paper: {key}: {n} batch-core runs in {walls[key]:.1f} s', file=sys.stderr)
+    labels = [g[0] for g in gain_sets]
+    return runs[labels[0]], (runs[labels[1]] if len(labels) > 1 else None)
+
+
+def _write_cases(mc, path: Path) -> None:
+    import csv
+    import json
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cols = list(dict.fromkeys(k for r in mc.rows for k in r))
+    with path.open('w', newline='') as f:
+        w = csv.DictWriter(f, fieldnames=cols, lineterminator='\n')
+        w.writeheader()
+        for r in mc.rows:
+            w.writerow({k: json.dumps(v) if isinstance(v, list) else v for k, v in r.items()})
+
+
+def write_report(out: Path, failed: list, walls: dict[str, float], compose: bool | None, args=None,
+                 params: dict[str, Path] | None = None) -> int:
+    """Analyse the bags in out/bags, run the Monte Carlo, write the tables, figures and report.md."""
+    from auv_sim.cli.paper_mc import mc_figures, mc_section
+    t_start = time.monotonic()
     bad = {(f[0], f[1]) for f in failed}
     runs = [read_run(out / 'bags' / f'{s}_{c}') for s, c in RUNS
             if (s, c) not in bad and (out / 'bags' / f'{s}_{c}').exists()]
@@ -194,27 +268,49 @@ def write_report(out: Path, failed: list, run_wall: float | None, compose: bool 
     for t in tables:
         (out / f'table_{t.key}.csv').write_text(csv_text(t))
     (out / 'results.json').write_text(json_text(results, tables))
-    wall = time.monotonic() - t_start
-    report = ['# The paper\'s comparison on the auv_control node suite', '',
-              f'{len(runs)} runs (scenarios nominal, parametric, pushes x IAGSTA, AGSTA) in lockstep on the full '
-              f'node suite (simulator, trajectory, disturbance, controller, allocator, recorder'
-              + {True: ' composed in one process per run', False: ' as separate processes', None: ''}[compose]
-              + '), each recorded to an MCAP bag in `bags/`. Vehicle: `leonard` (an estimate: its '
-              'coefficients are not published). ' + (f'Wall time of the whole job: {wall:.0f} s.' if run_wall is not None
-                                                       else 'Report re-made from the bags (--report-only).'), '',
-              '## The paper\'s claims', '', *claims(results), *push_claim(runs), '',
-              'The pool numbers of the paper (Tables I-IV) are not expected from a simulation; the orderings are.',
-              '', '## Beside the paper (Tables I and IV)', '',
-              'Our INT sums |tau| over the 100 Hz control samples; the paper does not give its rate, so compare '
-              'the IAGSTA/AGSTA ratio, not the values.', '', *beside_paper(results), '',
-              markdown(tables, results), '', '## Figures', '']
+    walls['bag analysis and node-suite figures'] = time.monotonic() - t_start
+    mc, mc_defaults = _monte_carlo(args, params, walls) if args is not None else (None, None)
+    t_mc_report = time.monotonic()
+    mc_parts: dict = {}
+    if mc is not None:
+        mc_parts = mc_section(mc, PAPER, results, mc_defaults)
+        mc_figures(mc, out / 'figures', results)
+        _write_cases(mc, out / 'montecarlo' / 'cases.csv')
+        if mc_defaults is not None:
+            mc_figures(mc_defaults, out / 'figures', results, prefix='montecarlo_defaults')
+            _write_cases(mc_defaults, out / 'montecarlo' / 'cases_defaults.csv')
+        walls['Monte Carlo statistics and figures'] = time.monotonic() - t_mc_report
+    node_line = ('' if not walls.get('node-suite runs') else
+                 f' (gains: {"tuned, the same files as the Monte Carlo" if params else "defaults"}; plant profile '
+                 'ideal: the node suite takes no plant profile yet)')
+    report = ['# The paper\'s comparison on the auv_control node suite', '']
+    if mc_parts:
+        report += ['## The paper\'s claims over the seeds (Monte Carlo)', '', *mc_parts['claims'], '']
+    report += ['## Wall times', '', *(f'* {k}: {v:.1f} s' for k, v in walls.items()),
+               f'* total: {sum(walls.values()):.1f} s', '',
+               f'{len(runs)} runs (scenarios nominal, parametric, pushes x IAGSTA, AGSTA) in lockstep on the full '
+               f'node suite (simulator, trajectory, disturbance, controller, allocator, recorder'
+               + {True: ' composed in one process per run', False: ' as separate processes', None: ''}[compose]
+               + f'), each recorded to an MCAP bag in `bags/`{node_line}. Vehicle: `leonard` (an estimate: its '
+               'coefficients are not published).' + ('' if walls.get('node-suite runs')
+                                                      else ' Report re-made from the bags (--report-only).'), '']
+    if mc_parts:
+        report += ['## Monte Carlo details', '', *mc_parts['detail']]
+    report += ['## The paper\'s claims on the node-suite runs (one seed each)', '', *claims(results),
+               *push_claim(runs), '',
+               'The pool numbers of the paper (Tables I-IV) are not expected from a simulation; the orderings are.',
+               '', '## Beside the paper (Tables I and IV)', '',
+               'Our INT sums |tau| over the 100 Hz control samples; the paper does not give its rate, so compare '
+               'the IAGSTA/AGSTA ratio, not the values.', '', *beside_paper(results), '',
+               markdown(tables, results), '', '## Figures', '']
     for png in sorted((out / 'figures').rglob('*.png')):
         rel = png.relative_to(out).as_posix()
         report.append(f'![{png.stem}]({rel})')
     if failed:
         report += ['', f'Failed runs: {failed}']
     (out / 'report.md').write_text('\n'.join(report) + '\n')
-    print(f'paper: report in {out / "report.md"} ({wall:.0f} s)', file=sys.stderr)
+    print(f'paper: report in {out / "report.md"}; ' + ', '.join(f'{k} {v:.1f} s' for k, v in walls.items()),
+          file=sys.stderr)
     return 1 if failed else 0
 
 
