@@ -122,7 +122,7 @@ def mc_cases(n_seeds: int, profile: str = 'ideal', gains: Mapping[str, Mapping[s
                 cases.append({'case': len(cases), 'scenario': sc_name, 'controller': law, 'seed': s, 'draw': 0,
                               'added_mass_scale': 1.0, 'damping_scale': 1.0,
                               'buoyancy_offset': float(v.buoyancy_offset), 'gains': g,
-                              'plant_profile': profile})
+                              'plant_profile': profile, 'profile_spec': profile})
     return cases, seeds
 
 

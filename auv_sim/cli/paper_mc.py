@@ -209,7 +209,10 @@ def bag_check(mc: MonteCarlo, results) -> list[str]:
     bags = bag_values(results)
     rows = []
     outside = 0
-    for (sc, law, name), v in sorted(bags.items()):
+    order = {m: i for i, m in enumerate(f'{m}_{axis}' for axis in AXES for m in METRICS)}
+    for (sc, law, name), v in sorted(bags.items(), key=lambda kv: (list(mc.seeds).index(kv[0][0])
+                                                                  if kv[0][0] in mc.seeds else 99,
+                                                                  kv[0][1] != 'iagsta', order.get(kv[0][2], 99))):
         if sc not in mc.seeds or law not in LAWS:
             continue
         x = mc.metric(sc, law, name)
