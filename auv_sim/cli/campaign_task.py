@@ -35,8 +35,8 @@ def run_task(cases: Sequence[dict[str, Any]], duration: float | None, threads: i
     """Rows (COLUMNS) of cases of one scenario, evaluated together by the batch core on
     `threads` threads (numba prange over tiles of 16 cases).
 
-    A case may name a `plant_profile` (auv_sim.realism): its plant is then
-    draw_plant(perturbed plant, profile, seed). `extra(case, result)` adds its own fields to
+    The plant profile is the scenario's, or the one the cases name (`plant_profile`, the
+    same for every case of the task). `extra(case, result)` adds its own fields to
     the row of each case that ran (the Monte Carlo's chatter and gain trajectories)."""
     from auv_sim.batch import simulate_batch
     try:
@@ -80,19 +80,20 @@ def _build(cases, duration):
     from auv_sim.scenario import load_scenario
     sc = load_scenario(cases[0]['scenario'])
     v = load_vehicle(sc.vehicle)
+    profile = sc.plant_profile()  # the scenario's (docs/realism.md); ideal by default
+    named = {c.get('plant_profile') for c in cases}
+    if len(named) > 1:
+        raise ValueError(f'the cases of one task must name one plant profile, got {sorted(map(str, named))}')
+    if cases[0].get('plant_profile'):  # the case's own (the paper's Monte Carlo) instead
+        profile = load_profile(cases[0]['plant_profile'])
     cfg = LoopConfig(duration=duration or sc.duration, initial_eta=tuple(sc.initial_eta),
-                     failed_thrusters=sc.failed_thrusters)
+                     failed_thrusters=sc.failed_thrusters, plant_profile=profile)
     batch: list[Any] = []
-    profiles: dict[str, Any] = {}
     for c in cases:
         try:
-            plant = v.with_changes(added_mass_scale=c['added_mass_scale'],
-                                   damping_scale=np.full(6, c['damping_scale']),
-                                   buoyancy_offset=c['buoyancy_offset'])
-            if c.get('plant_profile'):
-                name = c['plant_profile']
-                profile = profiles[name] = profiles.get(name) or load_profile(name)
-                plant = draw_plant(plant, profile, c['seed'])
+            plant = draw_plant(v.with_changes(added_mass_scale=c['added_mass_scale'],
+                                              damping_scale=np.full(6, c['damping_scale']),
+                                              buoyancy_offset=c['buoyancy_offset']), profile, c['seed'])
             params = params_from_flat({**sc.controller, 'controller_type': c['controller'], **c['gains']})
             # the scenario's own seed reuses its disturbance as is
             dist = sc.disturbance() if c['seed'] == sc.seed else schedule_from_config(sc.disturbance_cfg,

@@ -34,9 +34,9 @@ from auv_control.paths import config_dir
 
 __all__ = ['GAIN_TAIL', 'GROWING_DRIFT', 'PAPER', 'RUNS', 'SETTLED_DRIFT', 'claims', 'main', 'tuned_files']
 
-#: The plant profile of the Monte Carlo (auv_sim.realism); `pool` once the batch core runs
-#: its thruster and sensor hardware (docs/statistics.md).
-DEFAULT_PROFILE = 'ideal'
+#: The plant profile of the Monte Carlo (auv_sim.realism): the batch core runs its
+#: hydrodynamic draw and its thruster and sensor hardware (LoopConfig.plant_profile).
+DEFAULT_PROFILE = 'pool'
 MAX_DOMAIN_ID = 232  # the largest ROS_DOMAIN_ID Fast DDS accepts
 RUNS = [(s, c) for s in ('nominal', 'parametric', 'pushes') for c in ('iagsta', 'agsta')]
 PAPER = {  # Tables I and IV of the paper (real pool, Leonard): (IAGSTA, AGSTA)

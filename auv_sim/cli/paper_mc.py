@@ -95,8 +95,8 @@ def _gain_claim(mc: MonteCarlo, sc: str) -> Claim | None:
     settled = {law: np.all(np.abs(d[ok]) < SETTLED_DRIFT, axis=1) for law, d in drift.items()}
     growing = np.all(drift['agsta'][ok] > GROWING_DRIFT, axis=1)
     s = share_test(settled['iagsta'], settled['agsta'])
-    return Claim(sc, f'IAGSTA gains settle, AGSTA gains keep growing (share of seeds with |k1 drift| < '
-                 f'{SETTLED_DRIFT:.0%} on both axes; AGSTA growing, drift > {GROWING_DRIFT:.0%}: '
+    return Claim(sc, f'IAGSTA gains settle, AGSTA gains keep growing (share of seeds whose k1 drift is within '
+                 f'+-{SETTLED_DRIFT:.0%} on both axes; AGSTA growing, drift > {GROWING_DRIFT:.0%}: '
                  f'{growing.mean():.0%})',
                  f'settled {s.share_a:.0%} [{s.a_lo:.0%}, {s.a_hi:.0%}]',
                  f'settled {s.share_b:.0%} [{s.b_lo:.0%}, {s.b_hi:.0%}]',
@@ -227,7 +227,10 @@ def bag_check(mc: MonteCarlo, results) -> list[str]:
         rows.append([sc, law.upper(), f'{METRICS[m][0]} {AXIS_NAME[axis]}', _g(v), _g(seed0),
                      f'{(v - seed0) / seed0:+.2%}' if seed0 else 'N.C.', f'{pct:.0f}',
                      'yes' if inside else '**no**'])
-    head = [f'{len(rows)} bag metrics; {outside} outside the 2.5-97.5 % of the batch seeds.', '']
+    head = [f'{len(rows)} bag metrics; {outside} outside the 2.5-97.5 % of the batch seeds.'
+            + (f' The bags ran the ideal plant (the node suite takes no plant profile yet), the batch the '
+               f'`{mc.profile}` profile: "bag vs batch" is the profile\'s difference as much as the paths\'.'
+               if mc.profile != 'ideal' else ''), '']
     return head + _md(['scenario', 'law', 'metric', 'bag (node suite)', 'batch, same seed', 'bag vs batch',
                        'percentile of the bag among the seeds', 'inside 2.5-97.5 %'], rows)
 
