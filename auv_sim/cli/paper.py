@@ -233,7 +233,7 @@ def _monte_carlo(args, params: dict[str, Path] | None, walls: dict[str, float]):
     for label, gains in gain_sets:
         t0 = time.monotonic()
         runs[label] = run_montecarlo(args.mc_seeds, args.plant_profile, gains, label, args.duration)
-        key = 'Monte Carlo' + (f', {label.split(" ")[0]} gains' if params else '')
+        key = 'Monte Carlo' + (f' ({label.split(" ")[0]} gains)' if params else '')
         walls[key] = time.monotonic() - t0
         n = sum(len(r) for r in runs[label].seeds.values()) * 2
         print(f'paper: {key}: {n} batch-core runs in {walls[key]:.1f} s', file=sys.stderr)

@@ -27,6 +27,14 @@ def test_both_laws_of_a_seed_run_the_same_plant_draw_and_seeds_differ():
     assert np.array_equal(b[0].plant.pv, b[0].model.pv)
 
 
+def test_the_cases_of_one_task_must_name_one_plant_profile():
+    from auv_sim.cli.campaign_task import run_task
+    pool, _ = mc_cases(1, 'pool', scenarios=('nominal',))
+    ideal, _ = mc_cases(1, 'ideal', scenarios=('nominal',))
+    rows = run_task(pool[:1] + ideal[1:], 1.0)
+    assert [r['status'] for r in rows] == ['error', 'error'] and 'one plant profile' in rows[0]['reason']
+
+
 def _params_file(tmp_path, body):
     f = tmp_path / 'p.yaml'
     f.write_text('/**/controller:\n  ros__parameters:\n' + body)
@@ -74,7 +82,8 @@ def test_a_monte_carlo_row_is_the_headless_loop_on_that_seed_and_plant(short_mc)
     seed = short_mc.seeds['nominal'][1]
     v = load_vehicle(sc.vehicle)
     r = simulate(v, params_from_flat({**sc.controller, 'controller_type': 'agsta'}), sc.reference(),
-                 LoopConfig(duration=26.0, seed=seed, initial_eta=tuple(sc.initial_eta)),
+                 LoopConfig(duration=26.0, seed=seed, initial_eta=tuple(sc.initial_eta),
+                            plant_profile=load_profile('pool')),
                  plant=draw_plant(v, load_profile('pool'), seed))
     assert short_mc.metric('nominal', 'agsta', 'rmse_z')[1] == pytest.approx(rmse(r.error[:, 2]), rel=1e-12)
     k1 = short_mc.k1[('nominal', 'agsta')]
@@ -113,3 +122,23 @@ def test_the_paper_job_writes_the_monte_carlo_claims_first_and_its_wall_time(tmp
     assert '* Monte Carlo' in report and (out / 'figures' / 'montecarlo' / 'box_rmse.png').is_file()
     assert (out / 'montecarlo' / 'cases.csv').read_text().count('\n') == 1 + 2 * 2 * 3
     assert paper.main(['--out', str(out), '--report-only', '--plant-profile', 'nowhere']) == 2
+
+
+def test_with_tuned_files_the_paper_job_also_runs_the_defaults_and_says_how_much_tuning_matters(tmp_path,
+                                                                                                monkeypatch):
+    from auv_sim.cli import paper
+    files = {}
+    for law in LAWS:
+        (tmp_path / law).mkdir()
+        files[law] = _params_file(tmp_path / law, f'    controller_type: {law}\n    z:\n      omega: 1.0\n')
+    monkeypatch.setattr(paper, 'tuned_files', lambda: files)
+    out = tmp_path / 'paper'
+    (out / 'bags').mkdir(parents=True)
+    assert paper.main(['--out', str(out), '--report-only', '--mc-seeds', '2', '--duration', '3']) == 0
+    report = (out / 'report.md').read_text()
+    claims = report.split('\n## ')[1]
+    assert 'gains: tuned (' in claims and '| verdict (defaults) |' in claims
+    assert '### How much tuning matters' in report and '* Monte Carlo (tuned gains)' in report
+    assert (out / 'montecarlo' / 'cases_defaults.csv').is_file()
+    rows = (out / 'montecarlo' / 'cases.csv').read_text()
+    assert '""z.omega"": 1.0' in rows or '"z.omega": 1.0' in rows
