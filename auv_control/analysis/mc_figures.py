@@ -22,7 +22,7 @@ AXIS_LABEL = {'z': 'depth', 'psi': 'yaw'}
 def metric_boxes(title: str, unit: Mapping[str, str], scenarios: Sequence[str], axes: Sequence[str],
                  values: Mapping[tuple[str, str, str], np.ndarray],
                  bags: Mapping[tuple[str, str, str], float] | None = None,
-                 laws: Sequence[str] = ('IAGSTA', 'AGSTA')) -> Figure:
+                 laws: Sequence[str] = ('IAGSTA', 'AGSTA'), bag_label: str = 'node suite (bag)') -> Figure:
     """Box plots of one metric: values[(scenario, axis, law)] holds one value per seed
     (nan: the case failed, left out); bags[(scenario, axis, law)] the node-suite value."""
     fig = Figure(figsize=(3.2 * len(scenarios), 2.9 * len(axes)), dpi=DPI, layout='constrained')
@@ -47,7 +47,7 @@ def metric_boxes(title: str, unit: Mapping[str, str], scenarios: Sequence[str], 
                 b = (bags or {}).get((sc, axis, law))
                 if b is not None and np.isfinite(b):
                     ax.scatter([i], [b], marker='D', s=36, color='black', zorder=5,
-                               label='node suite (bag)' if i == 1 else None)
+                               label=bag_label if i == 1 else None)
             ax.set_xticks(range(1, len(laws) + 1), laws)
             ax.set_title(f'{sc}: {AXIS_LABEL.get(axis, axis)}', fontsize='medium')
             ax.set_ylabel(f'{title} ({unit[axis]})' if unit.get(axis) else title, fontsize='small')

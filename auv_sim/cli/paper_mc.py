@@ -265,7 +265,8 @@ def mc_figures(mc: MonteCarlo, out: Path, results=(), prefix: str = 'montecarlo'
                   for sc in scenarios for axis in AXES for law in LAWS}
         bag = {(sc, axis, law.upper()): bags[(sc, law, f'{m}_{axis}')]
                for sc in scenarios for axis in AXES for law in LAWS if (sc, law, f'{m}_{axis}') in bags}
-        paths.append(plots.save(metric_boxes(title, unit, scenarios, AXES, values, bag),
+        label = 'node suite (bag)' if mc.profile == 'ideal' else 'node suite (bag, ideal plant)'
+        paths.append(plots.save(metric_boxes(title, unit, scenarios, AXES, values, bag, bag_label=label),
                                 out / prefix / f'box_{m}.png'))
     for sc in scenarios:
         k1 = {law.upper(): mc.k1[(sc, law)] for law in LAWS if (sc, law) in mc.k1}
