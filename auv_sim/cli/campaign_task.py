@@ -13,11 +13,14 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
 from auv_control.analysis.metrics import iae, int_criterion, ise, rmse
+
+if TYPE_CHECKING:
+    from auv_sim.closed_loop import LoopResult
 
 METRIC_AXES = {'z': 2, 'psi': 5}
 CASE_COLUMNS = ('case', 'scenario', 'controller', 'seed', 'draw', 'added_mass_scale', 'damping_scale',
@@ -27,9 +30,14 @@ COLUMNS = CASE_COLUMNS + ('status', 'reason') + METRIC_COLUMNS  # one row per ca
 STATUSES = ('ok', 'diverged', 'error')
 
 
-def run_task(cases: Sequence[dict[str, Any]], duration: float | None, threads: int = 1) -> list[dict[str, Any]]:
+def run_task(cases: Sequence[dict[str, Any]], duration: float | None, threads: int = 1,
+             extra: Callable[[dict[str, Any], LoopResult], dict[str, Any]] | None = None) -> list[dict[str, Any]]:
     """Rows (COLUMNS) of cases of one scenario, evaluated together by the batch core on
-    `threads` threads (numba prange over tiles of 16 cases)."""
+    `threads` threads (numba prange over tiles of 16 cases).
+
+    The plant profile is the scenario's, or the one the cases name (`plant_profile`, the
+    same for every case of the task). `extra(case, result)` adds its own fields to
+    the row of each case that ran (the Monte Carlo's chatter and gain trajectories)."""
     from auv_sim.batch import simulate_batch
     try:
         batch, reference, cfg = _build(cases, duration)
@@ -55,7 +63,7 @@ def run_task(cases: Sequence[dict[str, Any]], duration: float | None, threads: i
             continue
         for i, (c, _) in enumerate(group):
             try:
-                rows[c['case']] = _row(c, res, i)
+                rows[c['case']] = _row(c, res, i, extra)
             except Exception as err:  # noqa: BLE001 (a metric that cannot be computed)
                 rows[c['case']] = _failed(c, 'error', err)
     return [rows[c['case']] for c in cases]
@@ -68,11 +76,16 @@ def _build(cases, duration):
     from auv_sim.batch import BatchCase
     from auv_sim.closed_loop import LoopConfig
     from auv_sim.disturbance import schedule_from_config
-    from auv_sim.realism import draw_plant
+    from auv_sim.realism import draw_plant, load_profile
     from auv_sim.scenario import load_scenario
     sc = load_scenario(cases[0]['scenario'])
     v = load_vehicle(sc.vehicle)
     profile = sc.plant_profile()  # the scenario's (docs/realism.md); ideal by default
+    named = {c.get('plant_profile') for c in cases}
+    if len(named) > 1:
+        raise ValueError(f'the cases of one task must name one plant profile, got {sorted(map(str, named))}')
+    if cases[0].get('plant_profile'):  # the case's own (the paper's Monte Carlo) instead
+        profile = load_profile(cases[0]['plant_profile'])
     cfg = LoopConfig(duration=duration or sc.duration, initial_eta=tuple(sc.initial_eta),
                      failed_thrusters=sc.failed_thrusters, plant_profile=profile)
     batch: list[Any] = []
@@ -107,7 +120,7 @@ def _failed(c: dict[str, Any], status: str, why: Exception | str) -> dict[str, A
     return {k: row[k] for k in COLUMNS}
 
 
-def _row(c: dict[str, Any], res, i: int) -> dict[str, Any]:
+def _row(c: dict[str, Any], res, i: int, extra=None) -> dict[str, Any]:
     if int(res.status[i]) == 1:
         return _failed(c, 'diverged', 'stopped at the Euler singularity (theta = +-90 deg)')
     if not np.all(np.isfinite(res.x[i])):
@@ -124,4 +137,4 @@ def _row(c: dict[str, Any], res, i: int) -> dict[str, Any]:
         row[f'int_{axis}'] = float(int_criterion(r.tau[:, j]))
     if not all(math.isfinite(row[m]) for m in METRIC_COLUMNS):
         return _failed(c, 'diverged', 'non-finite metric')
-    return {k: row[k] for k in COLUMNS}
+    return {**{k: row[k] for k in COLUMNS}, **(extra(c, r) if extra else {})}
