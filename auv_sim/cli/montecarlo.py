@@ -110,7 +110,8 @@ def mc_cases(n_seeds: int, profile: str = 'ideal', gains: Mapping[str, Mapping[s
     from auv_sim.scenario import load_scenario
     if isinstance(n_seeds, bool) or not isinstance(n_seeds, int) or n_seeds < 1:
         raise ConfigError(f'n_seeds must be an integer >= 1, got {n_seeds!r}')
-    cases, seeds = [], {}
+    cases: list[Any] = []
+    seeds: dict[str, list[int]] = {}
     for sc_name in scenarios:
         sc = load_scenario(sc_name)
         v = load_vehicle(sc.vehicle)

@@ -17,6 +17,7 @@ import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Any
 
 from auv_control.analysis import plots
 from auv_control.analysis.bag import read_run
@@ -225,7 +226,7 @@ def _monte_carlo(args, params: dict[str, Path] | None, walls: dict[str, float]):
     if not args.mc_seeds:
         return None, None
     runs = {}
-    gain_sets = [('defaults', None)]
+    gain_sets: list[tuple[str, dict[str, Any] | None]] = [('defaults', None)]
     if params:
         gain_sets.insert(0, ('tuned (' + ', '.join(str(p.relative_to(config_dir().parent)) if p.is_relative_to(
             config_dir().parent) else str(p) for p in params.values()) + ')',

@@ -158,7 +158,7 @@ def _md(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
 def claims_table(claims: Sequence[Claim], second: Sequence[Claim] | None = None, label: str = '',
                  second_label: str = '') -> list[str]:
     """The claims with their verdicts; `second` (same claims, other gains) as an extra column."""
-    adj = holm([c.p for c in claims]) if claims else []
+    adj: Sequence[float] | np.ndarray = holm([c.p for c in claims]) if claims else []
     header = ['scenario', 'claim', 'IAGSTA median [95 % CI]', 'AGSTA median [95 % CI]',
               'effect: IAGSTA - AGSTA, Hodges-Lehmann [95 % CI]', f'verdict{label}', 'Holm p']
     if second is not None:
