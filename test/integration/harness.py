@@ -16,9 +16,29 @@ ROOT = Path(__file__).resolve().parents[2]
 DOMAIN_OFFSET = int(os.environ.get('AUV_TEST_DOMAIN_OFFSET', '0'))
 
 
+_CLAIMED: dict[int, object] = {}
+
+
 def domain(domain_id: int) -> int:
-    """The ROS domain a test's nominal id maps to (see DOMAIN_OFFSET)."""
-    return domain_id + DOMAIN_OFFSET
+    """The ROS domain a test's nominal id maps to (see DOMAIN_OFFSET).
+
+    Each test file owns its domains, and pytest-xdist runs a file on one worker
+    (`--dist loadfile`, test/conftest.py), so two workers never share a domain. Under xdist a
+    domain used in a test is claimed for this worker's life (a lock file per domain): another
+    worker using it fails at once, naming it, rather than mixing two tests' messages."""
+    d = domain_id + DOMAIN_OFFSET
+    if os.environ.get('PYTEST_XDIST_WORKER') and os.environ.get('PYTEST_CURRENT_TEST') and d not in _CLAIMED:
+        import fcntl
+        locks = Path(os.environ['AUV_TEST_LOCKS'])  # test/conftest.py
+        locks.mkdir(exist_ok=True)
+        claim = open(locks / f'domain-{d}.lock', 'a+')  # noqa: SIM115 (held until the worker exits)
+        try:
+            fcntl.flock(claim, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise RuntimeError(f'ROS domain {d} is in use by a test of another xdist worker: give each test '
+                               'file its own domains') from None
+        _CLAIMED[d] = claim
+    return d
 
 
 def ros_env(domain_id: int) -> dict[str, str]:

@@ -1,17 +1,47 @@
-"""The main job (README command 1) end to end at a short duration."""
+"""The main job (README command 1) end to end at a short duration.
+
+One job without burners serves both tests (module fixture `idle`): the end-to-end checks of
+its output, and the baseline the job beside two CPU burners must reproduce bit for bit."""
 import json
 import os
 import subprocess
 import sys
+import time
 
+import pytest
 from harness import ROOT, ros_env
 
+#: s of sim time per run; $AUV_PAPER_LOAD_DURATION (the issue's 20 s took 9.5 min for both jobs
+#: on a loaded 2-core machine and gave 18 identical sequences of 2001)
+DURATION = float(os.environ.get('AUV_PAPER_LOAD_DURATION', '6.0'))
 
-def test_paper_job_runs_end_to_end_and_writes_the_report(tmp_path):
-    env = ros_env(30)
-    out = tmp_path / 'paper'
-    res = subprocess.run([sys.executable, '-m', 'auv_sim.cli.paper', '--out', str(out), '--duration', '4.0'],
-                         env=env, cwd=ROOT, capture_output=True, text=True, timeout=600)
+
+def _paper(out, burners: int) -> tuple[subprocess.CompletedProcess, float]:
+    """`paper --duration DURATION` into ``out`` with ``burners`` CPU-burning processes beside
+    it; the result and its wall seconds."""
+    procs = [subprocess.Popen([sys.executable, '-c', 'while 1: pass']) for _ in range(burners)]
+    t0 = time.monotonic()
+    try:
+        res = subprocess.run([sys.executable, '-m', 'auv_sim.cli.paper', '--out', str(out),
+                              '--duration', str(DURATION)], env=ros_env(30), cwd=ROOT, capture_output=True,
+                             text=True, timeout=1800)
+    finally:
+        for b in procs:
+            b.kill()
+            b.wait()
+    return res, time.monotonic() - t0
+
+
+@pytest.fixture(scope='module')
+def idle(tmp_path_factory):
+    """The job without burners: (its output directory, its result, its wall seconds)."""
+    out = tmp_path_factory.mktemp('idle')
+    res, wall = _paper(out, 0)
+    return out, res, wall
+
+
+def test_paper_job_runs_end_to_end_and_writes_the_report(idle):
+    out, res, _ = idle
     assert res.returncode == 0, res.stderr
     assert '[6/6]' in res.stderr
     report = (out / 'report.md').read_text()
@@ -54,33 +84,18 @@ def _bag_sequences(bag) -> dict[str, list[tuple[int, tuple]]]:
     return {k: sorted(v.items()) for k, v in out.items()}
 
 
-def test_paper_runs_beside_two_cpu_burners_are_bit_identical_to_runs_without(tmp_path):
+def test_paper_runs_beside_two_cpu_burners_are_bit_identical_to_runs_without(idle, tmp_path):
     """Issue 12.1: `paper --duration D` (two runs at a time) with two CPU-burning processes
-    beside it records the same wrench and thrust sequences, bit for bit, as without them.
-    D = $AUV_PAPER_LOAD_DURATION (default 6 s: about 5 min for both jobs on a loaded 2-core
-    machine; the issue's 20 s took 9.5 min there and gave 18 identical sequences of 2001)."""
-    import time
-    duration = float(os.environ.get('AUV_PAPER_LOAD_DURATION', '6.0'))
-    walls = {}
-    for name in ('idle', 'burners'):
-        burners = [subprocess.Popen([sys.executable, '-c', 'while 1: pass'])
-                   for _ in range(2 if name == 'burners' else 0)]
-        t0 = time.monotonic()
-        try:
-            res = subprocess.run([sys.executable, '-m', 'auv_sim.cli.paper', '--out', str(tmp_path / name),
-                                  '--duration', str(duration)], env=ros_env(30), cwd=ROOT, capture_output=True,
-                                 text=True, timeout=1800)
-        finally:
-            for b in burners:
-                b.kill()
-                b.wait()
-        walls[name] = time.monotonic() - t0
-        assert res.returncode == 0, res.stderr
-    print(f'\n  paper --duration {duration:g}: {walls["idle"]:.0f} s without, '
-          f'{walls["burners"]:.0f} s beside two burners')
+    beside it records the same wrench and thrust sequences, bit for bit, as without them
+    (D = DURATION, default 6 s)."""
+    idle_out, idle_res, idle_wall = idle
+    assert idle_res.returncode == 0, idle_res.stderr
+    res, wall = _paper(tmp_path / 'burners', 2)
+    assert res.returncode == 0, res.stderr
+    print(f'\n  paper --duration {DURATION:g}: {idle_wall:.0f} s without, {wall:.0f} s beside two burners')
     for sc in ('nominal', 'parametric', 'pushes'):
         for ctrl in ('iagsta', 'agsta'):
-            a, b = (_bag_sequences(tmp_path / n / 'bags' / f'{sc}_{ctrl}') for n in ('idle', 'burners'))
+            a, b = (_bag_sequences(d / 'bags' / f'{sc}_{ctrl}') for d in (idle_out, tmp_path / 'burners'))
             for topic in a:
-                assert len(a[topic]) >= duration * 100, f'{sc}_{ctrl} {topic}'
+                assert len(a[topic]) >= DURATION * 100, f'{sc}_{ctrl} {topic}'
                 assert a[topic] == b[topic], f'{sc}_{ctrl} {topic} differs under load'

@@ -11,6 +11,7 @@ import sys
 import time
 
 import numpy as np
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from harness import Listener, bringup, use_domain
 from test_reliability import _last_status
@@ -19,6 +20,7 @@ from test_suite import TOPICS, errors
 from auv_control.analysis.metrics import rmse
 
 BURN = 'while 1: pass'
+pytestmark = pytest.mark.alone  # the run "without burners" must not have another test's load beside it
 
 
 def _run(tmp_path, name: str) -> tuple[float, float, dict, list[float]]:

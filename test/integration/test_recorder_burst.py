@@ -24,6 +24,7 @@ import time
 from collections import deque
 from pathlib import Path
 
+import pytest
 import yaml
 from harness import ROOT, domain, ros_env
 
@@ -98,6 +99,7 @@ def _stop(proc, log) -> None:
     log.close()
 
 
+@pytest.mark.alone  # the rate is scaled to the machine measured at the start: no other test's load may join
 def test_a_burst_at_a_machine_scaled_rate_on_three_topics_is_recorded_without_drops(tmp_path, capsys):
     from geometry_msgs.msg import WrenchStamped
     from nav_msgs.msg import Odometry

@@ -21,7 +21,7 @@ import numpy as np
 import yaml
 from harness import ROOT, ros_env
 
-DOMAINS = (90, 91)  # two trials at a time
+DOMAINS = (92, 93)  # two trials at a time (test_viewer owns 90-91)
 TRIALS = 20
 DURATION = '4.0'  # s of sim time: the run ends inside the window of moments
 BAD = ('Traceback', 'context is not valid', "publisher's context is invalid", 'Failed to publish')

@@ -1,6 +1,6 @@
 """trajectory_generator and disturbance_injector as real processes over real DDS.
 
-Each test runs on its own ROS_DOMAIN_ID (60-70), localhost discovery only. The test side is an
+Each test runs on its own ROS_DOMAIN_ID (60-70, plus AUV_TEST_DOMAIN_OFFSET), localhost discovery only. The test side is an
 rclpy node in this process with its own context; every wait has a deadline.
 """
 from __future__ import annotations
@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from harness import domain as offset_domain
 
 rclpy = pytest.importorskip('rclpy')
 
@@ -48,7 +49,7 @@ def ros_env(monkeypatch) -> dict[str, str]:
     """Give the test its own ROS domain (os.environ, for this process) and the child env."""
     domain = next(_DOMAINS)
     assert domain <= 70, 'domains 60-70 are this file\'s; add no more DDS tests without a range'
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(offset_domain(domain)))  # + AUV_TEST_DOMAIN_OFFSET
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     return dict(os.environ, AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix),
                 PYTHONPATH=str(ROOT), PYTHONUNBUFFERED='1')
