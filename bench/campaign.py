@@ -43,7 +43,8 @@ def timed_task(cases, duration, threads=1):
 def campaign_cfg(cases: int, duration: float) -> dict:
     """`cases` cases of the nominal scenario: one controller, `cases` seeds, one plant draw each."""
     return {'duration': duration, 'scenarios': ['nominal'], 'seeds': list(range(1, cases + 1)),
-            'controllers': {'iagsta': {}}, 'perturbations': {'draws': 1, 'added_mass': 0.2, 'damping': 0.2}}
+            'controllers': {'iagsta': {}}, 'plant_profile': {'added_mass_band': 0.2, 'linear_damping_band': 0.2,
+                                                             'quadratic_damping_band': 0.2}}
 
 
 def measure(results, serial, tasks, warm, tiny, duration) -> dict:

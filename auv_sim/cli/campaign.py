@@ -24,7 +24,7 @@ from typing import Any, Callable, Iterator, Mapping, Sequence, TextIO
 import numpy as np
 
 from auv_control.errors import ConfigError
-from auv_sim.cli.campaign_file import expand, fingerprint, load_campaign
+from auv_sim.cli.campaign_file import expand, fingerprint, load_campaign, objective_value
 from auv_sim.cli.campaign_store import CaseStore
 from auv_sim.cli.campaign_task import METRIC_COLUMNS, run_task
 
@@ -98,10 +98,13 @@ def run(cfg: Mapping[str, Any], out: str | Path, backend: str = 'local', workers
     """Run the cases of a campaign that DIR `out` does not hold yet, streaming rows into
     out/cases.csv; returns all rows in case order.
 
-    backend 'local': a process pool of `workers` (default: CPU count); 'ray': see
+    backend 'local': a process pool of `workers` (default: CPU count); 'inline': this process,
+    task after task (no pool to start: tests, small tunes); 'ray': see
     auv_sim.cli.campaign_ray (address, or RAY_ADDRESS: an existing cluster, `workers`
     then caps the tasks in flight). `threads`: numba threads (and Ray CPUs) per task.
     """
+    if backend not in ('local', 'inline', 'ray'):
+        raise ConfigError(f'backend must be local, inline or ray, got {backend!r}')
     if batch < 1 or threads < 1 or (workers is not None and workers < 1):
         raise ConfigError(f'--batch, --threads and --workers must be >= 1, got {batch}, {threads}, {workers}')
     t0 = time.monotonic()
@@ -122,6 +125,12 @@ def run(cfg: Mapping[str, Any], out: str | Path, backend: str = 'local', workers
                     store.append(rows)
                     if bar:
                         bar.update(len(rows))
+        elif backend == 'inline':  # this process, one task after another (tests, a caller inside a worker)
+            for task in tasks:
+                rows = run_task(task, duration, threads)
+                store.append(rows)
+                if bar:
+                    bar.update(len(rows))
         elif tasks:
             for rows in _local_results(tasks, duration, workers or os.cpu_count() or 1, threads):
                 store.append(rows)
@@ -135,8 +144,10 @@ def run(cfg: Mapping[str, Any], out: str | Path, backend: str = 'local', workers
 
 def best_gains(rows, objective: Mapping[str, Any]) -> dict[str, Any]:
     """Per controller, the gain point with the best mean objective over its cases that ran
-    (status ok); a gain point with failed cases ranks after every point without."""
-    metric, mode = objective.get('metric', 'rmse_z'), objective.get('mode', 'min')
+    (status ok); a gain point with failed cases ranks after every point without. The objective
+    is one metric or a weighted sum of metrics (campaign_file.objective_value)."""
+    mode = objective.get('mode', 'min')
+    metric = 'weighted_sum' if 'weights' in objective else objective.get('metric', 'rmse_z')
     groups: dict[tuple[str, str], list[float]] = {}
     failed: dict[tuple[str, str], int] = {}
     for r in rows:
@@ -144,7 +155,7 @@ def best_gains(rows, objective: Mapping[str, Any]) -> dict[str, Any]:
         groups.setdefault(key, [])
         failed[key] = failed.get(key, 0) + (r['status'] != 'ok')
         if r['status'] == 'ok':
-            groups[key].append(float(r[metric]))
+            groups[key].append(objective_value(r, objective))
     out: dict[str, Any] = {}
     sign = 1.0 if mode == 'min' else -1.0
     for (ctrl, gains), vals in groups.items():
@@ -179,7 +190,7 @@ def write(rows, out: Path, objective) -> None:
     ctrls = sorted({r['controller'] for r in ok})
     if not ctrls:
         return
-    for metric in [m for m in METRIC_COLUMNS if m.split('_')[0] in ('rmse', 'iae', 'int')]:
+    for metric in [m for m in METRIC_COLUMNS if m.split('_')[0] in ('rmse', 'iae', 'int', 'chatter')]:
         fig, ax = plt.subplots(figsize=(5, 3.5))
         ax.boxplot([[r[metric] for r in ok if r['controller'] == c] for c in ctrls])
         ax.set_xticks(range(1, len(ctrls) + 1), ctrls)
@@ -194,7 +205,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('campaign', help='campaign YAML file')
     ap.add_argument('--out', required=True, help='output directory (started again on it: resumes)')
-    ap.add_argument('--backend', default='local', choices=('local', 'ray'))
+    ap.add_argument('--backend', default='local', choices=('local', 'inline', 'ray'))
     ap.add_argument('--address', default=None,
                     help='Ray cluster to connect to (default: RAY_ADDRESS; none: start a local instance)')
     ap.add_argument('--workers', type=int, default=None,

@@ -2,9 +2,13 @@
 expanded into cases.
 
 Every check runs before the first case: a malformed file fails with one line naming the file
-and the key (`...: perturbations.draws: must be an integer >= 1, got 'two'`). What only a
-case can tell (a grid value that breaks a gain bound, a plant draw the core cannot run) is
-that case's failed row instead (auv_sim.cli.campaign_task).
+and the key (`...: seeds[1]: must be a non-negative integer, got 'x'`). What only a case can
+tell (a grid value that breaks a gain bound, a plant draw the core cannot run) is that case's
+failed row instead (auv_sim.cli.campaign_task).
+
+Plants are drawn one way: the plant of a seed is `auv_sim.realism.draw_plant(scenario
+vehicle, plant_profile, seed)`, the same for every controller. The older `perturbations`
+block is refused with the plant_profile that replaces it.
 """
 from __future__ import annotations
 
@@ -20,10 +24,9 @@ from auv_control.errors import ConfigError
 from auv_control.params import AXES, CONTROLLER_TYPES, gain_field_names
 from auv_control.paths import load_config_file
 
-KEYS = {'name', 'duration', 'scenarios', 'seeds', 'controllers', 'perturbations', 'objective'}
-PERTURBATION_KEYS = {'draws', 'added_mass', 'damping', 'buoyancy_offset'}
+KEYS = {'name', 'duration', 'scenarios', 'seeds', 'controllers', 'plant_profile', 'objective'}
 OBJECTIVE_MODES = ('min', 'max')
-METRICS = tuple(f'{m}_{axis}' for axis in ('z', 'psi') for m in ('rmse', 'ise', 'iae', 'int'))
+METRICS = tuple(f'{m}_{axis}' for axis in ('z', 'psi') for m in ('rmse', 'ise', 'iae', 'int', 'chatter'))
 TOP_PARAMS = ('wrench_limit',)  # flat controller names without an axis that a grid may sweep
 
 
@@ -44,6 +47,11 @@ def check_campaign(cfg: Any, where: str = '<campaign>') -> None:
 
     if not isinstance(cfg, Mapping):
         raise ConfigError(f'{where}: a campaign must be a mapping of the keys {sorted(KEYS)}')
+    if 'perturbations' in cfg:
+        raise ConfigError(f'{where}: perturbations: replaced by plant_profile (plants are drawn one way, '
+                          'draw_plant(vehicle, profile, seed), one plant per seed), e.g. plant_profile: '
+                          '{added_mass_band: 0.2, linear_damping_band: 0.2, quadratic_damping_band: 0.2, '
+                          'buoyancy_range: [-2.0, 2.0]} or plant_profile: pool (docs/campaigns.md)')
     unknown = sorted(set(cfg) - KEYS)
     if unknown:
         raise ConfigError(f'{where}: {unknown[0]}: unknown key (known: {", ".join(sorted(KEYS))})')
@@ -74,14 +82,24 @@ def check_campaign(cfg: Any, where: str = '<campaign>') -> None:
             raise bad(key, f'unknown controller type (known: {", ".join(CONTROLLER_TYPES)})', ctrl)
         if spec is None:
             continue
-        if not isinstance(spec, Mapping) or set(spec) - {'grid'}:
-            raise bad(key, 'must be {} or {grid: {flat.param: [values, ...]}}', spec)
+        if not isinstance(spec, Mapping) or set(spec) - {'grid', 'points'} or len(spec) > 1:
+            raise bad(key, 'must be {}, {grid: {flat.param: [values, ...]}} or {points: [{flat.param: value}, ...]}',
+                      spec)
         grid = spec.get('grid') or {}
         if not isinstance(grid, Mapping):
             raise bad(f'{key}.grid', 'must map flat parameter names to lists of values', grid)
         for name, values in grid.items():
             _check_grid(name, values, f'{key}.grid.{name}', bad)
-    _check_perturbations(cfg.get('perturbations'), bad)
+        if 'points' in spec:
+            points = spec['points']
+            if not isinstance(points, list) or not points:
+                raise bad(f'{key}.points', 'must be a non-empty list of {flat.param: value} mappings', points)
+            for i, point in enumerate(points):
+                if not isinstance(point, Mapping):
+                    raise bad(f'{key}.points[{i}]', 'must map flat parameter names to values', point)
+                for name, value in point.items():
+                    _check_grid(name, [value], f'{key}.points[{i}].{name}', bad)
+    _check_profile(cfg.get('plant_profile'), where)
     _check_objective(cfg.get('objective'), bad)
 
 
@@ -117,59 +135,80 @@ def _check_grid(name: Any, values: Any, key: str, bad) -> None:
                       v)
 
 
-def _check_perturbations(pert: Any, bad) -> None:
-    if pert is None:
+def plant_profile(cfg: Mapping[str, Any]):
+    """The campaign's PlantProfile: `ideal` (the default), a name under config/profiles/
+    (`pool`), a path, or an inline mapping of PlantProfile fields."""
+    from auv_sim.realism import load_profile, profile_from_config
+    spec = cfg.get('plant_profile', 'ideal')
+    if isinstance(spec, Mapping):
+        return profile_from_config({'name': 'inline', **spec}, where='plant_profile')
+    return load_profile(spec)
+
+
+def _check_profile(spec: Any, where: str) -> None:
+    if spec is None:
         return
-    if not isinstance(pert, Mapping):
-        raise bad('perturbations', 'must be a mapping', pert)
-    unknown = sorted(set(pert) - PERTURBATION_KEYS)
-    if unknown:
-        raise bad(f'perturbations.{unknown[0]}', f'unknown key (known: {", ".join(sorted(PERTURBATION_KEYS))})',
-                  pert[unknown[0]])
-    draws = pert.get('draws', 1)
-    if isinstance(draws, bool) or not isinstance(draws, int) or draws < 1:
-        raise bad('perturbations.draws', 'must be an integer >= 1', draws)
-    for key in ('added_mass', 'damping'):
-        v = pert.get(key, 0.0)
-        if not _number(v) or not 0 <= v < 1:
-            raise bad(f'perturbations.{key}', 'must be a fraction in [0, 1)', v)
-    v = pert.get('buoyancy_offset', 0.0)
-    if not _number(v) or v < 0:
-        raise bad('perturbations.buoyancy_offset', 'must be a non-negative number of newtons', v)
+    if not isinstance(spec, (str, Mapping)):
+        raise ConfigError(f'{where}: plant_profile: must be ideal, pool, a profile path or a mapping of profile '
+                          f'fields, got {spec!r}')
+    try:
+        plant_profile({'plant_profile': spec})
+    except ConfigError as err:
+        raise ConfigError(f'{where}: plant_profile: {err}') from None
 
 
 def _check_objective(obj: Any, bad) -> None:
     if obj is None:
         return
-    if not isinstance(obj, Mapping) or set(obj) - {'metric', 'mode'}:
-        raise bad('objective', 'must be {metric: rmse_z, mode: min}', obj)
-    if obj.get('metric', 'rmse_z') not in METRICS:
+    if not isinstance(obj, Mapping) or set(obj) - {'metric', 'weights', 'mode'} or {'metric', 'weights'} <= set(obj):
+        raise bad('objective', 'must be {metric: rmse_z, mode: min} or {weights: {metric: weight, ...}, mode: min}',
+                  obj)
+    if 'weights' in obj:
+        w = obj['weights']
+        if not isinstance(w, Mapping) or not w:
+            raise bad('objective.weights', 'must map metric names to weights', w)
+        for m, v in w.items():
+            if m not in METRICS:
+                raise bad(f'objective.weights.{m}', f'unknown metric (known: {", ".join(METRICS)})', m)
+            if not _number(v):
+                raise bad(f'objective.weights.{m}', 'must be a finite number', v)
+    elif obj.get('metric', 'rmse_z') not in METRICS:
         raise bad('objective.metric', f'must be one of {", ".join(METRICS)}', obj.get('metric'))
     if obj.get('mode', 'min') not in OBJECTIVE_MODES:
         raise bad('objective.mode', 'must be min or max', obj.get('mode'))
 
 
+def objective_value(row: Mapping[str, Any], obj: Mapping[str, Any]) -> float:
+    """The objective of one row: its metric, or the weighted sum sum_m w_m row[m]."""
+    if 'weights' in obj:
+        return float(sum(float(w) * float(row[m]) for m, w in obj['weights'].items()))
+    return float(row[obj.get('metric', 'rmse_z')])
+
+
+def gain_points(spec: Mapping[str, Any] | None) -> list[dict[str, Any]]:
+    """The gain points of one controller: its `points`, or the cartesian product of its grid
+    ({} runs the defaults: one empty point)."""
+    spec = spec or {}
+    if 'points' in spec:
+        return [dict(p) for p in spec['points']]
+    grid = dict(spec.get('grid') or {})
+    names = sorted(grid)
+    return [dict(zip(names, point, strict=True)) for point in itertools.product(*(grid[n] for n in names))]
+
+
 def expand(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
-    """All cases: dicts of case (index), scenario, controller, gains (flat params), seed, draw and
-    the plant perturbation; they depend only on the campaign mapping."""
-    pert = dict(cfg.get('perturbations') or {})
-    draws = int(pert.get('draws', 1))
+    """All cases: dicts of case (index), scenario, controller, gains (flat params), seed and
+    plant_profile (its name); they depend only on the campaign mapping. The plant of a case is
+    drawn from its seed (auv_sim.cli.campaign_task), so every controller meets the same plants."""
+    profile = plant_profile(cfg).name
+    profile_spec = cfg.get('plant_profile', 'ideal')  # what the task loads (a name, a path or a mapping)
     cases = []
     for scenario in cfg['scenarios']:
         for ctrl, spec in cfg['controllers'].items():
-            grid = dict((spec or {}).get('grid') or {})
-            names = sorted(grid)
-            for point in itertools.product(*(grid[n] for n in names)):
-                gains = dict(zip(names, point, strict=True))
+            for gains in gain_points(spec):
                 for seed in cfg['seeds']:
-                    rng = np.random.default_rng([int(seed), 7919])  # perturbations: same for every controller
-                    for d in range(draws):
-                        u = rng.uniform(-1.0, 1.0, 3)
-                        cases.append({'scenario': scenario, 'controller': ctrl, 'gains': gains, 'seed': int(seed),
-                                      'draw': d,
-                                      'added_mass_scale': 1.0 + float(pert.get('added_mass', 0.0)) * u[0],
-                                      'damping_scale': 1.0 + float(pert.get('damping', 0.0)) * u[1],
-                                      'buoyancy_offset': float(pert.get('buoyancy_offset', 0.0)) * u[2]})
+                    cases.append({'scenario': scenario, 'controller': ctrl, 'gains': gains, 'seed': int(seed),
+                                  'plant_profile': profile, 'profile_spec': profile_spec})
     for i, c in enumerate(cases):
         c['case'] = i
     return cases

@@ -20,8 +20,8 @@ from typing import Any, Iterable
 from auv_control.errors import ConfigError
 from auv_sim.cli.campaign_task import COLUMNS
 
-INT_COLUMNS = {'case', 'seed', 'draw'}
-STR_COLUMNS = {'scenario', 'controller', 'gains', 'status', 'reason'}
+INT_COLUMNS = {'case', 'seed'}
+STR_COLUMNS = {'scenario', 'controller', 'plant_profile', 'gains', 'status', 'reason'}
 
 
 def format_rows(rows: Iterable[dict[str, Any]]) -> str:

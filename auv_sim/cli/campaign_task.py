@@ -8,6 +8,11 @@ run is a failed row with its reason, and the other cases of the chunk still run:
   could not be computed;
 * `diverged`: the vehicle stopped at the Euler singularity (theta = +-90 deg), or its state
   or a metric is not finite.
+
+The plant of a case is `draw_plant(scenario vehicle, profile, seed)` (auv_sim.realism): the
+same for every controller and gain point of that seed. Metrics per axis: RMSE, ISE, IAE, INT
+[P eq. 48] and the chatter, the rms of tau above 1 Hz (auv_control.analysis.spectrum.rms_above,
+issue 16).
 """
 from __future__ import annotations
 
@@ -18,11 +23,11 @@ from typing import Any, Sequence
 import numpy as np
 
 from auv_control.analysis.metrics import iae, int_criterion, ise, rmse
+from auv_control.analysis.spectrum import CHATTER_CUTOFF_HZ, rms_above
 
 METRIC_AXES = {'z': 2, 'psi': 5}
-CASE_COLUMNS = ('case', 'scenario', 'controller', 'seed', 'draw', 'added_mass_scale', 'damping_scale',
-                'buoyancy_offset', 'gains')
-METRIC_COLUMNS = tuple(f'{m}_{axis}' for axis in METRIC_AXES for m in ('rmse', 'ise', 'iae', 'int'))
+CASE_COLUMNS = ('case', 'scenario', 'controller', 'seed', 'plant_profile', 'gains')
+METRIC_COLUMNS = tuple(f'{m}_{axis}' for axis in METRIC_AXES for m in ('rmse', 'ise', 'iae', 'int', 'chatter'))
 COLUMNS = CASE_COLUMNS + ('status', 'reason') + METRIC_COLUMNS  # one row per case, in this order
 STATUSES = ('ok', 'diverged', 'error')
 
@@ -66,19 +71,23 @@ def _build(cases, duration):
     from auv_control.params import params_from_flat
     from auv_control.vehicle import load_vehicle
     from auv_sim.batch import BatchCase
+    from auv_sim.cli.campaign_file import plant_profile
     from auv_sim.closed_loop import LoopConfig
     from auv_sim.disturbance import schedule_from_config
+    from auv_sim.realism import draw_plant
     from auv_sim.scenario import load_scenario
     sc = load_scenario(cases[0]['scenario'])
     v = load_vehicle(sc.vehicle)
+    profile = plant_profile({'plant_profile': cases[0].get('profile_spec', 'ideal')})
     cfg = LoopConfig(duration=duration or sc.duration, initial_eta=tuple(sc.initial_eta),
                      failed_thrusters=sc.failed_thrusters)
     batch: list[Any] = []
+    plants: dict[int, Any] = {}  # one draw per seed in the chunk
     for c in cases:
         try:
-            plant = v.with_changes(added_mass_scale=c['added_mass_scale'],
-                                   damping_scale=np.full(6, c['damping_scale']),
-                                   buoyancy_offset=c['buoyancy_offset'])
+            if c['seed'] not in plants:
+                plants[c['seed']] = draw_plant(v, profile, c['seed'])
+            plant = plants[c['seed']]
             params = params_from_flat({**sc.controller, 'controller_type': c['controller'], **c['gains']})
             # the scenario's own seed reuses its disturbance as is
             dist = sc.disturbance() if c['seed'] == sc.seed else schedule_from_config(sc.disturbance_cfg,
@@ -91,8 +100,6 @@ def _build(cases, duration):
 
 def _case_part(c: dict[str, Any]) -> dict[str, Any]:
     row = {k: c[k] for k in CASE_COLUMNS if k != 'gains'}
-    for k in ('added_mass_scale', 'damping_scale', 'buoyancy_offset'):
-        row[k] = float(row[k])
     row['gains'] = json.dumps(c['gains'], sort_keys=True)
     return row
 
@@ -120,6 +127,7 @@ def _row(c: dict[str, Any], res, i: int) -> dict[str, Any]:
         row[f'ise_{axis}'] = float(ise(t, ej))
         row[f'iae_{axis}'] = float(iae(t, ej))
         row[f'int_{axis}'] = float(int_criterion(r.tau[:, j]))
+        row[f'chatter_{axis}'] = float(rms_above(t, r.tau[:, j], CHATTER_CUTOFF_HZ))
     if not all(math.isfinite(row[m]) for m in METRIC_COLUMNS):
         return _failed(c, 'diverged', 'non-finite metric')
     return {k: row[k] for k in COLUMNS}

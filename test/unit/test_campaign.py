@@ -14,11 +14,11 @@ from auv_sim.cli.campaign_file import expand, fingerprint
 from auv_sim.cli.campaign_store import CaseStore, same_rows
 from auv_sim.cli.campaign_task import COLUMNS, run_task
 
-CFG = {'name': 't', 'duration': 2.0, 'scenarios': ['nominal'], 'seeds': [1, 2],
+CFG = {'name': 't', 'duration': 2.0, 'scenarios': ['nominal'], 'seeds': [1, 2, 3, 4],
        'controllers': {'iagsta': {'grid': {'z.omega': [0.5, 1.0]}}, 'pid': {}},
-       'perturbations': {'draws': 2, 'added_mass': 0.2, 'damping': 0.2, 'buoyancy_offset': 2.0},
+       'plant_profile': 'pool',
        'objective': {'metric': 'rmse_z', 'mode': 'min'}}
-N = (2 + 1) * 2 * 2
+N = (2 + 1) * 4
 
 
 @pytest.fixture(scope='module')
@@ -31,7 +31,8 @@ def test_local_campaign_writes_rows_plots_and_best(local):
     out, res = local
     rows = res.rows
     assert len(rows) == N and [r['case'] for r in rows] == list(range(N)) and (res.resumed, res.ran) == (0, N)
-    assert all(r['status'] == 'ok' and r['reason'] == '' and r['rmse_z'] > 0 for r in rows)
+    assert all(r['status'] == 'ok' and r['reason'] == '' and r['rmse_z'] > 0 and r['chatter_z'] > 0 for r in rows)
+    assert {r['plant_profile'] for r in rows} == {'pool'}
     with open(out / 'cases.csv') as fh:
         read = list(csv.DictReader(fh))
     assert [list(r) for r in read[:1]] == [list(COLUMNS)] and len(read) == N
@@ -59,21 +60,21 @@ def test_a_case_that_raises_or_diverges_is_a_failed_row_and_the_campaign_goes_on
                      [{k: v for k, v in r.items() if k != 'case'} for r in clean.rows])
     assert campaign.best_gains(res.rows, {})['iagsta']['failed'] == 0
     # a plant the integrator cannot hold (1e9 N of buoyancy): diverged, with its reason
-    wild = dict(CFG, perturbations={'draws': 1, 'buoyancy_offset': 1e9}, controllers={'pid': {}}, seeds=[1])
+    wild = dict(CFG, plant_profile={'buoyancy_range': [1e9, 1e9]}, controllers={'pid': {}}, seeds=[1])
     rows = run_task(expand(wild), wild['duration'])
     assert [r['status'] for r in rows] == ['diverged'] and 'singularity' in rows[0]['reason']
     # one control step: too short for the metrics
-    rows = run_task(expand(dict(wild, perturbations={})), 0.01)
+    rows = run_task(expand(dict(wild, plant_profile='ideal')), 0.01)
     assert [r['status'] for r in rows] == ['error'] and 'at least 2 samples' in rows[0]['reason']
 
 
 def test_a_chunk_whose_core_raises_is_rerun_case_by_case(monkeypatch):
     import auv_sim.batch as batch
     real = batch.simulate_batch
-    poisoned = expand(CFG)[2]['seed'], expand(CFG)[2]['added_mass_scale']
+    poisoned = expand(CFG)[2]['seed']
 
     def flaky(cases, *a, **kw):
-        if any((c.seed, c.plant.added_mass_scale) == poisoned for c in cases):
+        if any(c.seed == poisoned for c in cases):
             raise FloatingPointError('boom')
         return real(cases, *a, **kw)
 
@@ -90,10 +91,15 @@ def test_a_chunk_whose_core_raises_is_rerun_case_by_case(monkeypatch):
     ('scenarios: [nominal]\nseeds: [1]\ncontrollers: {lqr: {}}\n', 'controllers.lqr'),
     ('scenarios: [nominal]\nseeds: [1]\ncontrollers: {pid: {grid: {z.omegaa: [1]}}}\n', 'controllers.pid.grid.z.omegaa'),
     ('scenarios: [nominal]\nseeds: [1]\ncontrollers: {pid: {grid: {z.kp: [1, a]}}}\n', 'controllers.pid.grid.z.kp[1]'),
-    ('scenarios: [nominal]\nseeds: [1]\ncontrollers: {pid: {}}\nperturbations: {draws: two}\n', 'perturbations.draws'),
-    ('scenarios: [nominal]\nseeds: [1]\ncontrollers: {pid: {}}\nperturbations: {damping: 1.5}\n',
-     'perturbations.damping'),
+    ('scenarios: [nominal]\nseeds: [1]\ncontrollers: {pid: {}}\nperturbations: {draws: 2}\n', 'perturbations'),
+    ('scenarios: [nominal]\nseeds: [1]\ncontrollers: {pid: {}}\nplant_profile: {added_mass_band: 1.5}\n',
+     'plant_profile'),
+    ('scenarios: [nominal]\nseeds: [1]\ncontrollers: {pid: {}}\nplant_profile: nowhere\n', 'plant_profile'),
+    ('scenarios: [nominal]\nseeds: [1]\ncontrollers: {pid: {points: [{z.kp: x}]}}\n',
+     'controllers.pid.points[0].z.kp[0]'),
     ('scenarios: [nominal]\nseeds: [1]\ncontrollers: {pid: {}}\nobjective: {metric: speed}\n', 'objective.metric'),
+    ('scenarios: [nominal]\nseeds: [1]\ncontrollers: {pid: {}}\nobjective: {weights: {speed: 1}}\n',
+     'objective.weights.speed'),
     ('scenarios: [nominal]\nseeds: [1]\ncontrollers: {pid: {}}\nduration: -2\n', 'duration'),
     ('seeds: [1]\ncontrollers: {pid: {}}\n', 'scenarios'),
 ])

@@ -16,9 +16,8 @@ from ray.cluster_utils import Cluster  # noqa: E402
 
 ROOT = Path(campaign.__file__).resolve().parents[2]
 NODE = {'num_cpus': 1, 'object_store_memory': 80 * 2**20}  # this machine is shared: small nodes
-CFG = {'duration': 2.0, 'scenarios': ['nominal'], 'seeds': [1, 2],
-       'controllers': {'iagsta': {'grid': {'z.omega': [0.5, 1.0]}}, 'pid': {}},
-       'perturbations': {'draws': 2, 'added_mass': 0.2, 'damping': 0.2, 'buoyancy_offset': 2.0}}
+CFG = {'duration': 2.0, 'scenarios': ['nominal'], 'seeds': [1, 2, 3, 4],
+       'controllers': {'iagsta': {'grid': {'z.omega': [0.5, 1.0]}}, 'pid': {}}, 'plant_profile': 'pool'}
 
 
 def _started(start, tries=3):

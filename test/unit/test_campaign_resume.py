@@ -12,8 +12,8 @@ import yaml
 from auv_sim.cli import campaign
 
 # 12 cases, 2 per task on one worker: 6 tasks of 2 x 3000 steps, one after the other
-CFG = {'duration': 30.0, 'scenarios': ['nominal'], 'seeds': [1, 2, 3],
-       'controllers': {'iagsta': {}, 'pid': {}}, 'perturbations': {'draws': 2, 'added_mass': 0.2}}
+CFG = {'duration': 30.0, 'scenarios': ['nominal'], 'seeds': [1, 2, 3, 4, 5, 6],
+       'controllers': {'iagsta': {}, 'pid': {}}, 'plant_profile': {'added_mass_band': 0.2}}
 N = 12
 
 
