@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 # the tests that run auv_sim.batch (the headless loop `closed_loop.simulate` is the batch core)
-BATCH_TESTS = ('test_batch', 'test_campaign', 'test_closed_loop', 'test_chatter')  # file-name prefixes
+BATCH_TESTS = ('test_batch', 'test_campaign', 'test_closed_loop', 'test_chatter', 'test_tuning')  # file-name prefixes
 
 
 def _warmup(config, *parts: str) -> None:

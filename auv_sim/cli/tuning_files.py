@@ -1,0 +1,161 @@
+"""What a tune writes (auv_sim.cli.tuning): the tuned params files
+config/params/controller_<law>_tuned.yaml (each headed by its objective, seeds, budget and
+the command that reproduces it) and the summary (summary.json, summary.md) of the training and
+held-out objective per law, tuned against the defaults."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import shlex
+import time
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+from auv_sim.cli.tuning import INT_WEIGHT, SCALES, SEARCH_SPACES, Budget, LawResult, TuneSpec, spec_dict, tune_all
+
+__all__ = ['OBJECTIVE_TEXT', 'command_for', 'params_text', 'summary_markdown', 'tune_and_write', 'write_outputs']
+
+OBJECTIVE_TEXT = (f'J = rmse_z / {SCALES["rmse_z"] * 100:g} cm + rmse_psi / {SCALES["rmse_psi"]:g} deg'
+                  f' + {INT_WEIGHT:g} (mean|tau_z| / {SCALES["int_z"]:g} N + mean|tau_psi| / {SCALES["int_psi"]:g} N m)'
+                  f' + chatter_z / {SCALES["chatter_z"]:g} N + chatter_psi / {SCALES["chatter_psi"]:g} N m'
+                  ' (chatter: rms of tau above 1 Hz), mean over the cases')
+
+
+def _seeds(seeds: Sequence[int]) -> str:
+    s = sorted(seeds)
+    return f'{s[0]}-{s[-1]}' if s == list(range(s[0], s[-1] + 1)) and len(s) > 2 else ', '.join(map(str, s))
+
+
+def params_text(res: LawResult, spec: TuneSpec, command: str) -> str:
+    """A controller params file (ROS format) with the law and its tuned gains; every gain that
+    differs from the default says so on its line (test_params_schema checks the files)."""
+    b = spec.budget
+    head = [
+        f'# {res.law.upper()} with tuned gains (issue 14.2; docs/tuning.md). Use after controller.yaml:',
+        f'#   --params-file config/params/controller.yaml --params-file config/params/controller_{res.law}_tuned.yaml',
+        f'# objective: {OBJECTIVE_TEXT}',
+        f'# plant profile {spec.profile}; scenarios {", ".join(spec.scenarios)}; {spec.duration:g} s per training case, '
+        f'{spec.held_out_duration:g} s per held-out case',
+        f'# training seeds: {_seeds(spec.train_seeds)}; held-out seeds: {_seeds(spec.test_seeds)}',
+        f'# budget (the same for every law): {b.sobol} Sobol candidates (the defaults first) + {b.rounds} local '
+        f'rounds x {b.per_round} = {b.evaluations} candidates, each on {len(spec.scenarios) * len(spec.train_seeds)}'
+        f' training cases (scramble/step seed {b.seed})',
+        f'# J training: default {res.train["default"]:.4g} -> tuned {res.train["tuned"]:.4g}; held-out: default '
+        f'{res.held_out["default"]:.4g} -> tuned {res.held_out["tuned"]:.4g}',
+        f'# reproduce: {command}',
+        '/**/controller:',
+        '  ros__parameters:',
+        f'    controller_type: {res.law}  # the law this file selects',
+    ]
+    by_axis: dict[str, list[str]] = {}
+    for k in SEARCH_SPACES[res.law]:
+        axis, name = k.name.split('.')
+        v, d = res.best[k.name], res.default[k.name]
+        note = 'tuned, = default' if v == d else f'tuned (default {d!r})'
+        by_axis.setdefault(axis, []).append(f'      {name}: {float(v)!r}  # {note}, searched on [{k.lo:g}, {k.hi:g}]')
+    for axis, lines in by_axis.items():
+        head += [f'    {axis}:', *lines]
+    return '\n'.join(head) + '\n'
+
+
+def summary_markdown(results: Mapping[str, LawResult], spec: TuneSpec, seconds: float | None = None,
+                     extra: Mapping[str, Any] | None = None) -> str:
+    b = spec.budget
+    lines = ['# Tuning summary', '', f'Objective: {OBJECTIVE_TEXT}.', '',
+             f'Plant profile `{spec.profile}`, scenarios {", ".join(spec.scenarios)}, {spec.duration:g} s per training '
+             f'case and {spec.held_out_duration:g} s per held-out case'
+             f'{" (J of the two is not comparable)" if spec.duration != spec.held_out_duration else ""}; training '
+             f'seeds {_seeds(spec.train_seeds)}, held-out seeds {_seeds(spec.test_seeds)}; budget per law: '
+             f'{b.evaluations} candidates ({b.sobol} Sobol + {b.rounds} x {b.per_round} local) x '
+             f'{len(spec.scenarios) * len(spec.train_seeds)} cases.', '',
+             '| law | J train default | J train tuned | J held-out default | J held-out tuned | change held-out |',
+             '| --- | --- | --- | --- | --- | --- |']
+    for law, r in results.items():
+        d, t = r.held_out['default'], r.held_out['tuned']
+        ch = f'{100 * (t - d) / d:+.0f} %' if math.isfinite(d) and d else '-'
+        lines.append(f'| {law} | {r.train["default"]:.4g} | {r.train["tuned"]:.4g} | {d:.4g} | {t:.4g} | {ch} |')
+    lines += ['', 'Held-out means per metric (default -> tuned):', '',
+              '| law | rmse_z (m) | rmse_psi (deg) | chatter_z (N) | chatter_psi (N m) | int_z | int_psi |',
+              '| --- | --- | --- | --- | --- | --- | --- |']
+    for law, r in results.items():
+        m = r.held_out_metrics
+        cells = [f'{m["default"][k]:.3g} -> {m["tuned"][k]:.3g}'
+                 for k in ('rmse_z', 'rmse_psi', 'chatter_z', 'chatter_psi', 'int_z', 'int_psi')]
+        lines.append(f'| {law} | ' + ' | '.join(cells) + ' |')
+    lines += ['', 'Tuned gains:', '']
+    for law, r in results.items():
+        lines.append(f'* {law}: ' + ', '.join(f'{k} {v:g} (default {r.default[k]:g})' for k, v in r.best.items()))
+    if seconds is not None:
+        e = extra or {}
+        load = ' to '.join(f'{x:.1f}' for x in e.get('load_1min', []))
+        lines += ['', f'Wall time: {seconds:.0f} s' + (f' (1-min load {load} on {e.get("cpus")} CPUs)' if load else '')
+                  + (f'; CPU {e["cpu_seconds"]:.0f} s, so about {e["idle_wall_estimate_s"]:.0f} s on an idle machine'
+                     if 'cpu_seconds' in e else '') + '.']
+    return '\n'.join(lines) + '\n'
+
+
+def write_outputs(results: Mapping[str, LawResult], spec: TuneSpec, out_dir: str | Path, command: str,
+                  params_dir: str | Path | None = None, seconds: float | None = None,
+                  extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """out_dir/summary.json and summary.md; with params_dir, controller_<law>_tuned.yaml there."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = {'objective': OBJECTIVE_TEXT, 'spec': spec_dict(spec), 'command': command, 'seconds': seconds,
+               **(extra or {}),
+               'laws': {law: {'train': r.train, 'held_out': r.held_out, 'held_out_metrics': r.held_out_metrics,
+                              'tuned': r.best, 'default': r.default, 'evaluations': len(r.candidates)}
+                        for law, r in results.items()}}
+    (out / 'summary.json').write_text(json.dumps(summary, indent=2, default=str))
+    (out / 'summary.md').write_text(summary_markdown(results, spec, seconds, extra))
+    if params_dir is not None:
+        for law, r in results.items():
+            Path(params_dir, f'controller_{law}_tuned.yaml').write_text(params_text(r, spec, command))
+    return summary
+
+
+def tune_and_write(out_dir: str | Path, spec: TuneSpec | None = None, params_dir: str | Path | None = None,
+                   workers: int | None = None, progress: bool = False, backend: str = 'local') -> dict[str, Any]:
+    """Tune (auv_sim.cli.tuning.tune_all), then write out_dir/summary.{json,md} and, with
+    params_dir, the controller_<law>_tuned.yaml files; returns the summary (with the wall
+    seconds and the 1-minute load average before and after). The hook of `./dev paper --tune`."""
+    import resource
+    spec = spec or TuneSpec()
+
+    def cpu() -> float:  # this process and its finished children (the campaign's pool workers)
+        return sum(resource.getrusage(w).ru_utime + resource.getrusage(w).ru_stime
+                   for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+
+    t0, c0, load0 = time.monotonic(), cpu(), os.getloadavg()[0]
+    results = tune_all(out_dir, spec, workers=workers, progress=progress, backend=backend)
+    seconds, cpu_seconds = time.monotonic() - t0, cpu() - c0
+    command = command_for(spec, None if params_dir is None else str(params_dir))
+    # on an idle machine the wall time is about the CPU seconds over the cores the pool uses
+    cores = min(workers or os.cpu_count() or 1, os.cpu_count() or 1) if backend == 'local' else 1
+    return write_outputs(results, spec, out_dir, command, params_dir, seconds,
+                         {'load_1min': [load0, os.getloadavg()[0]], 'cpus': os.cpu_count(),
+                          'cpu_seconds': cpu_seconds, 'idle_wall_estimate_s': cpu_seconds / cores})
+
+
+def command_for(spec: TuneSpec, params_dir: str | None = 'config/params', out: str = 'out/tune') -> str:
+    """The command that reproduces spec (options that differ from the defaults only)."""
+    d, b, sb = TuneSpec(), Budget(), spec.budget
+    opts = [('--laws', ','.join(spec.laws), ','.join(d.laws)),
+            ('--scenarios', ','.join(spec.scenarios), ','.join(d.scenarios)),
+            ('--train-seeds', _seeds_text(spec.train_seeds), _seeds_text(d.train_seeds)),
+            ('--test-seeds', _seeds_text(spec.test_seeds), _seeds_text(d.test_seeds)),
+            ('--duration', f'{spec.duration:g}', f'{d.duration:g}'),
+            ('--held-out-duration', f'{spec.held_out_duration:g}', f'{d.held_out_duration:g}'),
+            ('--profile', str(spec.profile), d.profile),
+            ('--sobol', sb.sobol, b.sobol), ('--rounds', sb.rounds, b.rounds),
+            ('--per-round', sb.per_round, b.per_round), ('--seed', sb.seed, b.seed)]
+    parts = ['python -m auv_sim.cli.tune', '--out', out]
+    parts += [f'{k} {shlex.quote(str(v))}' for k, v, default in opts if str(v) != str(default)]
+    if params_dir is not None:
+        parts += ['--write-params'] if params_dir == 'config/params' else ['--write-params', shlex.quote(params_dir)]
+    return ' '.join(parts)
+
+
+def _seeds_text(seeds) -> str:
+    s = list(seeds)
+    return f'{s[0]}-{s[-1]}' if s == list(range(s[0], s[-1] + 1)) else ','.join(map(str, s))
