@@ -136,8 +136,9 @@ def _check_grid(name: Any, values: Any, key: str, bad) -> None:
 
 
 def plant_profile(cfg: Mapping[str, Any]):
-    """The campaign's PlantProfile: `ideal` (the default), a name under config/profiles/
-    (`pool`), a path, or an inline mapping of PlantProfile fields."""
+    """The campaign's PlantProfile: a name under config/profiles/ (`pool`), `ideal`, a path, or
+    an inline mapping of PlantProfile fields (without the key: `ideal`; a campaign without it
+    runs each scenario's own profile, see expand)."""
     from auv_sim.realism import load_profile, profile_from_config
     spec = cfg.get('plant_profile', 'ideal')
     if isinstance(spec, Mapping):
@@ -198,12 +199,14 @@ def gain_points(spec: Mapping[str, Any] | None) -> list[dict[str, Any]]:
 
 def expand(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
     """All cases: dicts of case (index), scenario, controller, gains (flat params), seed and
-    plant_profile (its name); they depend only on the campaign mapping. The plant of a case is
-    drawn from its seed (auv_sim.cli.campaign_task), so every controller meets the same plants."""
-    profile = plant_profile(cfg).name
-    profile_spec = cfg.get('plant_profile', 'ideal')  # what the task loads (a name, a path or a mapping)
+    plant_profile (its name: the campaign's, else the scenario's own); they depend only on the
+    campaign mapping and the files it names. The plant of a case is drawn from its seed
+    (auv_sim.cli.campaign_task), so every controller meets the same plants."""
+    from auv_sim.scenario import load_scenario
+    profile_spec = cfg.get('plant_profile')  # what the task loads (None: each scenario's own profile)
     cases = []
     for scenario in cfg['scenarios']:
+        profile = (load_scenario(scenario).plant_profile() if profile_spec is None else plant_profile(cfg)).name
         for ctrl, spec in cfg['controllers'].items():
             for gains in gain_points(spec):
                 for seed in cfg['seeds']:

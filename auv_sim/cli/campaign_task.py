@@ -78,9 +78,10 @@ def _build(cases, duration):
     from auv_sim.scenario import load_scenario
     sc = load_scenario(cases[0]['scenario'])
     v = load_vehicle(sc.vehicle)
-    profile = plant_profile({'plant_profile': cases[0].get('profile_spec', 'ideal')})
+    spec = cases[0].get('profile_spec')  # the campaign's plant_profile, else the scenario's (docs/realism.md)
+    profile = sc.plant_profile() if spec is None else plant_profile({'plant_profile': spec})
     cfg = LoopConfig(duration=duration or sc.duration, initial_eta=tuple(sc.initial_eta),
-                     failed_thrusters=sc.failed_thrusters)
+                     failed_thrusters=sc.failed_thrusters, plant_profile=profile)
     batch: list[Any] = []
     plants: dict[int, Any] = {}  # one draw per seed in the chunk
     for c in cases:
