@@ -22,15 +22,28 @@ def test_each_seed_meets_the_plant_draw_plant_gives_it_whatever_the_controller()
     cases = expand(CFG)
     assert len(cases) == (2 + 1) * 2 and [c['gains'] for c in cases[:4:2]] == [{'z.mu1': 0.2},
                                                                              {'z.mu1': 0.5, 'psi.Lambda': 2.0}]
-    batch, _, _ = _build(cases, CFG['duration'])
+    batch, _, loop = _build(cases, CFG['duration'])
     nominal, pool = load_vehicle('leonard'), load_profile('pool')
+    assert loop.plant_profile == pool  # the batch core runs its thrusters and sensors too
     for c, b in zip(cases, batch, strict=True):
         want = draw_plant(nominal, pool, c['seed'])
         assert np.array_equal(b.plant.added_mass, want.added_mass) and b.plant.buoyancy_offset == want.buoyancy_offset
         assert b.model is nominal or np.array_equal(b.model.added_mass, nominal.added_mass)
     assert not np.array_equal(batch[0].plant.added_mass, batch[1].plant.added_mass)  # seeds 3 and 4 differ
-    ideal, _, _ = _build(expand(dict(CFG, plant_profile='ideal')), CFG['duration'])
-    assert np.array_equal(ideal[0].plant.added_mass, nominal.added_mass)
+    ideal, _, loop = _build(expand(dict(CFG, plant_profile='ideal')), CFG['duration'])
+    assert np.array_equal(ideal[0].plant.added_mass, nominal.added_mass) and loop.plant_profile == load_profile('ideal')
+
+
+def test_without_the_key_each_scenario_runs_its_own_profile(tmp_path):
+    sc = tmp_path / 'pooled.yaml'
+    sc.write_text('name: pooled\nvehicle: leonard\nduration: 2.0\nseed: 1\nplant_profile: pool\n'
+                  'reference:\n  z: {type: constant, value: 0.3}\n')
+    cfg = {k: v for k, v in CFG.items() if k != 'plant_profile'}
+    cases = expand(dict(cfg, scenarios=[str(sc), 'nominal']))
+    assert {c['plant_profile'] for c in cases if c['scenario'] == str(sc)} == {'pool'}
+    assert {c['plant_profile'] for c in cases if c['scenario'] == 'nominal'} == {'ideal'}
+    _, _, loop = _build([c for c in cases if c['scenario'] == str(sc)], 2.0)
+    assert loop.plant_profile == load_profile('pool')
 
 
 def test_the_chatter_column_is_the_rms_of_tau_above_1_hz_of_the_case():
