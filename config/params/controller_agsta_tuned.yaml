@@ -4,20 +4,20 @@
 # plant profile pool; scenarios nominal, parametric, pushes; 60 s per training case, 60 s per held-out case
 # training seeds: 1-4; held-out seeds: 1001-1016
 # budget (the same for every law): 64 Sobol candidates (the defaults first) + 2 local rounds x 32 = 128 candidates, each on 12 training cases (scramble/step seed 14)
-# J training: default 2.31 -> tuned 1.883; held-out: default 2.296 -> tuned 1.872
+# J training: default 6.703 -> tuned 3.642; held-out: default 6.532 -> tuned 3.648
 # reproduce: python -m auv_sim.cli.tune --out out/tune --write-params
 /**/controller:
   ros__parameters:
     controller_type: agsta  # the law this file selects
     z:
-      Lambda: 0.5248  # tuned (default 1.0), searched on [0.2, 5]
-      mu1: 0.08969  # tuned (default 0.2), searched on [0.01, 2]
-      mu2: 1.79  # tuned (default 1.0), searched on [0.1, 10]
-      omega: 0.1  # tuned (default 2.0), searched on [0.1, 20]
-      mu: 0.003862  # tuned (default 0.01), searched on [0.001, 0.1]
+      Lambda: 0.6976  # tuned (default 1.0), searched on [0.2, 5]
+      mu1: 0.2043  # tuned (default 0.2), searched on [0.01, 2]
+      mu2: 0.8271  # tuned (default 1.0), searched on [0.1, 10]
+      omega: 0.1407  # tuned (default 2.0), searched on [0.1, 20]
+      mu: 0.005867  # tuned (default 0.01), searched on [0.001, 0.1]
     psi:
-      Lambda: 0.8279  # tuned (default 1.0), searched on [0.2, 5]
-      mu1: 0.3413  # tuned (default 0.2), searched on [0.01, 2]
-      mu2: 0.8842  # tuned (default 1.0), searched on [0.1, 10]
-      omega: 0.2755  # tuned (default 2.0), searched on [0.1, 20]
-      mu: 0.003946  # tuned (default 0.01), searched on [0.001, 0.1]
+      Lambda: 1.29  # tuned (default 1.0), searched on [0.2, 5]
+      mu1: 0.307  # tuned (default 0.2), searched on [0.01, 2]
+      mu2: 1.329  # tuned (default 1.0), searched on [0.1, 10]
+      omega: 0.1  # tuned (default 2.0), searched on [0.1, 20]
+      mu: 0.002234  # tuned (default 0.01), searched on [0.001, 0.1]

@@ -4,20 +4,20 @@
 # plant profile pool; scenarios nominal, parametric, pushes; 60 s per training case, 60 s per held-out case
 # training seeds: 1-4; held-out seeds: 1001-1016
 # budget (the same for every law): 64 Sobol candidates (the defaults first) + 2 local rounds x 32 = 128 candidates, each on 12 training cases (scramble/step seed 14)
-# J training: default 2.726 -> tuned 1.698; held-out: default 2.637 -> tuned 1.705
+# J training: default 5.844 -> tuned 3.413; held-out: default 5.716 -> tuned 3.42
 # reproduce: python -m auv_sim.cli.tune --out out/tune --write-params
 /**/controller:
   ros__parameters:
     controller_type: gsta  # the law this file selects
     z:
-      Lambda: 1.364  # tuned (default 1.0), searched on [0.2, 5]
-      mu1: 0.03981  # tuned (default 0.2), searched on [0.01, 2]
-      mu2: 1.115  # tuned (default 1.0), searched on [0.1, 10]
-      k1_init: 1.952  # tuned (default 1.0), searched on [0.2, 20]
-      beta: 0.1936  # tuned (default 0.5), searched on [0.01, 20]
+      Lambda: 1.249  # tuned (default 1.0), searched on [0.2, 5]
+      mu1: 0.1213  # tuned (default 0.2), searched on [0.01, 2]
+      mu2: 1.731  # tuned (default 1.0), searched on [0.1, 10]
+      k1_init: 1.802  # tuned (default 1.0), searched on [0.2, 20]
+      beta: 0.012  # tuned (default 0.5), searched on [0.01, 20]
     psi:
-      Lambda: 1.024  # tuned (default 1.0), searched on [0.2, 5]
-      mu1: 0.07386  # tuned (default 0.2), searched on [0.01, 2]
-      mu2: 0.9498  # tuned (default 1.0), searched on [0.1, 10]
-      k1_init: 3.305  # tuned (default 1.0), searched on [0.2, 20]
-      beta: 0.06059  # tuned (default 0.5), searched on [0.01, 20]
+      Lambda: 0.3759  # tuned (default 1.0), searched on [0.2, 5]
+      mu1: 0.07003  # tuned (default 0.2), searched on [0.01, 2]
+      mu2: 0.8137  # tuned (default 1.0), searched on [0.1, 10]
+      k1_init: 5.7  # tuned (default 1.0), searched on [0.2, 20]
+      beta: 20.0  # tuned (default 0.5), searched on [0.01, 20]

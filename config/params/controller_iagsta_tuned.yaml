@@ -4,20 +4,20 @@
 # plant profile pool; scenarios nominal, parametric, pushes; 60 s per training case, 60 s per held-out case
 # training seeds: 1-4; held-out seeds: 1001-1016
 # budget (the same for every law): 64 Sobol candidates (the defaults first) + 2 local rounds x 32 = 128 candidates, each on 12 training cases (scramble/step seed 14)
-# J training: default 2.287 -> tuned 1.929; held-out: default 2.319 -> tuned 1.954
+# J training: default 4.541 -> tuned 3.648; held-out: default 4.563 -> tuned 3.633
 # reproduce: python -m auv_sim.cli.tune --out out/tune --write-params
 /**/controller:
   ros__parameters:
     controller_type: iagsta  # the law this file selects
     z:
-      Lambda: 1.557  # tuned (default 1.0), searched on [0.2, 5]
-      mu1: 0.1583  # tuned (default 0.2), searched on [0.01, 2]
-      mu2: 0.5765  # tuned (default 1.0), searched on [0.1, 10]
-      omega: 1.505  # tuned (default 2.0), searched on [0.1, 20]
-      mu: 0.007407  # tuned (default 0.01), searched on [0.001, 0.1]
+      Lambda: 0.4549  # tuned (default 1.0), searched on [0.2, 5]
+      mu1: 0.08192  # tuned (default 0.2), searched on [0.01, 2]
+      mu2: 1.596  # tuned (default 1.0), searched on [0.1, 10]
+      omega: 0.1921  # tuned (default 2.0), searched on [0.1, 20]
+      mu: 0.001421  # tuned (default 0.01), searched on [0.001, 0.1]
     psi:
-      Lambda: 1.363  # tuned (default 1.0), searched on [0.2, 5]
-      mu1: 0.3544  # tuned (default 0.2), searched on [0.01, 2]
-      mu2: 0.8876  # tuned (default 1.0), searched on [0.1, 10]
-      omega: 3.454  # tuned (default 2.0), searched on [0.1, 20]
-      mu: 0.007659  # tuned (default 0.01), searched on [0.001, 0.1]
+      Lambda: 3.854  # tuned (default 1.0), searched on [0.2, 5]
+      mu1: 0.1582  # tuned (default 0.2), searched on [0.01, 2]
+      mu2: 0.9979  # tuned (default 1.0), searched on [0.1, 10]
+      omega: 0.3685  # tuned (default 2.0), searched on [0.1, 20]
+      mu: 0.008931  # tuned (default 0.01), searched on [0.001, 0.1]
