@@ -29,7 +29,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 # the tests that run auv_sim.batch (the headless loop `closed_loop.simulate` is the batch core)
-BATCH_TESTS = ('test_batch', 'test_campaign', 'test_closed_loop', 'test_chatter')  # file-name prefixes
+BATCH_TESTS = ('test_batch', 'test_campaign', 'test_closed_loop', 'test_chatter', 'test_tuning', 'test_ideal_unchanged',
+               'test_node_batch')  # file-name prefixes
 # the files that took longest in a serial `./dev test` (2026-12-16, docs/performance.md), longest
 # first; every other file follows in collection order
 SLOW_FIRST = ('test_paper.py', 'test_suite.py', 'test_signals.py', 'test_node_twins.py', 'test_reliability.py',
