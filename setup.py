@@ -49,6 +49,7 @@ setup(
             'paper = auv_sim.cli.paper:main',
             'closed_loop = auv_sim.cli.closed_loop:main',
             'campaign = auv_sim.cli.campaign:main',
+            'tune = auv_sim.cli.tune:main',
         ],
     },
 )

@@ -1,5 +1,6 @@
 """External disturbances: pushes and waves (pure functions of time), a seeded current process,
-and scheduled parametric changes of the plant.
+and scheduled parametric changes of the plant (built from a scenario's config by
+`auv_sim.disturbance_config.schedule_from_config`).
 
 Wrenches are [X Y Z K M N] in base_link_fsd (N, Nm); currents are NED velocities (m/s).
 Config dicts give angles in degrees (``*_deg`` keys), converted on load.
@@ -9,7 +10,7 @@ from __future__ import annotations
 import bisect
 import copy
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -19,13 +20,13 @@ from numpy.typing import NDArray
 from auv_control.errors import ConfigError
 
 __all__ = ['Push', 'push_wrench', 'CurrentRun', 'CurrentState', 'GaussMarkovCurrent', 'Waves', 'DisturbanceSchedule',
-           'schedule_from_config']
+           'checked_float', 'checked_vector']
 
 Vec = NDArray[np.float64]
 FRAMES = ('world', 'body')
 
 
-def _check(name: str, value: Any, *, lo: float | None = None, strict: bool = False,
+def checked_float(name: str, value: Any, *, lo: float | None = None, strict: bool = False,
            hi: float | None = None) -> float:
     """A finite float with optional bounds; ConfigError naming ``name`` otherwise."""
     try:
@@ -41,7 +42,7 @@ def _check(name: str, value: Any, *, lo: float | None = None, strict: bool = Fal
     return v
 
 
-def _vector(name: str, value: Any, n: int) -> Vec:
+def checked_vector(name: str, value: Any, n: int) -> Vec:
     try:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError):
@@ -69,13 +70,13 @@ class Push:
     ramp_fraction: float = 0.1
 
     def __post_init__(self) -> None:
-        w = _vector('wrench', self.wrench, 6)
+        w = checked_vector('wrench', self.wrench, 6)
         w.flags.writeable = False
         object.__setattr__(self, 'wrench', w)
-        object.__setattr__(self, 'start', _check('start', self.start))
-        object.__setattr__(self, 'duration', _check('duration', self.duration, lo=0.0, strict=True))
+        object.__setattr__(self, 'start', checked_float('start', self.start))
+        object.__setattr__(self, 'duration', checked_float('duration', self.duration, lo=0.0, strict=True))
         object.__setattr__(self, 'ramp_fraction',
-                           _check('ramp_fraction', self.ramp_fraction, lo=0.0, strict=True, hi=0.5))
+                           checked_float('ramp_fraction', self.ramp_fraction, lo=0.0, strict=True, hi=0.5))
         if self.frame not in FRAMES:
             raise ConfigError(f'frame must be one of {FRAMES}, got {self.frame!r}')
 
@@ -141,16 +142,16 @@ class GaussMarkovCurrent:
     seed: int | np.random.SeedSequence = 0
 
     def __post_init__(self) -> None:
-        _check('min', self.v_min, lo=0.0)
+        checked_float('min', self.v_min, lo=0.0)
         if self.v_max != math.inf:
-            _check('max', self.v_max, lo=self.v_min)
-        _check('speed', self.mean_speed, lo=self.v_min, hi=self.v_max)
-        _check('direction', self.mean_direction)
-        _check('mu', self.mu, lo=0.0)
-        _check('sigma', self.sigma, lo=0.0)
-        _check('direction_mu', self.direction_mu, lo=0.0)
-        _check('direction_sigma', self.direction_sigma, lo=0.0)
-        _check('vertical', self.vertical)
+            checked_float('max', self.v_max, lo=self.v_min)
+        checked_float('speed', self.mean_speed, lo=self.v_min, hi=self.v_max)
+        checked_float('direction', self.mean_direction)
+        checked_float('mu', self.mu, lo=0.0)
+        checked_float('sigma', self.sigma, lo=0.0)
+        checked_float('direction_mu', self.direction_mu, lo=0.0)
+        checked_float('direction_sigma', self.direction_sigma, lo=0.0)
+        checked_float('vertical', self.vertical)
 
     def initial(self) -> CurrentState:
         """The state at the start of a run: the mean speed and direction."""
@@ -159,7 +160,7 @@ class GaussMarkovCurrent:
     def step(self, state: CurrentState, dt: float, noise: Sequence[float] | NDArray[np.float64]) -> CurrentState:
         """The state dt seconds later, for two standard normals ``noise`` (speed, direction):
         `auv_sim.plant_kernels.gauss_markov_current_s`, the step the batch core runs."""
-        dt = _check('dt', dt, lo=0.0, strict=True)
+        dt = checked_float('dt', dt, lo=0.0, strict=True)
         from auv_sim import plant_kernels as K  # here: checking a scenario needs no numba
         return CurrentState(*K.gauss_markov_current_s(
             float(state.speed), float(state.direction), float(self.mean_speed), float(self.mean_direction),
@@ -220,15 +221,15 @@ class Waves:
     _periods: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        _check('amplitude', self.amplitude, lo=0.0)
-        _check('surge_amplitude', self.surge_amplitude, lo=0.0)
-        _check('period', self.period, lo=0.0, strict=True)
-        _check('direction', self.direction)
-        _check('gravity', self.gravity, lo=0.0, strict=True)
+        checked_float('amplitude', self.amplitude, lo=0.0)
+        checked_float('surge_amplitude', self.surge_amplitude, lo=0.0)
+        checked_float('period', self.period, lo=0.0, strict=True)
+        checked_float('direction', self.direction)
+        checked_float('gravity', self.gravity, lo=0.0, strict=True)
         n = self.components
         if not isinstance(n, int) or isinstance(n, bool) or n < 1:
             raise ConfigError(f'components must be an integer >= 1, got {n!r}')
-        phases = tuple(_check('phases', p) for p in self.phases) or (0.0,) * n
+        phases = tuple(checked_float('phases', p) for p in self.phases) or (0.0,) * n
         if len(phases) != n:
             raise ConfigError(f'phases must have {n} entries (components), got {len(phases)}')
         object.__setattr__(self, 'phases', phases)
@@ -291,112 +292,3 @@ class DisturbanceSchedule:
         """
         lo, hi = bisect.bisect_right(self._times, t_prev), bisect.bisect_right(self._times, t)
         return [copy.deepcopy(c) for _, c in self.parametric[lo:hi]]
-
-
-def _mapping(value: Any, where: str, allowed: set[str]) -> Mapping[str, Any]:
-    if not isinstance(value, Mapping):
-        raise ConfigError(f'{where} must be a mapping, got {value!r}')
-    unknown = sorted(set(value) - allowed)
-    if unknown:
-        raise ConfigError(f'{where}: unknown key {unknown[0]!r}; allowed {sorted(allowed)}')
-    return value
-
-
-def _list(value: Any, where: str) -> Sequence[Any]:
-    if not isinstance(value, (list, tuple)):
-        raise ConfigError(f'{where} must be a list, got {value!r}')
-    return value
-
-
-def _need(cfg: Mapping[str, Any], key: str, where: str) -> Any:
-    if key not in cfg:
-        raise ConfigError(f'{where}: missing key {key!r}')
-    return cfg[key]
-
-
-def _push(cfg: Any, where: str) -> Push:
-    c = _mapping(cfg, where, {'start', 'duration', 'force', 'torque', 'frame', 'ramp_fraction'})
-    try:
-        wrench = np.concatenate([_vector('force', c.get('force', [0.0] * 3), 3),
-                                 _vector('torque', c.get('torque', [0.0] * 3), 3)])
-        return Push(start=_need(c, 'start', where), duration=_need(c, 'duration', where),
-                    wrench=wrench, frame=c.get('frame', 'world'),
-                    ramp_fraction=c.get('ramp_fraction', 0.1))
-    except ConfigError as err:
-        msg = str(err)
-        raise ConfigError(msg if msg.startswith(where) else f'{where}.{msg}') from None
-
-
-def _current(cfg: Any, seed: np.random.SeedSequence) -> GaussMarkovCurrent:
-    w = 'current'
-    c = _mapping(cfg, w, {'speed', 'direction_deg', 'mu', 'sigma', 'min', 'max', 'direction_mu',
-                          'direction_sigma_deg', 'vertical'})
-    v_max = c.get('max', math.inf)
-    args = dict(
-        mean_speed=_check(f'{w}.speed', _need(c, 'speed', w), lo=0.0),
-        mean_direction=math.radians(_check(f'{w}.direction_deg', c.get('direction_deg', 0.0))),
-        mu=_check(f'{w}.mu', c.get('mu', 0.0), lo=0.0),
-        sigma=_check(f'{w}.sigma', c.get('sigma', 0.0), lo=0.0),
-        v_min=_check(f'{w}.min', c.get('min', 0.0), lo=0.0),
-        v_max=v_max if v_max == math.inf else _check(f'{w}.max', v_max, lo=0.0),
-        direction_mu=_check(f'{w}.direction_mu', c.get('direction_mu', 0.0), lo=0.0),
-        direction_sigma=math.radians(_check(f'{w}.direction_sigma_deg',
-                                            c.get('direction_sigma_deg', 0.0), lo=0.0)),
-        vertical=_check(f'{w}.vertical', c.get('vertical', 0.0)))
-    try:
-        return GaussMarkovCurrent(**args, seed=seed)
-    except ConfigError as err:  # cross-field rules: min <= speed <= max
-        raise ConfigError(f'{w}.{err} (min={args["v_min"]}, max={args["v_max"]})') from None
-
-
-def _waves(cfg: Any, rng: np.random.Generator) -> Waves:
-    w = 'waves'
-    c = _mapping(cfg, w, {'amplitude', 'period', 'direction_deg', 'surge_amplitude', 'components'})
-    n = c.get('components', 1)
-    if not isinstance(n, int) or isinstance(n, bool) or n < 1:
-        raise ConfigError(f'{w}.components must be an integer >= 1, got {n!r}')
-    phases = tuple(rng.uniform(0.0, 2.0 * math.pi, n)) if n > 1 else (0.0,)
-    return Waves(amplitude=_check(f'{w}.amplitude', _need(c, 'amplitude', w), lo=0.0),
-                 period=_check(f'{w}.period', _need(c, 'period', w), lo=0.0, strict=True),
-                 direction=math.radians(_check(f'{w}.direction_deg', c.get('direction_deg', 0.0))),
-                 surge_amplitude=_check(f'{w}.surge_amplitude', c.get('surge_amplitude', 0.0), lo=0.0),
-                 components=n, phases=phases)
-
-
-def _change(cfg: Any, where: str) -> tuple[float, Change]:
-    c = _mapping(cfg, where, {'time', 'set'})
-    t = _check(f'{where}.time', _need(c, 'time', where))
-    values = _need(c, 'set', where)
-    if not isinstance(values, Mapping) or not values:
-        raise ConfigError(f'{where}.set must be a non-empty mapping of param: value, got {values!r}')
-    out: Change = {}
-    for name, v in values.items():
-        key = f'{where}.set.{name}'
-        if not isinstance(name, str) or not name.isidentifier():
-            raise ConfigError(f'{where}.set: parameter name must be an identifier, got {name!r}')
-        if isinstance(v, (list, tuple)):
-            out[name] = [_check(key, x) for x in v]
-        else:
-            out[name] = _check(key, v)
-    return t, out
-
-
-def schedule_from_config(cfg: Mapping[str, Any], seed: int) -> DisturbanceSchedule:
-    """Build a DisturbanceSchedule from a config dict (keys pushes, current, waves, parametric).
-
-    The seed fixes the current process and the wave phases (independent streams).
-
-    Raises:
-        ConfigError: naming the key and value.
-    """
-    c = _mapping({} if cfg is None else cfg, 'disturbances', {'pushes', 'current', 'waves', 'parametric'})
-    seed_current, seed_waves = np.random.SeedSequence(seed).spawn(2)
-    rng_waves = np.random.default_rng(seed_waves)
-    pushes = tuple(_push(p, f'pushes[{i}]') for i, p in enumerate(_list(c.get('pushes', []), 'pushes')))
-    changes = [_change(p, f'parametric[{i}]')
-               for i, p in enumerate(_list(c.get('parametric', []), 'parametric'))]
-    return DisturbanceSchedule(
-        pushes=pushes,
-        current_model=None if c.get('current') is None else _current(c['current'], seed_current),
-        waves=None if c.get('waves') is None else _waves(c['waves'], rng_waves),
-        parametric=changes)

@@ -15,7 +15,8 @@ from typing import Any
 
 from auv_control import scenario as mission
 from auv_control.errors import ConfigError
-from auv_sim.disturbance import DisturbanceSchedule, schedule_from_config
+from auv_sim.disturbance import DisturbanceSchedule
+from auv_sim.disturbance_config import schedule_from_config
 from auv_sim.realism import PlantProfile, load_profile
 
 __all__ = ['LabScenario', 'load_scenario', 'scenario_from_config']

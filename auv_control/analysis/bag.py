@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import json
 import struct
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -45,13 +45,21 @@ import numpy as np
 from auv_control.analysis.mcap_io import BagMessage, custom_data, decode, mcap_files, read_mcap, read_messages
 from auv_control.analysis.provenance import provenance, provenance_of
 from auv_control.analysis.run import NS, Run, Series, Stamps, Vec, Window, format_times, sample_reference
+from auv_control.analysis.run_facts import (
+    FAILSAFE_FRAME,
+    answered_twice,
+    controller_events,
+    controller_label,
+    failsafe_stamps,
+    stamp_ns,
+)
 from auv_control.bag_format import COUNTS_KEY, PROVENANCE_TOPIC, RUN_STATUS_KEY, STATUS_TOPIC
 from auv_control.errors import BagError
 from auv_control.kinematics import euler_from_quat
 
 # the data types (analysis.run) and the file reading (analysis.mcap_io) are re-exported here
-__all__ = ['TOPICS', 'BagMessage', 'Run', 'Series', 'Window', 'answered_twice', 'controller_events', 'controller_label',
-           'failsafe_stamps', 'format_times', 'provenance_of', 'read_messages', 'read_run', 'sample_reference']
+__all__ = ['TOPICS', 'BagMessage', 'Run', 'Series', 'Window', 'format_times', 'provenance_of', 'read_messages',
+           'read_run', 'sample_reference']
 
 #: Topics read (relative names of docs/interfaces.md; matched in any namespace).
 TOPICS = {
@@ -66,7 +74,6 @@ TOPICS = {
 #: Topics the metrics need: their absence is a warning.
 REQUIRED = ('odometry', 'reference', 'wrench', 'internals', 'thrust')
 PARAMETER_EVENTS = 'parameter_events'
-FAILSAFE_FRAME = 'failsafe'
 #: Topics whose stamps answer a sensor sample: a stamp answered twice differently is a warning.
 ANSWERS = ('wrench', 'thrust')
 
@@ -76,10 +83,6 @@ def _find_topic(present: Iterable[str], rel: str, warnings: list[str]) -> str | 
     if len(cands) > 1:
         warnings.append(f'several {rel!r} topics {cands}: using {cands[0]}')
     return cands[0] if cands else None
-
-
-def _stamp(msg: Any) -> int:
-    return int(msg.header.stamp.sec) * NS + int(msg.header.stamp.nanosec)
 
 
 def _sorted_unique(stamps: list[int], rows: list[Any]) -> tuple[Stamps, list[Any]]:
@@ -104,7 +107,7 @@ def _euler(q: Any) -> Vec:
 def _vec6_series(msgs: list[Any], get: Any) -> Series:
     if not msgs:
         return Series.empty(6)
-    s, rows = _sorted_unique([_stamp(m) for m in msgs], msgs)
+    s, rows = _sorted_unique([stamp_ns(m) for m in msgs], msgs)
     return Series(s, np.array([get(m) for m in rows], dtype=np.float64).reshape(-1, 6))
 
 
@@ -112,7 +115,7 @@ def _named_series(msgs: list[Any], attr: str) -> Series:
     """JointState -> Series of ``attr`` (effort/position) aligned by name (NaN if absent)."""
     if not msgs:
         return Series.empty(0)
-    s, rows = _sorted_unique([_stamp(m) for m in msgs], msgs)
+    s, rows = _sorted_unique([stamp_ns(m) for m in msgs], msgs)
     names: list[str] = []
     for m in rows:
         names.extend(n for n in m.name if n not in names)
@@ -139,7 +142,7 @@ def _internals(msgs: list[Any], warnings: list[str]) -> dict[str, dict[str, tupl
 
 
 def _window(msg: Any) -> Window:
-    t0 = _stamp(msg)
+    t0 = stamp_ns(msg)
     n = len(msg.points)
     times = np.empty(n, dtype=np.int64)
     eta, eta_dot, eta_ddot = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
@@ -199,73 +202,6 @@ def _run_status(rows: list[tuple[int, str, bytes]] | None, custom: Mapping[str, 
         if status is not None:
             return status
     return _json_object(custom.get(RUN_STATUS_KEY), f'custom data {RUN_STATUS_KEY}', warnings)
-
-
-def answered_twice(msgs: Sequence[Any], rows: Sequence[tuple[int, str, bytes]]) -> Stamps:
-    """Stamps (sorted, int ns) that occur in several messages with different serialized contents.
-
-    Args:
-        msgs: Decoded messages with a header.
-        rows: Their (publish_time, msgtype, CDR bytes), in the same order.
-    """
-    payloads: dict[int, set[bytes]] = {}
-    for m, row in zip(msgs, rows, strict=True):
-        payloads.setdefault(_stamp(m), set()).add(row[2])
-    return np.array(sorted(k for k, v in payloads.items() if len(v) > 1), dtype=np.int64)
-
-
-def failsafe_stamps(msgs: Sequence[Any]) -> Stamps:
-    """Sorted distinct stamps (int ns) of messages whose ``header.frame_id`` is 'failsafe'."""
-    return np.array(sorted({_stamp(m) for m in msgs if m.header.frame_id == FAILSAFE_FRAME}), dtype=np.int64)
-
-
-def controller_events(msgs: Sequence[Any], rows: Sequence[tuple[int, str, bytes]]) -> list[tuple[int, str]]:
-    """(time ns, value) of every ``controller_type`` declared or set in ParameterEvents, in
-    time order; the time is the event's stamp (the node clock: sim time in the suite), else
-    its publish time (the recorder's log time)."""
-    out = []
-    for m, row in zip(msgs, rows, strict=True):
-        t = int(m.stamp.sec) * NS + int(m.stamp.nanosec) or row[0]
-        for p in list(m.new_parameters) + list(m.changed_parameters):
-            if p.name == 'controller_type' and p.value.type == 4:  # PARAMETER_STRING
-                out.append((t, str(p.value.string_value)))
-    out.sort(key=lambda e: e[0])
-    return out
-
-
-def controller_label(initial: str | None, events: Sequence[tuple[int, str]], t0_ns: int | None,
-                     t1_ns: int | None) -> tuple[str | None, list[tuple[float, str, str]]]:
-    """The controller types in effect over the control samples [t0, t1] and the switches.
-
-    Args:
-        initial: The type before any event (provenance), or None.
-        events: From :func:`controller_events`.
-        t0_ns: First control sample stamp (None: no samples, then every event counts).
-        t1_ns: Last control sample stamp.
-
-    Returns:
-        (label, switches): types joined by '+' in the order they ran (None when nothing is
-        known), and (time s, old, new) per change of value.
-
-    Examples:
-        >>> controller_label('iagsta', [(5 * NS, 'agsta')], 0, 10 * NS)
-        ('iagsta+agsta', [(5.0, 'iagsta', 'agsta')])
-        >>> controller_label('iagsta', [(0, 'iagsta'), (5 * NS, 'agsta')], 6 * NS, 10 * NS)[0]
-        'agsta'
-    """
-    current = initial
-    ran: list[str] = []
-    switches: list[tuple[float, str, str]] = []
-    for t, value in events:
-        if current is not None and value != current:
-            switches.append((t / NS, current, value))
-        if t0_ns is not None and t > t0_ns and current is not None and current not in ran:
-            ran.append(current)
-        if t1_ns is None or t <= t1_ns:
-            current = value
-    if current is not None and current not in ran:
-        ran.append(current)
-    return ('+'.join(ran) if ran else None), switches
 
 
 def read_run(bag_dir: str | Path) -> Run:
@@ -353,7 +289,7 @@ def read_run(bag_dir: str | Path) -> Run:
 
     odom = decoded['odometry']
     if odom:
-        t_ns, odom_rows = _sorted_unique([_stamp(m) for m in odom], odom)
+        t_ns, odom_rows = _sorted_unique([stamp_ns(m) for m in odom], odom)
         pose = [m.pose.pose for m in odom_rows]
         eta = np.array([_xyz(p.position) + list(_euler(p.orientation)) for p in pose]).reshape(-1, 6)
         nu = np.array([_xyz(m.twist.twist.linear) + _xyz(m.twist.twist.angular) for m in odom_rows]).reshape(-1, 6)
@@ -372,7 +308,7 @@ def read_run(bag_dir: str | Path) -> Run:
         return _xyz(m.wrench.force) + _xyz(m.wrench.torque)
 
     name = bag.name if bag.is_dir() else bag.stem
-    wrench_ns = [_stamp(m) for m in decoded['wrench']]
+    wrench_ns = [stamp_ns(m) for m in decoded['wrench']]
     label, switches = controller_label(_name(prov, ('controller_type', 'controller')), ctrl_events,
                                        min(wrench_ns, default=None), max(wrench_ns, default=None))
     for t, old, new in switches:

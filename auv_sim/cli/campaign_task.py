@@ -81,7 +81,7 @@ def _build(cases, duration):
     from auv_sim.batch import BatchCase
     from auv_sim.cli.campaign_file import plant_profile
     from auv_sim.closed_loop import LoopConfig
-    from auv_sim.disturbance import schedule_from_config
+    from auv_sim.disturbance_config import schedule_from_config
     from auv_sim.realism import draw_plant
     from auv_sim.scenario import load_scenario
     sc = load_scenario(cases[0]['scenario'])

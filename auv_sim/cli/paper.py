@@ -2,7 +2,7 @@
 each, recorded to MCAP in lockstep) and as a Monte Carlo over seeds on the batch core, then
 tables, figures and a report whose first screen is the claims judged over the seeds.
 
-    paper [--out DIR] [--duration S] [--jobs N] [--mc-seeds N] [--plant-profile NAME]
+    paper [--out DIR] [--duration S] [--jobs N] [--mc-seeds N] [--plant-profile NAME] [--tune]
 
 Gains: config/params/controller_<law>_tuned.yaml when both laws have one (the node-suite
 runs take it as a params file; the Monte Carlo runs once with it and once with the defaults,
@@ -55,11 +55,14 @@ def tuned_files() -> dict[str, Path] | None:
 
 
 def _run_one(job: tuple[int, str, str], out: Path, duration: float | None,
-             compose: bool = False, params: dict[str, Path] | None = None) -> tuple[str, str, int, float]:
+             compose: bool = False, params: dict[str, Path] | None = None,
+             plant_profile: str = '') -> tuple[str, str, int, float]:
     i, scenario, controller = job
     bag = out / 'bags' / f'{scenario}_{controller}'
     args = ['--scenario', scenario, '--controller', controller, '--record', str(bag),
             '--log-dir', str(out / 'logs' / f'{scenario}_{controller}')]
+    if plant_profile:
+        args += ['--plant-profile', plant_profile]
     if params:
         args += ['--params-file', str(params[controller])]
     if duration is not None:
@@ -185,7 +188,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--mc-seeds', type=int, default=100,
                     help='Monte Carlo seeds per scenario and law on the batch core (0: none; default 100)')
     ap.add_argument('--plant-profile', default=DEFAULT_PROFILE,
-                    help=f'plant profile of the Monte Carlo: ideal, pool, or a YAML path (default {DEFAULT_PROFILE})')
+                    help=f'plant profile of the node-suite runs and the Monte Carlo: ideal, pool, or a YAML '
+                    f'path (default {DEFAULT_PROFILE})')
+    ap.add_argument('--tune', action='store_true',
+                    help='first re-tune the four laws (auv_sim.cli.tune; docs/tuning.md) and rewrite '
+                    'config/params/controller_<law>_tuned.yaml, then run the comparison with them')
     args = ap.parse_args(argv)
     if args.mc_seeds < 0:
         ap.error('--mc-seeds must be >= 0')
@@ -197,6 +204,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f'paper: {err}', file=sys.stderr)
         return 2
     walls: dict[str, float] = {}
+    if args.tune and not args.report_only:
+        from auv_sim.cli.tuning_files import tune_and_write
+        t0 = time.monotonic()
+        print('paper: re-tuning IAGSTA, AGSTA, GSTA and PID (docs/tuning.md)', file=sys.stderr)
+        tune_and_write(args.out / 'tune', params_dir=config_dir() / 'params', progress=True)
+        walls['tuning'] = time.monotonic() - t0
     params = tuned_files()
     if args.report_only:
         return write_report(args.out, [], walls, None, args, params)
@@ -210,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
     failed = []
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         for n, (sc, ctrl, code, wall) in enumerate(pool.map(
-                lambda j: _run_one(j, args.out, args.duration, args.compose, params), jobs), 1):
+                lambda j: _run_one(j, args.out, args.duration, args.compose, params, args.plant_profile), jobs), 1):
             print(f'paper: [{n}/{len(jobs)}] {sc} {ctrl}: {"ok" if code == 0 else f"exit {code}"} ({wall:.1f} s)',
                   file=sys.stderr)
             if code != 0:

@@ -16,8 +16,8 @@ from auv_sim.disturbance import (
     Push,
     Waves,
     push_wrench,
-    schedule_from_config,
 )
+from auv_sim.disturbance_config import schedule_from_config
 
 CONFIG = {
     'pushes': [{'start': 20.0, 'duration': 0.5, 'force': [0, 0, -40], 'torque': [0, 0, 0],

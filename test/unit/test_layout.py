@@ -145,12 +145,7 @@ def test_the_command_line_modules_import_each_other_without_a_cycle():
 MAX_LINES = 400  # issue 13: a module above this is split along its seams
 #: modules over the limit, each with the reason it stays for now (the test fails once one of
 #: them is back under the limit, so the list cannot go stale)
-LONG_MODULES = {
-    'auv_sim/disturbance.py': ('402 lines since its kernels are imported where they step (bringup checks a '
-                               'scenario without numba); its config parsing (schedule_from_config) is the seam'),
-    'auv_control/analysis/bag.py': ('405 lines: just changed for the bag timestamps (issue 12, merged while this '
-                                    'test was written); its split is the next layout step'),
-}
+LONG_MODULES: dict[str, str] = {}
 
 
 @pytest.mark.parametrize('package', PACKAGES)
