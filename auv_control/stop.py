@@ -32,6 +32,15 @@ class Stop:
             signal.signal(sig, self._on_signal)
         sys.unraisablehook = _quiet_unraisable
 
+    def closing(self) -> None:
+        """The process is past its clean stop and about to exit: further signals are ignored.
+        Python's finalisation resets a signal with a Python handler to its default action
+        (SIGTERM: die, exit -15) but keeps an ignored one ignored, so a signal during the
+        interpreter's last milliseconds cannot turn a clean exit into a kill."""
+        self.requested = True
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
+
     def _on_signal(self, _signum: int, _frame: Any) -> None:
         self.requested = True
         if not (self.spinning or self.defer):

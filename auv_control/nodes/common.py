@@ -248,6 +248,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
         if executor is not None:
             executor.shutdown()
         rclpy.try_shutdown()
+        STOP.closing()
     return code
 
 

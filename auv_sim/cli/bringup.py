@@ -223,6 +223,7 @@ def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
         if executor is not None:
             executor.shutdown()
         rclpy.try_shutdown()
+        STOP.closing()
     return code
 
 

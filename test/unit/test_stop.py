@@ -1,0 +1,26 @@
+"""auv_control.stop: a signal at any moment of a node process's life ends it with exit 0."""
+import subprocess
+import sys
+
+# after closing(), a SIGTERM (here sent to itself, as a late launch or test runner would) is
+# ignored: Python's finalisation would otherwise reset the handler and let SIGTERM kill the
+# process (exit -15) in its last milliseconds
+CLOSED = ('import os, signal, time; from auv_control.stop import STOP; STOP.install(); STOP.closing(); '
+          'os.kill(os.getpid(), signal.SIGTERM); time.sleep(0.2); print("alive", flush=True)')
+# before the spin, a signal ends the process at once with exit 0 (nothing to close yet)
+STARTING = ('import os, signal, time; from auv_control.stop import STOP; STOP.install(); '
+            'os.kill(os.getpid(), signal.SIGTERM); time.sleep(0.2); print("alive", flush=True)')
+
+
+def _run(code):
+    return subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
+
+
+def test_a_signal_after_the_clean_stop_is_ignored_and_the_process_exits_0():
+    res = _run(CLOSED)
+    assert res.returncode == 0 and res.stdout.strip() == 'alive', res.stderr
+
+
+def test_a_signal_before_the_spin_exits_0_at_once():
+    res = _run(STARTING)
+    assert res.returncode == 0 and res.stdout.strip() == '', res.stderr
