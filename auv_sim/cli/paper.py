@@ -233,6 +233,11 @@ def main(argv: list[str] | None = None) -> int:
     return write_report(args.out, failed, walls, args.compose, args, params)
 
 
+def _gain_files(params: dict[str, Path]) -> str:
+    root = config_dir().parent
+    return ', '.join(str(p.relative_to(root)) if p.is_relative_to(root) else str(p) for p in params.values())
+
+
 def _monte_carlo(args, params: dict[str, Path] | None, walls: dict[str, float]):
     """The Monte Carlo (tuned gains when there are, then the defaults too), or (None, None)."""
     from auv_sim.cli.montecarlo import gains_from_params_file, run_montecarlo
@@ -241,13 +246,11 @@ def _monte_carlo(args, params: dict[str, Path] | None, walls: dict[str, float]):
     runs = {}
     gain_sets: list[tuple[str, dict[str, Any] | None]] = [('defaults', None)]
     if params:
-        gain_sets.insert(0, ('tuned (' + ', '.join(str(p.relative_to(config_dir().parent)) if p.is_relative_to(
-            config_dir().parent) else str(p) for p in params.values()) + ')',
-            {law: gains_from_params_file(p, law) for law, p in params.items()}))
+        gain_sets.insert(0, (f'tuned ({_gain_files(params)})', {law: gains_from_params_file(p, law) for law, p in params.items()}))
     for label, gains in gain_sets:
         t0 = time.monotonic()
         runs[label] = run_montecarlo(args.mc_seeds, args.plant_profile, gains, label, args.duration)
-        key = 'Monte Carlo' + (f' ({label.split(" ")[0]} gains)' if params else '')
+        key = 'Monte Carlo' + ({'tuned': ' (tuned gains)', 'defaults': ' (default gains)'}[label.split(' ')[0]] if params else '')
         walls[key] = time.monotonic() - t0
         n = sum(len(r) for r in runs[label].seeds.values()) * 2
         print(f'paper: {key}: {n} batch-core runs in {walls[key]:.1f} s', file=sys.stderr)
@@ -295,8 +298,8 @@ def write_report(out: Path, failed: list, walls: dict[str, float], compose: bool
             _write_cases(mc_defaults, out / 'montecarlo' / 'cases_defaults.csv')
         walls['Monte Carlo statistics and figures'] = time.monotonic() - t_mc_report
     node_line = ('' if not walls.get('node-suite runs') else
-                 f' (gains: {"tuned, the same files as the Monte Carlo" if params else "defaults"}; plant profile '
-                 'ideal: the node suite takes no plant profile yet)')
+                 f' (gains: {_gain_files(params) + ", the same as the Monte Carlo" if params else "defaults"}; '
+                 f'plant profile `{args.plant_profile}`, seed: each scenario\'s own, the Monte Carlo\'s first)')
     report = ['# The paper\'s comparison on the auv_control node suite', '']
     if mc_parts:
         report += ['## The paper\'s claims over the seeds (Monte Carlo)', '', *mc_parts['claims'], '']

@@ -163,12 +163,13 @@ def claims_table(claims: Sequence[Claim], second: Sequence[Claim] | None = None,
               'effect: IAGSTA - AGSTA, Hodges-Lehmann [95 % CI]', f'verdict{label}', 'Holm p']
     if second is not None:
         header.append(f'verdict{second_label}')
-    other = {(c.scenario, c.text): c.verdict for c in second or []}
+    # the same claims in the same order (a gain claim's text carries its own figures)
+    other = [c.verdict for c in second] if second is not None and len(second) == len(claims) else None
     rows = []
-    for c, h in zip(claims, adj, strict=True):
+    for i, (c, h) in enumerate(zip(claims, adj, strict=True)):
         row = [c.scenario, c.text, c.iagsta, c.agsta, c.effect, f'**{c.verdict}**', format_p(float(h))]
         if second is not None:
-            row.append(other.get((c.scenario, c.text), 'N.C.'))
+            row.append(other[i] if other is not None else 'N.C.')
         rows.append(row)
     return _md(header, rows)
 
@@ -227,10 +228,8 @@ def bag_check(mc: MonteCarlo, results) -> list[str]:
         rows.append([sc, law.upper(), f'{METRICS[m][0]} {AXIS_NAME[axis]}', _g(v), _g(seed0),
                      f'{(v - seed0) / seed0:+.2%}' if seed0 else 'N.C.', f'{pct:.0f}',
                      'yes' if inside else '**no**'])
-    head = [f'{len(rows)} bag metrics; {outside} outside the 2.5-97.5 % of the batch seeds.'
-            + (f' The bags ran the ideal plant (the node suite takes no plant profile yet), the batch the '
-               f'`{mc.profile}` profile: "bag vs batch" is the profile\'s difference as much as the paths\'.'
-               if mc.profile != 'ideal' else ''), '']
+    head = [f'{len(rows)} bag metrics; {outside} outside the 2.5-97.5 % of the batch seeds (plant profile '
+            f'`{mc.profile}` on both paths).', '']
     return head + _md(['scenario', 'law', 'metric', 'bag (node suite)', 'batch, same seed', 'bag vs batch',
                        'percentile of the bag among the seeds', 'inside 2.5-97.5 %'], rows)
 
@@ -265,7 +264,7 @@ def mc_figures(mc: MonteCarlo, out: Path, results=(), prefix: str = 'montecarlo'
                   for sc in scenarios for axis in AXES for law in LAWS}
         bag = {(sc, axis, law.upper()): bags[(sc, law, f'{m}_{axis}')]
                for sc in scenarios for axis in AXES for law in LAWS if (sc, law, f'{m}_{axis}') in bags}
-        label = 'node suite (bag)' if mc.profile == 'ideal' else 'node suite (bag, ideal plant)'
+        label = 'node suite (bag)'
         paths.append(plots.save(metric_boxes(title, unit, scenarios, AXES, values, bag, bag_label=label),
                                 out / prefix / f'box_{m}.png'))
     for sc in scenarios:
@@ -289,7 +288,7 @@ def mc_section(mc: MonteCarlo, paper: dict, results=(), defaults: MonteCarlo | N
              'claims; "Holm p" is the Holm-Bonferroni p over the claims of this table. Medians with the 95 % '
              'percentile-bootstrap interval of the median; shares with the 95 % Wilson interval '
              '(docs/statistics.md).' + (f' **{len(failed)} cases failed** (left out of their pairs).' if failed else '')]
-    lab = f' ({mc.gains_label})' if second is not None else ''
+    lab = f' ({mc.gains_label.split(" (")[0]})' if second is not None else ''  # the files are named above
     out = {'claims': intro + [''] + claims_table(claims, second, lab, f' ({defaults.gains_label})' if defaults else ''),
            'detail': ['### Metrics over the seeds', '', *metric_table(mc), '']}
     if results:
