@@ -3,8 +3,9 @@ into the plant (commit 73a9ae1): sha256 of every logged array of a batch over ev
 recorded by `python test/unit/test_ideal_unchanged.py OUT.json` on that commit's tree.
 
 Bits depend on the CPU's instruction set (FMA contraction, vector width is neutral), so the
-digests are compared on a CPU with the recorded features and the test is skipped elsewhere;
-the 1e-9 agreement tests (test_batch.py) cover every machine."""
+digests are compared on a CPU with the recorded features; on every CPU the final plant states
+(`final_x`, recorded beside them on the same CPU, equal bit for bit to 73a9ae1's there) must
+agree to 1e-9."""
 from __future__ import annotations
 
 import hashlib
@@ -24,8 +25,9 @@ def cpu_features() -> str:
     return llvm.get_host_cpu_features().flatten()
 
 
-def digests() -> dict[str, str]:
-    """sha256 per scenario and logged series of a 3 s batch (4 controllers, own seeds and plants)."""
+def digests(final_x: dict[str, list] | None = None) -> dict[str, str]:
+    """sha256 per scenario and logged series of a 3 s batch (4 controllers, own seeds and plants);
+    `final_x` receives the final plant states per scenario."""
     from auv_control.params import params_from_flat
     from auv_control.vehicle import load_vehicle
     from auv_sim.batch import BatchCase, simulate_batch
@@ -44,21 +46,27 @@ def digests() -> dict[str, str]:
         for key in sorted(res.logs):
             out[f'{name}/{key}'] = hashlib.sha256(np.ascontiguousarray(res.logs[key]).tobytes()).hexdigest()
         out[f'{name}/x'] = hashlib.sha256(np.ascontiguousarray(res.x).tobytes()).hexdigest()
+        if final_x is not None:
+            final_x[name] = np.asarray(res.x).tolist()
     return out
 
 
 def test_ideal_runs_are_bit_identical_to_before_the_profile():
-    import pytest
     rec = json.loads(DATA.read_text())
-    if rec['cpu_features'] != cpu_features():
-        pytest.skip('digests were recorded on a CPU with other features')
-    got = digests()
+    final_x: dict[str, list] = {}
+    got = digests(final_x)
     assert sorted(got) == sorted(rec['digests'])
-    changed = [k for k in got if got[k] != rec['digests'][k]]
-    assert not changed, f'ideal runs changed: {changed}'
+    for name in SCENARIOS:
+        np.testing.assert_allclose(final_x[name], rec['final_x'][name], rtol=1e-9, atol=1e-12, err_msg=name)
+    if rec['cpu_features'] == cpu_features():  # the recorded instruction set: bit for bit
+        changed = [k for k in got if got[k] != rec['digests'][k]]
+        assert not changed, f'ideal runs changed: {changed}'
 
 
 if __name__ == '__main__':
     DATA.parent.mkdir(exist_ok=True)
+    fx: dict[str, list] = {}
+    d = digests(fx)
     Path(sys.argv[1]).write_text(json.dumps({'commit': sys.argv[2] if len(sys.argv) > 2 else '',
-                                             'cpu_features': cpu_features(), 'digests': digests()}, indent=1) + '\n')
+                                             'cpu_features': cpu_features(), 'digests': d, 'final_x': fx},
+                                            indent=1) + '\n')
