@@ -14,34 +14,21 @@ from functools import lru_cache
 import numpy as np
 from rosbags.typesys import Stores, get_typestore
 
+from auv_control.bag_format import CONTRACT_TOPICS, LATCHED
 from auv_control.frames import Transform, odom_to_base_link, static_transforms
 
 TF_TYPE = 'tf2_msgs/msg/TFMessage'
 ODOMETRY_TOPIC = 'odometry/ground_truth'
 
-#: topic -> type served by default: the data contract (docs/interfaces.md) and the visuals
+#: topic -> type served by default: the data contract (docs/interfaces.md) but the ROS graph's
+#: own topics and the current, plus TF
 VIEW_TOPICS: dict[str, str] = {
-    '/clock': 'rosgraph_msgs/msg/Clock',
-    'sensors/pressure': 'sensor_msgs/msg/FluidPressure',
-    'sensors/imu': 'sensor_msgs/msg/Imu',
-    ODOMETRY_TOPIC: 'nav_msgs/msg/Odometry',
-    'thrusters/state': 'sensor_msgs/msg/JointState',
-    'thrusters/command': 'sensor_msgs/msg/JointState',
-    'thrusters/markers': 'visualization_msgs/msg/MarkerArray',
-    'reference': 'trajectory_msgs/msg/MultiDOFJointTrajectory',
-    'reference/path': 'nav_msgs/msg/Path',
-    'disturbance/wrench': 'geometry_msgs/msg/WrenchStamped',
-    'controller/wrench': 'geometry_msgs/msg/WrenchStamped',
-    'controller/internals': 'sensor_msgs/msg/JointState',
-    'allocator/unmet': 'geometry_msgs/msg/WrenchStamped',
-    'simulator/status': 'std_msgs/msg/String',
-    'robot_description': 'std_msgs/msg/String',
-    'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    **{t: ty for t, ty in CONTRACT_TOPICS.items() if t not in ('/parameter_events', '/rosout', 'disturbance/current')},
     '/tf': TF_TYPE,
     '/tf_static': TF_TYPE,
 }
 #: published latched (transient local): subscribed so, and re-sent to a client that subscribes late
-LATCHED_TOPICS = frozenset({'reference', 'reference/path', 'simulator/status', 'robot_description', '/tf_static'})
+LATCHED_TOPICS = LATCHED | {'/tf_static'}
 
 
 @lru_cache(maxsize=1)
