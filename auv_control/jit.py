@@ -1,6 +1,16 @@
 """numba set-up shared by every kernel module; imported before anything is compiled.
 
-* JIT options: `JIT` for kernels, `JIT_INLINE` for the small helpers of their hot loops.
+* JIT options: `JIT` for kernels; for the helpers of their hot loops `JIT_INLINE` (numba's
+  IR-level inlining) or `JIT_CALLED` (LLVM-level: ``forceinline``, LLVM's alwaysinline).
+  numba's IR inlining re-runs its front end (bytecode to IR, then typing) for every copy: a
+  helper inlined at 72 call sites of the batch core's call tree was 72 front-end runs, and
+  the 451 copies of that tree were 52 % of its compile time. A `JIT_CALLED` helper is
+  typed and lowered once per signature, and LLVM inlines it into every caller, so the lane
+  loops are the same straight-line SIMD code and round the same (the same instructions,
+  contracted to FMA the same way: test_ideal_unchanged). It suits the small leaves used
+  many times and the big helpers used a few times (the dynamics, 5 copies). Not for deep
+  chains: LLVM re-optimises an inlined helper in the library of every caller up the chain
+  (everything `JIT_CALLED` made LLVM 74 % of a longer compile).
 * Node entry points (`node_entries`): the single-vehicle kernels that the public core
   functions (and so the ROS nodes) call from Python are compiled without numba's IR-level
   inlining of the big helpers marked `node_called`. `inline='always'` makes numba type the
@@ -54,6 +64,7 @@ config: Any = _numba_config
 
 JIT: dict[str, Any] = dict(cache=True, error_model='numpy', fastmath={'contract'})
 JIT_INLINE: dict[str, Any] = dict(JIT, inline='always')  # numba IR-level inlining
+JIT_CALLED: dict[str, Any] = dict(JIT, forceinline=True)  # compiled once per signature, inlined by LLVM
 
 _ROOT = Path(__file__).resolve().parents[1]
 _PACKAGES = ('auv_sim', 'auv_control')
@@ -170,8 +181,8 @@ def node_twin(dispatcher):
     fn.__module__ = module
     fn.__doc__ = f.__doc__
     from numba import njit
-    inline = 'never' if id(dispatcher) in _NODE_CALLED else dispatcher.targetoptions.get('inline', 'never')
-    opts = dict(JIT, inline=inline)
+    opts = dict(JIT) if id(dispatcher) in _NODE_CALLED else dict(JIT, **{
+        k: v for k, v in dispatcher.targetoptions.items() if k in ('inline', 'forceinline')})
     twin = _TWINS[id(dispatcher)] = njit(**opts)(fn)
     if fill:
         original = _ORIGINAL_GLOBALS.get(module, vars(sys.modules[module]))
@@ -236,25 +247,33 @@ def lazy_vectorize(signatures: list[str], **options):
 
 class CompileReporter(numba_event.Listener):
     """numba "numba:compile" events (fired on a cache miss only, not on a cache load): one
-    stderr line at the first compile of the process, and (qualified name, seconds) of every
-    outermost compile in `log` (nested compiles count in their caller's seconds)."""
+    stderr line at the first compile of the process, (qualified name, seconds) of every
+    outermost compile in `log` (nested compiles count in their caller's seconds), and of every
+    compile, nested ones too, its own seconds (without those of the compiles nested in it) in
+    `own`: the sum of `own` is that of `log`."""
 
     def __init__(self) -> None:
         self.log: list[tuple[str, float]] = []
+        self.own: list[tuple[str, float]] = []
         self.announce = os.environ.get('AUV_QUIET_COMPILE', '') == ''
-        self._started: list[float] = []
+        self._started: list[list[float]] = []  # per open compile: start, seconds of the nested ones
 
     def on_start(self, event) -> None:
         if not self._started and not self.log and self.announce:
             name = _kernel_name(event.data['dispatcher'])
             print(f'[{Path(sys.argv[0]).name or "python"}] compiling numba kernels ({name} first; once per '
                   f'install or kernel edit, cached after) ...', file=sys.stderr, flush=True)
-        self._started.append(time.perf_counter())
+        self._started.append([time.perf_counter(), 0.0])
 
     def on_end(self, event) -> None:
-        t = time.perf_counter() - self._started.pop()
-        if not self._started:
-            self.log.append((_kernel_name(event.data['dispatcher']), t))
+        t0, nested = self._started.pop()
+        t = time.perf_counter() - t0
+        name = _kernel_name(event.data['dispatcher'])
+        self.own.append((name, t - nested))
+        if self._started:
+            self._started[-1][1] += t
+        else:
+            self.log.append((name, t))
 
 
 def _kernel_name(dispatcher) -> str:

@@ -16,7 +16,7 @@ from collections import namedtuple
 
 from numba import njit
 
-from auv_control.jit import JIT, JIT_INLINE, lazy_vectorize, node_called, node_entries
+from auv_control.jit import JIT, JIT_CALLED, JIT_INLINE, lazy_vectorize, node_called, node_entries
 from auv_control.kinematics_kernels import (
     euler_trig_s,
     j_dot_s,
@@ -155,7 +155,7 @@ def euler_trig_t(eta, trig, L):
          trig[6 * L + l]) = euler_trig_s(eta[3 * L + l], eta[4 * L + l], eta[5 * L + l])
 
 
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def _j_inv_s(R, Ti, y0, y1, y2, y3, y4, y5):
     """J(eta)^-1 y = [R^T y[:3]; T^-1 y[3:]] for R, T^-1 row-major 9-tuples."""
     return (0.0 + R[0] * y0 + R[3] * y1 + R[6] * y2, 0.0 + R[1] * y0 + R[4] * y1 + R[7] * y2,

@@ -14,7 +14,7 @@ import math
 
 from numba import njit
 
-from auv_control.jit import JIT, JIT_INLINE, node_called, node_entries  # numba set-up first
+from auv_control.jit import JIT, JIT_CALLED, JIT_INLINE, node_called, node_entries  # numba set-up first
 from auv_control.vecmath import asin_s, atan2_s, sincos_s
 
 
@@ -183,7 +183,7 @@ def euler_from_quat_into(q, out):
     out[0], out[1], out[2] = euler_s(q[0], q[1], q[2], q[3])
 
 
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def rotation_scaled_s(w, x, y, z, s):
     """Rotation matrix body -> NED (row-major 9-tuple) of the quaternion w + xi + yj + zk of
     any norm, given s = 2 / |q|^2 (one division, no square root, for the RK4 stages)."""
@@ -223,7 +223,7 @@ def quat_multiply_into(a, b, out):
     out[0], out[1], out[2], out[3] = quat_multiply_s(a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3])
 
 
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def quat_rate_s(w, x, y, z, p, q, r):
     """q_dot = 1/2 q (x) [0, omega] for body rates omega  [P eq. 2], angular part."""
     return (0.5 * (-x * p - y * q - z * r), 0.5 * (w * p + y * r - z * q),

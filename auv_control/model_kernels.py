@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from auv_control.jit import JIT_INLINE, node_called, node_entries  # numba set-up first
+from auv_control.jit import JIT_CALLED, JIT_INLINE, node_called, node_entries  # numba set-up first
 
 # --- vehicle vector layout (VehicleParams -> pv) ----------------------------------------
 PV_M, PV_MI, PV_DL, PV_DQ, PV_DS = 0, 36, 72, 78, 84
@@ -86,14 +86,14 @@ def coriolis_into(M, nu, C):
 # The dynamics below read a vehicle's parameters from the lane array pv (PV_LEN * L): entry c
 # of vehicle l is pv[c * L + l].
 
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def _ms_row_s(pv, l, L, i, n0, n1, n2, n3, n4, n5):
     """Row i of Ms nu, Ms = (M + M^T) / 2."""
     return mat_row_s(pv, PV_MS, l, L, i, n0, n1, n2, n3, n4, n5)
 
 
 @node_called
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def mat_row_s(pv, base, l, L, i, h0, h1, h2, h3, h4, h5):
     """Row i of the 6x6 matrix stored row-major at pv[base:] times h."""
     b = base + 6 * i
@@ -101,7 +101,7 @@ def mat_row_s(pv, base, l, L, i, h0, h1, h2, h3, h4, h5):
             + pv[(b + 3) * L + l] * h3 + pv[(b + 4) * L + l] * h4 + pv[(b + 5) * L + l] * h5)
 
 
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def coriolis_force_s(pv, l, L, u, v, w, p, q, r):
     """C(nu) nu = [-a x omega; -a x v - b x omega], [a; b] = Ms nu  [Fossen 2011 eq. 6.43]
     (C itself is `coriolis_into`)."""
@@ -117,19 +117,19 @@ def coriolis_force_s(pv, l, L, u, v, w, p, q, r):
             -(a0 * v - a1 * u) - (b0 * q - b1 * p))
 
 
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def lane_s(a, c, l, L):
     """Component c of vehicle l of the lane array a (e.g. ``lane_s(pv, PV_W, l, L)``: its weight W)."""
     return a[c * L + l]
 
 
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def lane3_s(a, c, l, L):
     """Components c, c + 1, c + 2 of vehicle l of the lane array a (a 3-vector such as r_g at PV_RG)."""
     return a[c * L + l], a[(c + 1) * L + l], a[(c + 2) * L + l]
 
 
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def damping_s(pv, l, L, i, nu_i):
     """Diagonal entry i of D(nu) = damping scale * (D_L + D_NL |nu|)."""
     return lane_s(pv, PV_DS + i, l, L) * (lane_s(pv, PV_DL + i, l, L) + lane_s(pv, PV_DQ + i, l, L) * abs(nu_i))
@@ -148,7 +148,7 @@ def damping_diag_into(pv, nu, d):
         d[i] = damping_k(pv, i, nu[i])
 
 
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def restoring_s(pv, l, L, r20, r21, r22):
     """g(eta) for the last row (r20, r21, r22) of R body -> NED: weight W at r_g, buoyancy B at r_b  [P eq. 1]."""
     W, B = lane_s(pv, PV_W, l, L), lane_s(pv, PV_B, l, L)

@@ -15,7 +15,7 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-from .jit import JIT_INLINE, node_called  # numba's set-up first
+from .jit import JIT_CALLED, JIT_INLINE, node_called  # numba's set-up first
 
 
 @intrinsic
@@ -72,7 +72,7 @@ _PIO2_1, _PIO2_2, _PIO2_2T = 1.57079632673412561417e+00, 6.07710050630396597660e
 
 
 @node_called
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def sincos_s(x):
     """(sin x, cos x), within 1 ulp of glibc for |x| < 2^20 pi/2 (the reduction by pi/2 is
     exact there); beyond, the error grows like |x| 1e-16, the rounding of x itself."""
@@ -109,7 +109,7 @@ _PIO2, _PIO2_LO = 1.57079632679489655800e+00, 6.12323399573676603587e-17
 _PI, _PI_LO = 3.14159265358979311600e+00, 1.22464679914735317720e-16
 
 
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def _atan01_s(t):
     """atan t for t in [0, 1]."""
     mid = t >= 0.4375                                      # 7/16
@@ -127,7 +127,7 @@ def _atan01_s(t):
 
 
 @node_called
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def atan2_s(y, x):
     """atan2(y, x), within 2 ulp of glibc, with its signed zeros and infinities."""
     ax, ay = abs(x), abs(y)
@@ -154,7 +154,7 @@ _LOW32 = np.int64(-4294967296)                             # ~0xffffffff: clears
 
 
 @node_called
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def asin_s(x):
     """asin x for |x| <= 1 (NaN beyond), within 1 ulp of glibc."""
     ax = abs(x)

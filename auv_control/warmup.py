@@ -52,19 +52,21 @@ def kernel_group(name: str) -> str:
 
 
 class Phase:
-    """Context manager: wall seconds of one warm-up phase, then one line per kernel group it compiled."""
+    """Context manager: wall seconds of one warm-up phase, then one line per kernel group it
+    compiled: the kernels and their own compile seconds (`CompileReporter.own`: a kernel that
+    the batch core compiles on its way counts in its own group, not in the batch core's)."""
 
     def __init__(self, title: str) -> None:
         self.title = title
 
     def __enter__(self) -> None:
         self.t0 = time.monotonic()
-        self.n0 = len(compile_log.log)
+        self.n0 = len(compile_log.own)
         print(f'warmup: {self.title} ...', file=sys.stderr, flush=True)
 
     def __exit__(self, *exc) -> None:
         groups: dict[str, list[float]] = defaultdict(list)
-        for name, sec in compile_log.log[self.n0:]:
+        for name, sec in compile_log.own[self.n0:]:
             groups[kernel_group(name)].append(sec)
         for g, secs in sorted(groups.items(), key=lambda kv: -sum(kv[1])):
             print(f'warmup:   {g}: {len(secs)} kernel(s) compiled in {sum(secs):.1f} s', file=sys.stderr, flush=True)
@@ -170,11 +172,12 @@ class Stamp:
         self.path.write_text(' '.join([self.key, *sorted(parts | (self.done or set()))]))
 
 
-def announce(tree: Path) -> float:
-    """The warm-up's first line; returns the start time."""
+def announce(tree: Path, quiet: bool = False) -> float:
+    """The warm-up's first line (none if quiet); returns the start time."""
     compile_log.announce = False  # reported here, per group
-    print(f'warmup: compiling the numba kernels of {tree} into their cache (once per install or kernel edit)',
-          file=sys.stderr, flush=True)
+    if not quiet:
+        print(f'warmup: compiling the numba kernels of {tree} into their cache (once per install or kernel edit)',
+              file=sys.stderr, flush=True)
     return time.monotonic()
 
 

@@ -12,7 +12,7 @@ import math
 from collections import namedtuple
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from auv_control.allocation import SAT_TOL
 from auv_control.allocation_kernels import allocate_bounded_into, allocate_fast_t
@@ -168,7 +168,7 @@ def plant_period_t(c, t, loop, tile, par, dist, thr, cmd, gain, alive, scratch, 
                     X[i * L + l] = XN[i * L + l]
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def run_tile_k(k0, k1, loop, prof, tile, par, dist, alloc, thr, REF, LOG, do_log, lanes):
     """Control periods k0..k1-1 of the len(lanes) vehicles of one tile, in place (records
     above; prof the plant profile's `auv_sim.realism_kernels.Profile`). REF (K, 3, 6) the
@@ -257,12 +257,13 @@ def _log_row(row, l, L, tile, RF, pose, out, CMD, B):
         row[66 + n + u] = tile.TH[u * L + l]
 
 
-@njit(cache=True, error_model='numpy', parallel=True)
-def run_chunk_k(k0, k1, loop, prof, tiles, vehicles, dist, alloc, thr, REF, LOG, do_log, lanes):
-    """Steps k0..k1-1 of every tile (prange over tiles): `run_tile_k` on row b of the lane
-    arrays of `tiles` and `vehicles`, and on the tile's rows of the per-vehicle arrays."""
+@njit(**dict(JIT, nogil=True))
+def run_chunk_k(b0, b1, k0, k1, loop, prof, tiles, vehicles, dist, alloc, thr, REF, LOG, do_log, lanes):
+    """Steps k0..k1-1 of tiles b0..b1-1, in place, without the GIL (`auv_sim.batch` runs the
+    tiles of a chunk on a few threads): `run_tile_k` on row b of the lane arrays of `tiles` and
+    `vehicles`, and on the tile's rows of the per-vehicle arrays."""
     L = len(lanes)
-    for b in prange(tiles.X.shape[0]):
+    for b in range(b0, b1):
         a, e = b * L, (b + 1) * L
         tile = Tiles(tiles.X[b], tiles.TH[b], tiles.TT[b], tiles.K1[b], tiles.LAM[b], tiles.INT[b], tiles.ST[b],
                      tiles.TD[b], tiles.SD[b])

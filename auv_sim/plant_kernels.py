@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-from auv_control.jit import JIT, JIT_INLINE, node_called, node_entries  # numba set-up first
+from auv_control.jit import JIT, JIT_CALLED, JIT_INLINE, node_called, node_entries  # numba set-up first
 from auv_control.kinematics_kernels import (
     quat_from_euler_s,
     quat_multiply_s,
@@ -30,7 +30,7 @@ from auv_control.vecmath import log_s
 # --- rigid-body state [p, q, nu] and its integration [P eqs. 1-2] ---------------------------
 
 @node_called
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def dynamics_s(pv, tau, v_c, v_c_dot, l, L, px, py, pz, qw, qx, qy, qz, u, v, w, p, q, r):
     """x_dot (13-tuple) of the plant state [p, q, nu] of vehicle l  [P eqs. 1-2]; tau (6 L),
     v_c, v_c_dot (3 L) lane arrays."""
@@ -41,7 +41,7 @@ def dynamics_s(pv, tau, v_c, v_c_dot, l, L, px, py, pz, qw, qx, qy, qz, u, v, w,
             R[6] * u + R[7] * v + R[8] * w, qd[0], qd[1], qd[2], qd[3], nd[0], nd[1], nd[2], nd[3], nd[4], nd[5])
 
 
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def _put13(out, o, L, l, d):
     """Components o..o+12 of lane l of out = the 13-tuple d."""
     out[o * L + l], out[(o + 1) * L + l], out[(o + 2) * L + l], out[(o + 3) * L + l] = d[0], d[1], d[2], d[3]
@@ -244,7 +244,7 @@ def uniform_k(key, i):
     return (np.float64(h >> np.uint64(11)) + 0.5) * _TWO_M53
 
 
-@njit(**JIT_INLINE)
+@njit(**JIT_CALLED)
 def _horner8(c, r):
     """c[0] + c[1] r + ... + c[7] r^7."""
     return ((((((c[7] * r + c[6]) * r + c[5]) * r + c[4]) * r + c[3]) * r + c[2]) * r + c[1]) * r + c[0]

@@ -11,7 +11,8 @@ Passes: the headless loop over every scenario and controller; every public core 
 node-like inputs (the controller's, `auv_control.warmup.warm_api`, and the plant's); with
 ``--batch`` the batch core; and, with ``--suite``, one short composed suite run per scenario
 over DDS (a private domain, localhost only), which takes the nodes' own code paths with
-their own argument types. A stamp (a hash of the sources of both packages, Python and numba
+their own argument types. The batch core, the longest compile, runs in a second process
+beside the other passes (the machine's second core). A stamp (a hash of the sources of both packages, Python and numba
 versions) next to the cache skips the whole warm-up when nothing changed since the last one.
 
 It prints what it does: one line at the start, then one line per kernel group with the
@@ -156,7 +157,16 @@ def warm_suite() -> None:
                       f'{res.stderr.strip().splitlines()[-1:]}', file=sys.stderr)
 
 
+def start_batch_core() -> subprocess.Popen:
+    """`warm_batch` in a process of its own (``--batch-core``), compiling beside this one."""
+    return subprocess.Popen([sys.executable, '-m', 'auv_sim.warmup', '--batch-core'])
+
+
 def main() -> int:
+    if '--batch-core' in sys.argv:  # the second process of `start_batch_core`
+        announce(ROOT, quiet=True)
+        warm_batch()
+        return 0
     suite = '--suite' in sys.argv
     batch = '--batch' in sys.argv
     parts = {'batch'} if batch else set()
@@ -165,12 +175,16 @@ def main() -> int:
     if stamp.covers(parts) and '--force' not in sys.argv:
         return 0  # this cache holds every kernel already
     t0 = announce(ROOT)
-    warm(batch=batch)
+    core = start_batch_core() if batch else None
+    warm()
     with Phase('public core functions on node argument types'):
         warm_api()
     if suite:
         with Phase('one short composed suite run per scenario over DDS'):
             warm_suite()
+    if core is not None and core.wait() != 0:
+        print(f'warmup: the batch core process exited {core.returncode}', file=sys.stderr)
+        return 1
     stamp.write(parts)
     report(t0)
     return 0

@@ -5,11 +5,14 @@ lag per step), each N in a fresh process so its peak RSS is its own.
 `cpu_us_per_vehicle_step` is the process CPU time (all threads) per vehicle-step: on a shared
 machine the wall figures move with the load of others, the CPU figure much less.
 
+--profile NAME runs the batch under that plant profile (`auv_sim.realism.load_profile`: ideal,
+pool, ...; default ideal).
+
 --baseline CHECKOUT [CHECKOUT ...] measures those checkouts' batch cores too, each N
 alternately with this one's (rounds of --repeat), in the same run; figures are medians. A
 checkout is measured with its own kernel cache (warm it first, or its first run compiles).
 
-Usage: .venv/bin/python bench/batch.py [--n 1 100 10000] [--steps 2000] [--threads 2]
+Usage: .venv/bin/python bench/batch.py [--n 1 100 10000] [--steps 2000] [--threads 2] [--profile ideal]
                                        [--baseline CHECKOUT ...] [--repeat 1] [--json out.json]
 """
 from __future__ import annotations
@@ -30,7 +33,7 @@ from _common import parser, report  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def one(n: int, steps: int, threads: int) -> dict:
+def one(n: int, steps: int, threads: int, profile: str = 'ideal') -> dict:
     from auv_control.params import params_from_flat
     from auv_sim.scenario import load_scenario
     try:
@@ -46,7 +49,11 @@ def one(n: int, steps: int, threads: int) -> dict:
     p = params_from_flat({})
     cases = [BatchCase(model=v, params=p, seed=i) for i in range(n)]
     simulate_batch(cases[:16], sc.reference(), LoopConfig(duration=0.05), record=False, threads=threads)  # JIT
-    cfg = LoopConfig(duration=steps * 0.01)
+    if profile == 'ideal':
+        cfg = LoopConfig(duration=steps * 0.01)
+    else:
+        from auv_sim.realism import load_profile
+        cfg = LoopConfig(duration=steps * 0.01, plant_profile=load_profile(profile))
     t0, c0 = time.perf_counter(), time.process_time()
     simulate_batch(cases, sc.reference(), cfg, record=False, threads=threads)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
@@ -60,15 +67,16 @@ def main() -> None:
     ap.add_argument('--n', type=int, nargs='+', default=[1, 100, 10000])
     ap.add_argument('--steps', type=int, default=0, help='control steps per run (default: 6000 for N < 1000, else 2000)')
     ap.add_argument('--threads', type=int, default=2)
+    ap.add_argument('--profile', default='ideal', help='plant profile of the batch (default: ideal)')
     ap.add_argument('--baseline', nargs='+', default=[], help='other checkouts measured alternately')
     ap.add_argument('--repeat', type=int, default=1, help='runs per N and checkout (median)')
     ap.add_argument('--child', type=int, default=0, help=argparse_hidden())
     args = ap.parse_args()
     if args.child:
-        print(json.dumps(one(args.child, args.steps, args.threads)))
+        print(json.dumps(one(args.child, args.steps, args.threads, args.profile)))
         return
     roots = [('', ROOT)] + [(f' [{Path(b).resolve()}]', Path(b).resolve()) for b in args.baseline]
-    print(f'load average {" ".join(f"{x:.2f}" for x in os.getloadavg())}', flush=True)
+    print(f'load average {" ".join(f"{x:.2f}" for x in os.getloadavg())}, plant profile {args.profile}', flush=True)
     runs: dict[str, list[dict]] = {}
     for n in args.n:
         steps = args.steps or (6000 if n < 1000 else 2000)
@@ -76,7 +84,7 @@ def main() -> None:
             for tag, root in roots:
                 env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get('PYTHONPATH', ''))
                 out = subprocess.run([sys.executable, __file__, '--child', str(n), '--steps', str(steps),
-                                      '--threads', str(args.threads)], check=True, capture_output=True, text=True,
+                                      '--threads', str(args.threads), '--profile', args.profile], check=True, capture_output=True, text=True,
                                      env=env, cwd=root).stdout
                 runs.setdefault(f'batch N={n}{tag}', []).append(json.loads(out.strip().splitlines()[-1]))
     figs = {k: {f: (float(np.median([r[f] for r in rs])) if isinstance(rs[0][f], float) else rs[0][f])
