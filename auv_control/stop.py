@@ -10,6 +10,7 @@ swallows it) the flag is still set and the spin loop never starts.
 """
 from __future__ import annotations
 
+import faulthandler
 import signal
 import sys
 
@@ -31,6 +32,7 @@ class Stop:
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
         sys.unraisablehook = _quiet_unraisable
+        faulthandler.register(signal.SIGUSR1, all_threads=True)  # `kill -USR1`: where is it stuck?
 
     def closing(self) -> None:
         """The process is past its clean stop and about to exit: further signals are ignored.

@@ -80,8 +80,9 @@ class AllocatorNode(Node):
 
     def _commit(self, old: AllocatorNodeParams, new: AllocatorNodeParams, alloc: Allocator, _names) -> None:
         failed = self._failed_of(new.failed_thrusters)
-        if failed != self.failed:
-            self.get_logger().warn(f'failed thrusters now {list(failed)}')
+        if failed != self.failed:  # from the wrench after the newest one allocated
+            self.get_logger().warn(f'failed thrusters now {list(failed)}, '
+                                   f'from the wrench after t={self.last_stamp * 1e-9:.3f} s')
         self.failed, self.alloc = failed, alloc
 
     def _on_wrench(self, msg: WrenchStamped) -> None:

@@ -22,11 +22,9 @@
 """
 from __future__ import annotations
 
-import faulthandler
 import functools
 import inspect
 import json
-import signal
 import sys
 import threading
 import time
@@ -388,7 +386,6 @@ class Recorder(Node):
 def main(args: list[str] | None = None) -> int:
     """Entry point ``recorder``: record until SIGINT/SIGTERM; exit code 2 on a bad parameter.
     A signal during start-up still leaves a complete (empty) bag."""
-    faulthandler.register(signal.SIGUSR1, all_threads=True)  # `kill -USR1`: where is it stuck?
     return run_node(Recorder, args, defer_signals=True)
 
 

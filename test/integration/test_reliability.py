@@ -7,6 +7,7 @@ Domains 80, 82-85.
 from __future__ import annotations
 
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -350,9 +351,6 @@ def test_a_sensor_dropout_enters_the_failsafe_within_the_timeout_and_fresh_data_
 
 # --- thruster failure at run time ------------------------------------------------------------------
 
-LAG_BOUND = 2.0  # simulated s a listener's newest sample may trail the graph (a safety bound)
-
-
 def test_a_thruster_failing_at_run_time_is_carried_by_the_others_within_limits(tmp_path):
     from rclpy.parameter import Parameter
     use_domain(83)
@@ -364,20 +362,24 @@ def test_a_thruster_failing_at_run_time_is_carried_by_the_others_within_limits(t
         lis.wait_for('controller/wrench', 500, timeout=300)
         res_sim = _set(lis.node, '/simulator', [Parameter('fail_thruster', value=failed)])
         res_alloc = _set(lis.node, '/thrust_allocator', [Parameter('failed_thrusters', value=[failed])])
-        t_fail = stamp_to_ns(lis.get('controller/wrench')[-1].header.stamp) * 1e-9
         bad = _set(lis.node, '/thrust_allocator', [Parameter('failed_thrusters', value=[99])])
         run_to_end(proc)
     assert proc.returncode == 0
     assert res_sim[0].successful and res_alloc[0].successful and not bad[0].successful
     cmds = lis.get('thrusters/command')
     assert not _unsafe_commands(cmds)
-    # t_fail is the newest wrench the listener had when the sets returned; the listener may lag
-    # the graph, so the fault takes effect at or after it: at the first command that zeroes the
-    # thruster, within LAG_BOUND simulated s, and from then on at every step
+    # the allocator logs the newest wrench stamp it had allocated when the set took effect: the
+    # fault is in every command after it, and in none before (whatever the load)
+    said = re.findall(r'failed thrusters now \[3\], from the wrench after t=([0-9.]+) s',
+                      (tmp_path / 'allocator.log').read_text())
+    assert len(said) == 1, said
+    t_fail = float(said[0])
     def stamp_s(m) -> float:
         return stamp_to_ns(m.header.stamp) * 1e-9
-    zeroed = [stamp_s(m) for m in cmds if stamp_s(m) >= t_fail and m.effort[failed] == 0.0]
-    assert zeroed and zeroed[0] - t_fail < LAG_BOUND, (t_fail, zeroed[:1])
+    zeroed = [stamp_s(m) for m in cmds if m.effort[failed] == 0.0]
+    before = [stamp_s(m) for m in cmds if t_fail - 1.0 < stamp_s(m) <= t_fail + 5e-4]  # the last second
+    assert zeroed and zeroed[0] > t_fail and zeroed[0] - t_fail < 0.0105, (t_fail, zeroed[:1])
+    assert before and not any(s in zeroed for s in before)
     after = [m for m in cmds if stamp_s(m) >= zeroed[0]]
     assert len(after) > 1000 and all(m.effort[failed] == 0.0 for m in after)
     actual = [m for m in lis.get('thrusters/state') if stamp_s(m) > zeroed[0] + 0.05]

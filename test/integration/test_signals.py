@@ -74,7 +74,9 @@ def _trial(i: int, moment: float | None, sig: int, tmp: Path) -> dict:
                 codes[exe], exit_s[exe] = p.returncode, time.monotonic() - t_sig
         time.sleep(0.02)
     for exe, p in procs.items():
-        if exe not in codes:
+        if exe not in codes:  # hung: its Python stacks into its log (faulthandler), then kill
+            p.send_signal(signal.SIGUSR1)
+            time.sleep(1.0)
             p.kill()
             p.wait()
             codes[exe], exit_s[exe] = 'hung', SHUTDOWN_LIMIT
