@@ -36,16 +36,19 @@
 * Cache invalidation: numba's on-disk cache checks only the source file of the cached
   function, not the kernels and constants it takes from other files (numba issue #1833), so
   an edit of `auv_control/model_kernels.py` would leave the cached batch core running the old
-  maths. The locators below stamp every cache entry of the two packages with a hash of all
-  their numeric sources, so any edit there recompiles all kernels. (`auv_sim`, the lab, is
-  named here but not imported: its kernels inline this package's, so its edits and this
-  package's must invalidate each other's cache; on a vehicle without it nothing changes.)
+  maths. The locators below stamp every cache entry of the two packages with a hash of the
+  source of the kernel's module and of every module of the two packages that it imports,
+  directly or through others (`sources_stamp`), so an edit there recompiles the kernels that
+  may see it, and an edit elsewhere (a node, the bag format, the batch core's Python side)
+  recompiles none. (`auv_sim`, the lab, is named here but not imported: its kernels inline
+  this package's, so an edit of this package must invalidate their cache.)
 """
 from __future__ import annotations
 
 import functools
 import hashlib
 import os
+import re
 import sys
 import time
 import types
@@ -68,7 +71,7 @@ JIT_CALLED: dict[str, Any] = dict(JIT, forceinline=True)  # compiled once per si
 
 _ROOT = Path(__file__).resolve().parents[1]
 _PACKAGES = ('auv_sim', 'auv_control')
-_NOT_NUMERIC = ('nodes', 'cli', 'analysis', 'warmup.py')  # ROS shells, command lines, bag analysis, warm-up
+_IMPORT = re.compile(r'^[ \t]*(?:from[ \t]+(\.*[\w.]*)[ \t]+import[ \t]+(\([^)]*\)|[^#\n]+)|import[ \t]+([^#\n]+))', re.M)
 
 
 def prefer_512_bit_vectors() -> None:
@@ -89,30 +92,75 @@ def prefer_512_bit_vectors() -> None:
         config.CPU_FEATURES = features + ',-prefer-256-bit'
 
 
+def _module_file(module: str) -> Path | None:
+    """The source of a module of the two packages (a package: its __init__.py); None if none."""
+    if module.split('.')[0] not in _PACKAGES:
+        return None
+    base = _ROOT.joinpath(*module.split('.'))
+    return next((f for f in (base.with_suffix('.py'), base / '__init__.py') if f.is_file()), None)
+
+
 @functools.lru_cache(maxsize=None)
-def sources_stamp() -> bytes:
-    """sha256 of the numeric sources of both packages (paths relative, contents)."""
+def _imports(module: str) -> frozenset[str]:
+    """The modules of the two packages that the source of `module` imports anywhere in its
+    code (the packages of a dotted name too: their __init__ runs first)."""
+    f = _module_file(module)
+    if f is None:
+        return frozenset()
+    package = module if f.name == '__init__.py' else module.rpartition('.')[0]
+    names: set[str] = set()
+    for frm, what, plain in _IMPORT.findall(f.read_text()):
+        if plain:
+            names.update(n.split(' as ')[0].strip() for n in plain.split(','))
+            continue
+        dots = len(frm) - len(frm.lstrip('.'))
+        base = frm.lstrip('.')
+        if dots:
+            base = '.'.join([*package.split('.')[:len(package.split('.')) - dots + 1], *([base] if base else [])])
+        names.add(base)
+        names.update(f'{base}.{n.split(" as ")[0].strip()}' for n in what.strip('()').split(',') if n.strip())
+    out = set()
+    for n in names:
+        parts = n.split('.')
+        out.update('.'.join(parts[:i]) for i in range(1, len(parts) + 1))
+    return frozenset(m for m in out if m != module and _module_file(m) is not None)
+
+
+@functools.lru_cache(maxsize=None)
+def sources_stamp(module: str) -> bytes:
+    """sha256 of the sources (paths relative, contents) of `module` and of every module of the
+    two packages it imports, directly or through others: what a kernel of `module` can call
+    or read a constant from."""
+    parts = module.split('.')
+    seen, todo = set(), ['.'.join(parts[:i]) for i in range(1, len(parts) + 1)]
+    while todo:
+        m = todo.pop()
+        if m not in seen:
+            seen.add(m)
+            todo.extend(_imports(m))
     h = hashlib.sha256()
-    for pkg in _PACKAGES:
-        for f in sorted((_ROOT / pkg).rglob('*.py')):
-            rel = f.relative_to(_ROOT)
-            if rel.parts[1] not in _NOT_NUMERIC:
-                h.update(rel.as_posix().encode() + b'\0' + f.read_bytes())
+    for f in sorted(f for f in map(_module_file, seen) if f is not None):
+        h.update(f.relative_to(_ROOT).as_posix().encode() + b'\0' + f.read_bytes())
     return h.digest()
 
 
 class _PackageStamp:
-    """Locator mixin: serves only functions of the two packages, stamped with `sources_stamp`."""
+    """Locator mixin: serves only functions of the two packages, stamped with the
+    `sources_stamp` of their module."""
 
     @classmethod
     def from_function(cls, py_func, py_file):
         path = Path(py_file).resolve()
         if not path.is_relative_to(_ROOT) or path.relative_to(_ROOT).parts[0] not in _PACKAGES:
             return None
-        return super().from_function(py_func, py_file)  # type: ignore[misc]  # a mixin before a numba locator
+        self = super().from_function(py_func, py_file)  # type: ignore[misc]  # a mixin before a numba locator
+        if self is not None:  # the module by its file (a kernel of __main__ too)
+            parts = path.relative_to(_ROOT).with_suffix('').parts
+            self._module = '.'.join(parts[:-1] if parts[-1] == '__init__' else parts)
+        return self
 
     def get_source_stamp(self):
-        return sources_stamp()
+        return sources_stamp(self._module)
 
 
 class PackageUserProvidedLocator(_PackageStamp, caching.UserProvidedCacheLocator):

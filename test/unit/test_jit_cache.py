@@ -51,6 +51,23 @@ def test_an_edit_of_a_called_kernel_in_another_file_recompiles_the_caller(tmp_pa
     assert _run(tmp_path) == ['2.0', '1', '0']
 
 
+def test_an_edit_of_a_module_no_kernel_imports_keeps_the_cache(tmp_path):
+    for pkg in ('auv_sim', 'auv_control'):
+        shutil.copytree(ROOT / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns('__pycache__'))
+    (tmp_path / 'auv_control' / '_probe_callee.py').write_text(
+        'from numba import njit\nfrom auv_control.jit import JIT_CALLED\n\n\n'
+        '@njit(**JIT_CALLED)\ndef callee():\n    return 1.0\n')
+    (tmp_path / 'auv_sim' / '_probe_caller.py').write_text(CALLER)
+    assert _run(tmp_path) == ['1.0', '0', '1']          # compiled
+    for other in ('auv_control/stop.py', 'auv_control/nodes/controller.py', 'auv_sim/batch.py'):
+        with open(tmp_path / other, 'a') as f:
+            f.write('\n# an edit\n')
+    assert _run(tmp_path) == ['1.0', '1', '0']          # from the cache
+    with open(tmp_path / 'auv_control' / 'jit.py', 'a') as f:  # imported by the caller
+        f.write('\n# an edit\n')
+    assert _run(tmp_path) == ['1.0', '0', '1']
+
+
 def test_a_process_that_compiles_says_so_in_one_line_and_a_cached_one_is_silent(tmp_path):
     for pkg in ('auv_sim', 'auv_control'):
         shutil.copytree(ROOT / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns('__pycache__'))
