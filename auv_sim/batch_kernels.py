@@ -168,7 +168,7 @@ def plant_period_t(c, t, loop, tile, par, dist, thr, cmd, gain, alive, scratch, 
                     X[i * L + l] = XN[i * L + l]
 
 
-@njit(**JIT_INLINE)
+@njit(**JIT)
 def run_tile_k(k0, k1, loop, prof, tile, par, dist, alloc, thr, REF, LOG, do_log, lanes):
     """Control periods k0..k1-1 of the len(lanes) vehicles of one tile, in place (records
     above; prof the plant profile's `auv_sim.realism_kernels.Profile`). REF (K, 3, 6) the
