@@ -7,8 +7,7 @@ IAGSTA / AGSTA / GSTA / PID, eq. 11: `auv_control.estimation_kernels.controller_
 controller node runs with one lane), constrained allocation, thruster lag, pushes, waves,
 the Gauss-Markov current and plant RK4 with substeps. The headless loop
 (`auv_sim.closed_loop.simulate`) is this core with one vehicle. LLVM compiles the loops
-over the lanes to SIMD code. Tiles run in parallel (a few Python threads, each running the
-kernel on a span of tiles without the GIL: no numba parallel region to compile); N is padded to a
+over the lanes to SIMD code. Tiles run in parallel (numba prange); N is padded to a
 multiple of TILE with copies of the last vehicle, without disturbances, that are dropped,
 also when N < TILE: the lane count is a compile-time constant of the kernels, and one lane
 count means one compile of the whole core (minutes) instead of two, for a short batch that
@@ -28,9 +27,7 @@ gets the profile's hydrodynamic draw of its seed (`realism.draw_plant(model, pro
 """
 from __future__ import annotations
 
-import contextlib
 import math
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
@@ -154,26 +151,20 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
     final state is kept (memory O(N)); logs are (N, steps, ...) otherwise.
     """
     import numba
-    # no more threads than tiles: a thread without a tile would only add a barrier
+    before = numba.get_num_threads()
+    # no more threads than tiles: an idle worker of the prange spins and, on a busy
+    # machine, takes CPU from the one that works (N = 1 ran 7x slower with 2 threads)
     L = TILE  # for any batch size (module docstring)
     tiles = -(-len(cases) // L)
-    threads = max(1, min(numba.get_num_threads() if threads is None else threads, tiles))
-    with ThreadPoolExecutor(threads) if threads > 1 else contextlib.nullcontext() as pool:
-        return _simulate_batch(cases, reference, cfg, record, chunk, threads, pool)
-
-
-def _run_chunk(pool: ThreadPoolExecutor | None, spans: list[tuple[int, int]], *args) -> None:
-    """`run_chunk_k` on every tile: a span of tiles per thread of the pool (this thread alone
-    without a pool)."""
-    if pool is None:
-        run_chunk_k(*spans[0], *args)
-    else:
-        for f in [pool.submit(run_chunk_k, b0, b1, *args) for b0, b1 in spans]:
-            f.result()
+    numba.set_num_threads(max(1, min(before if threads is None else threads, tiles)))
+    try:
+        return _simulate_batch(cases, reference, cfg, record, chunk)
+    finally:
+        numba.set_num_threads(before)
 
 
 def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopConfig, record: bool,
-                    chunk: int, threads: int, pool: ThreadPoolExecutor | None) -> BatchResult:
+                    chunk: int) -> BatchResult:
     N = len(cases)
     L = TILE
     Np = -(-N // L) * L
@@ -257,7 +248,6 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
     thr = Thrusters(alloc.B, np.asarray(th.f_min, float), np.asarray(th.f_max, float),
                     np.asarray(th.time_constant, float), failed)
     pv_cols = np.arange(PV_LEN) * L
-    spans = [(nt * i // threads, nt * (i + 1) // threads) for i in range(threads)]  # tiles per thread
     for a, b in zip(bounds[:-1], bounds[1:], strict=True):
         if a == b:
             continue
@@ -272,8 +262,8 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
             if STL[i // L, S_FAIL * L + i % L] == 0.0:
                 CNZ[m] = cur_rngs[i].standard_normal((K * cfg.substeps, 2))
         dist = Disturbances(HASD, CUR, CNZ, CROW, PUSH, NPUSH, WAVES, NWAVES)
-        _run_chunk(pool, spans, a, b, loop, prof, tiles, vehicles, dist, alloc_rec, thr,
-                   np.ascontiguousarray(R_all[a:b]), LOG, record, (0,) * L)
+        run_chunk_k(a, b, loop, prof, tiles, vehicles, dist, alloc_rec, thr, np.ascontiguousarray(R_all[a:b]), LOG,
+                    record, (0,) * L)
     logs: dict[str, np.ndarray] = {}
     if record:
         LOG = LOG[:N]

@@ -12,7 +12,7 @@ import math
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from auv_control.allocation import SAT_TOL
 from auv_control.allocation_kernels import allocate_bounded_into, allocate_fast_t
@@ -257,13 +257,12 @@ def _log_row(row, l, L, tile, RF, pose, out, CMD, B):
         row[66 + n + u] = tile.TH[u * L + l]
 
 
-@njit(**dict(JIT, nogil=True))
-def run_chunk_k(b0, b1, k0, k1, loop, prof, tiles, vehicles, dist, alloc, thr, REF, LOG, do_log, lanes):
-    """Steps k0..k1-1 of tiles b0..b1-1, in place, without the GIL (`auv_sim.batch` runs the
-    tiles of a chunk on a few threads): `run_tile_k` on row b of the lane arrays of `tiles` and
-    `vehicles`, and on the tile's rows of the per-vehicle arrays."""
+@njit(cache=True, error_model='numpy', parallel=True)
+def run_chunk_k(k0, k1, loop, prof, tiles, vehicles, dist, alloc, thr, REF, LOG, do_log, lanes):
+    """Steps k0..k1-1 of every tile (prange over tiles): `run_tile_k` on row b of the lane
+    arrays of `tiles` and `vehicles`, and on the tile's rows of the per-vehicle arrays."""
     L = len(lanes)
-    for b in range(b0, b1):
+    for b in prange(tiles.X.shape[0]):
         a, e = b * L, (b + 1) * L
         tile = Tiles(tiles.X[b], tiles.TH[b], tiles.TT[b], tiles.K1[b], tiles.LAM[b], tiles.INT[b], tiles.ST[b],
                      tiles.TD[b], tiles.SD[b])
