@@ -67,7 +67,12 @@ config: Any = _numba_config
 
 JIT: dict[str, Any] = dict(cache=True, error_model='numpy', fastmath={'contract'})
 JIT_INLINE: dict[str, Any] = dict(JIT, inline='always')  # numba IR-level inlining
-JIT_CALLED: dict[str, Any] = dict(JIT, forceinline=True)  # compiled once per signature, inlined by LLVM
+# JIT_CALLED would be dict(JIT, forceinline=True) (compiled once per signature, inlined by LLVM):
+# bit-identical and half the batch core's compile when every helper compiles in one process,
+# but the thruster_failure batch changed its last bits when the batch core linked helpers that
+# another process had compiled into the cache (docs/performance.md): IR inlining until that is
+# understood.
+JIT_CALLED: dict[str, Any] = dict(JIT_INLINE)
 
 _ROOT = Path(__file__).resolve().parents[1]
 _PACKAGES = ('auv_sim', 'auv_control')
