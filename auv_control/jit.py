@@ -1,7 +1,8 @@
 """numba set-up shared by every kernel module; imported before anything is compiled.
 
 * JIT options: `JIT` for kernels; for the helpers of their hot loops `JIT_INLINE` (numba's
-  IR-level inlining) or `JIT_CALLED` (LLVM-level: ``forceinline``, LLVM's alwaysinline).
+  IR-level inlining) or `JIT_CALLED` (meant for LLVM-level inlining, ``forceinline``; IR
+  inlining for now, see its definition).
   numba's IR inlining re-runs its front end (bytecode to IR, then typing) for every copy: a
   helper inlined at 72 call sites of the batch core's call tree was 72 front-end runs, and
   the 451 copies of that tree were 52 % of its compile time. A `JIT_CALLED` helper is
