@@ -7,13 +7,21 @@ loop ends, nodes close while the context is valid, then the context is shut down
 (imports, node construction, kernel compilation) it also raises ``SystemExit(0)``; where
 that cannot propagate (numba's compiler calls back into Python through ctypes, which
 swallows it) the flag is still set and the spin loop never starts.
+
+Once the nodes are closed (files written), the rest of the teardown (executor, rcl context,
+the middleware's destructors in the interpreter's finalisation) is bounded: a watchdog
+thread in C (faulthandler) dumps the stacks and ends the process with exit code 1 if it
+takes longer than :data:`TEARDOWN_LIMIT`, and the entry points leave with ``os._exit``
+instead of running the finalisation, where a Fast DDS participant can block.
 """
 from __future__ import annotations
 
 import faulthandler
+import os
 import signal
 import sys
 
+TEARDOWN_LIMIT = 10.0  # s (wall) from the nodes' clean close to the process's exit
 TYPE_CHECKING = False  # typing is not imported at run time: a signal may come during the imports
 if TYPE_CHECKING:
     from typing import Any
@@ -42,6 +50,21 @@ class Stop:
         self.requested = True
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)
+
+    def teardown(self) -> None:
+        """The nodes are closed; what is left must finish within TEARDOWN_LIMIT or the
+        process ends with its stacks on stderr and exit code 1."""
+        faulthandler.dump_traceback_later(TEARDOWN_LIMIT, exit=True)
+
+    def leave(self, code: int) -> None:
+        """Exit with ``code`` at once (the nodes are closed, the context is shut down):
+        stdio flushed, the interpreter's finalisation skipped."""
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(code)
 
     def _on_signal(self, _signum: int, _frame: Any) -> None:
         self.requested = True

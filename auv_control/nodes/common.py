@@ -245,6 +245,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
         STOP.requested = True
         if node is not None:
             close_nodes([node])
+        STOP.teardown()
         if executor is not None:
             executor.shutdown()
         rclpy.try_shutdown()

@@ -220,6 +220,7 @@ def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
     finally:
         STOP.spinning = STOP.requested = True
         close_nodes(list(reversed(nodes)))
+        STOP.teardown()
         if executor is not None:
             executor.shutdown()
         rclpy.try_shutdown()

@@ -24,3 +24,23 @@ def test_a_signal_after_the_clean_stop_is_ignored_and_the_process_exits_0():
 def test_a_signal_before_the_spin_exits_0_at_once():
     res = _run(STARTING)
     assert res.returncode == 0 and res.stdout.strip() == '', res.stderr
+
+
+# a teardown that blocks (here: a sleep far past the limit) ends with its stacks and exit 1
+# after TEARDOWN_LIMIT, not never
+STUCK = ('import time, auv_control.stop as s; s.TEARDOWN_LIMIT = 0.5; s.STOP.install(); s.STOP.teardown(); '
+         'time.sleep(30); print("alive", flush=True)')
+# leave(): the exit code as given, buffered output flushed, no finalisation (an atexit hook does not run)
+LEAVE = ('import atexit, sys; from auv_control.stop import STOP; atexit.register(print, "atexit ran"); '
+         'sys.stdout.write("flushed"); STOP.leave(3)')
+
+
+def test_a_blocked_teardown_ends_with_its_stacks_and_exit_1():
+    res = _run(STUCK)
+    assert res.returncode == 1 and 'alive' not in res.stdout
+    assert 'most recent call first' in res.stderr
+
+
+def test_leave_exits_with_the_code_after_flushing_and_skips_the_finalisation():
+    res = _run(LEAVE)
+    assert res.returncode == 3 and res.stdout == 'flushed', (res.stdout, res.stderr)
