@@ -5,7 +5,9 @@ stepping, finished), and the recorder leaves a complete bag.
 The nodes are started as `ros2 launch` starts them: one process per node, all in one
 process group, and the signal goes to the whole group at once. The moments are drawn from
 the time a first, unsignalled run takes to finish on this machine, so a slow machine moves
-them, not the phases they cover.
+them, not the phases they cover. A moment that falls before every process has reached its
+entry point (the interpreter's own start-up, runpy importing the package: under heavy load
+up to a second, and no program can handle a signal there) is held until they have.
 """
 from __future__ import annotations
 
@@ -52,6 +54,27 @@ def _start(ros_args: dict[str, list[str]], domain: int, log_dir: Path) -> dict[s
     return procs
 
 
+def _handles_sigterm(pid: int) -> bool:
+    """True once the process catches SIGTERM (auv_control.stop's handler: Python's own start-up
+    installs none) or has ended."""
+    try:
+        status = Path(f'/proc/{pid}/status').read_text()
+    except OSError:
+        return True
+    caught = int(next(line.split()[1] for line in status.splitlines() if line.startswith('SigCgt:')), 16)
+    return bool(caught >> (signal.SIGTERM - 1) & 1)
+
+
+def _entered(procs: dict[str, subprocess.Popen], limit: float = 60.0) -> float:
+    """Wait until every process runs its entry point (the first instruction of `auv_control.entry`
+    installs the handlers); the wall seconds waited. A signal before that lands in the
+    interpreter's own start-up (runpy importing the package), which no program can handle."""
+    t0 = time.monotonic()
+    while not all(_handles_sigterm(p.pid) for p in procs.values()) and time.monotonic() - t0 < limit:
+        time.sleep(0.005)
+    return time.monotonic() - t0
+
+
 def _trial(i: int, moment: float | None, sig: int, tmp: Path) -> dict:
     """Start the suite, signal its process group after ``moment`` s (None: when the simulator
     has finished), wait for every process; what happened."""
@@ -64,6 +87,7 @@ def _trial(i: int, moment: float | None, sig: int, tmp: Path) -> dict:
         procs['simulator'].wait(timeout=300)
     else:
         time.sleep(moment)
+    held = _entered(procs)
     finished = procs['simulator'].poll() is not None
     os.killpg(procs['recorder'].pid, sig)
     t_sig = time.monotonic()
@@ -81,7 +105,7 @@ def _trial(i: int, moment: float | None, sig: int, tmp: Path) -> dict:
             p.wait()
             codes[exe], exit_s[exe] = 'hung', SHUTDOWN_LIMIT
     logs = {exe: (log_dir / f'{exe}.log').read_text(errors='replace') for exe in procs}
-    return {'i': i, 'signal': signal.Signals(sig).name, 'at': t_sig - t0, 'sim_finished': finished,
+    return {'i': i, 'signal': signal.Signals(sig).name, 'at': t_sig - t0, 'held': held, 'sim_finished': finished,
             'codes': codes, 'exit_s': exit_s, 'bad': {e: [b for b in BAD if b in text] for e, text in logs.items()},
             'bag': bag, 'logs': logs}
 
@@ -114,11 +138,11 @@ def test_sigint_and_sigterm_at_random_moments_end_every_node_cleanly(tmp_path, c
     trials = [first, *rest]
     with capsys.disabled():
         print(f'\nsignals: first run finished after {t_end:.1f} s; {TRIALS} trials')
-        print('| trial | signal | at (s) | sim finished | slowest exit (s) | exit codes |')
-        print('|---|---|---|---|---|---|')
+        print('| trial | signal | at (s) | held for the entry points (s) | sim finished | slowest exit (s) | exit codes |')
+        print('|---|---|---|---|---|---|---|')
         for t in trials:
             slow = max(t['exit_s'], key=t['exit_s'].get)
-            print(f"| {t['i']} | {t['signal']} | {t['at']:.2f} | {t['sim_finished']} | "
+            print(f"| {t['i']} | {t['signal']} | {t['at']:.2f} | {t['held']:.2f} | {t['sim_finished']} | "
                   f"{t['exit_s'][slow]:.2f} ({slow}) | {sorted(set(t['codes'].values()), key=str)} |")
     for t in trials:
         where = f"trial {t['i']} ({t['signal']} at {t['at']:.2f} s)"
