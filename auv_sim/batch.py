@@ -5,7 +5,10 @@ c * TILE + l, `auv_sim.plant_kernels`). `auv_sim.batch_kernels.run_tile_k` holds
 loop's step order, written once: sensors, the controller step (depth observer or Levant,
 IAGSTA / AGSTA / GSTA / PID, eq. 11: `auv_control.estimation_kernels.controller_step_t`, which the
 controller node runs with one lane), constrained allocation, thruster lag, pushes, waves,
-the Gauss-Markov current and plant RK4 with substeps. The headless loop
+the Gauss-Markov current and plant RK4 with substeps. The disturbances are the node suite's
+(`auv_sim.nodes.disturbance`): evaluated once per control period at t_k from the state at t_k
+and held over the period; a parametric change due in (t_{k-1}, t_k] acts from plant period k
+on, the sensors of t_k still seeing the plant of period k - 1. The headless loop
 (`auv_sim.closed_loop.simulate`) is this core with one vehicle. LLVM compiles the loops
 over the lanes to SIMD code. Tiles run in parallel (numba prange); N is padded to a
 multiple of TILE with copies of the last vehicle, without disturbances, that are dropped,
@@ -17,8 +20,9 @@ This module packs the cases into the kernels' records (`auv_sim.batch_kernels`).
 noise is drawn inside the kernel from the counter-based stream of the case's seed
 (`auv_sim.plant_kernels.normals_t`, the stream `NoiseStream` draws): draw i of step k is number
 k * n_draw + i of the stream, on any thread and chunk. The current's Gauss-Markov noise
-comes from the schedule's own numpy generator, two normals per plant substep, drawn per
-chunk in Python for the vehicles that have a current.
+comes from the schedule's own numpy generator, two normals per control period after the
+first (the disturbance node's draws), drawn per chunk in Python for the vehicles that have a
+current.
 
 The plant profile (`LoopConfig.plant_profile`, docs/realism.md) is shared by the batch: its
 thruster and sensor stages run in the kernel (`auv_sim.realism_kernels`), its noise levels
@@ -170,6 +174,9 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
     Np = -(-N // L) * L
     pad = np.minimum(np.arange(Np), N - 1)  # padded vehicle -> case
     profile = cfg.plant_profile
+    # a case's plant before the profile's draw (the draw applies to a case without an explicit
+    # plant): parametric changes act on it, and the draw is made again, as the simulator node does
+    bases = [c.model if c.plant is None else c.plant for c in cases]
     plants = [draw_plant(c.model, profile, c.seed) if c.plant is None else c.plant for c in cases]
     th = plants[0].thrusters
     n = th.n
@@ -221,12 +228,14 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
     with_current = [i for i in range(Np) if cur_rngs[i] is not None]
     CROW = np.zeros(Np, dtype=np.int64)
     CROW[with_current] = np.arange(len(with_current))
-    # chunk boundaries: every step at which a parametric change falls due starts a chunk
+    # chunk boundaries: every step at which a parametric change falls due starts a chunk; due
+    # at step k if its time is in (t_{k-1}, t_k], on the simulator node's stamps (integer ns)
+    t_due = np.arange(n_steps) * int(round(cfg.dt * 1e9)) / 1e9
     cuts = set(range(0, n_steps, chunk))
     for d in dists:
         if d is not None:
             for tc_, _ in d.parametric:
-                k = int(np.searchsorted(t_log, tc_, side='left'))
+                k = int(np.searchsorted(t_due, tc_, side='left'))
                 if k < n_steps:
                     cuts.add(k)
     bounds = sorted(cuts) + [n_steps]
@@ -240,7 +249,9 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
     LIML, STL, CTL, KEYL = to_lanes(LIM, L), to_lanes(ST, L), to_lanes(CT, L), to_lanes(KEY, L)
     tiles = Tiles(XL, np.zeros((nt, n * L)), np.zeros((nt, 6 * L)), KL, np.zeros((nt, 6 * L)), np.zeros((nt, 6 * L)),
                   STL, np.zeros((nt, prof.thruster_delay * n * L)), np.zeros((nt, prof.sensor_delay * SENSOR_WIDTH * L)))
-    vehicles = Vehicles(PVPL, PVML, GL.reshape(nt, len(GAIN_ROWS), 6 * L), LIML, CTL, KEYL)
+    # the plant the sensors see at a chunk's first step: the plant before the chunk's changes
+    PVSL = PVPL.copy() if any(d is not None and d.parametric for d in dists) else PVPL
+    vehicles = Vehicles(PVPL, PVSL, PVML, GL.reshape(nt, len(GAIN_ROWS), 6 * L), LIML, CTL, KEYL)
     loop = Loop(float(cfg.dt), int(cfg.substeps), mask, sd, COLS,
                 *estimator_record(EstimatorParams(depth_rate=cfg.depth_rate, levant_L=cfg.levant_L,
                                                    observer_bandwidth=cfg.observer_bandwidth)))
@@ -251,16 +262,20 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
     for a, b in zip(bounds[:-1], bounds[1:], strict=True):
         if a == b:
             continue
+        if PVSL is not PVPL:
+            PVSL[:] = PVPL
         for i, d in enumerate(dists):  # parametric changes due at step a
             if d is not None and d.parametric:
-                for change in d.parametric_due(t_log[a - 1] if a else -math.inf, t_log[a]):
-                    plants[i] = plants[i].with_changes(**change)
+                for change in d.parametric_due(t_due[a - 1] if a else -math.inf, t_due[a]):
+                    bases[i] = bases[i].with_changes(**change)
+                    plants[i] = draw_plant(bases[i], profile, cases[i].seed) if cases[i].plant is None else bases[i]
                     PVPL[i // L, pv_cols + i % L] = plants[i].pv
         K = b - a
-        CNZ = np.zeros((max(1, len(with_current)), K * cfg.substeps if with_current else 1, 2))
+        first = 1 if a == 0 else 0  # the current is not advanced at step 0
+        CNZ = np.zeros((max(1, len(with_current)), K if with_current else 1, 2))
         for m, i in enumerate(with_current):
             if STL[i // L, S_FAIL * L + i % L] == 0.0:
-                CNZ[m] = cur_rngs[i].standard_normal((K * cfg.substeps, 2))
+                CNZ[m, first:] = cur_rngs[i].standard_normal((K - first, 2))
         dist = Disturbances(HASD, CUR, CNZ, CROW, PUSH, NPUSH, WAVES, NWAVES)
         run_chunk_k(a, b, loop, prof, tiles, vehicles, dist, alloc_rec, thr, np.ascontiguousarray(R_all[a:b]), LOG,
                     record, (0,) * L)

@@ -3,8 +3,11 @@
 runs, per control period: sensors (with the plant profile's sensor stages), the controller
 step (the one the controller node runs: `auv_control.estimation_kernels.controller_step_t`),
 constrained allocation, the log, the profile's thruster chain (`auv_sim.realism_kernels`), and
-the plant over the period (thruster lag, disturbances, RK4 substeps). `auv_sim.batch`
-packs the cases into the records below.
+the plant over the period (disturbances, thruster lag, RK4 substeps). The disturbances are
+those of the node suite's disturbance node (`auv_sim.nodes.disturbance`), which the lockstep
+simulator holds over the period: the wrench of pushes and waves at t_k from the state at t_k,
+and the current advanced by one period (not at step 0), both held (zero-order hold) over
+[t_k, t_k + dt]. `auv_sim.batch` packs the cases into the records below.
 """
 from __future__ import annotations
 
@@ -76,13 +79,15 @@ Tiles = namedtuple('Tiles', ('X', 'TH', 'TT', 'K1', 'LAM', 'INT', 'ST', 'TD', 'S
 """State (lane arrays): plant x (13), thrusts (n), total wrench (6), k1, lambda, PID integral
 (6 each), scalar state (S_LEN), the delay lines of the thruster commands and of the sensor
 samples (`auv_sim.realism_kernels`: N n and N SENSOR_WIDTH)."""
-Vehicles = namedtuple('Vehicles', ('PVP', 'PVM', 'G', 'LIM', 'CT', 'KEY'))
-"""Parameters (lane arrays): plant and nominal model vectors, gains (16, 6 L), wrench limits,
+Vehicles = namedtuple('Vehicles', ('PVP', 'PVS', 'PVM', 'G', 'LIM', 'CT', 'KEY'))
+"""Parameters (lane arrays): plant vector, plant vector the sensors see at a chunk's first
+step (the plant of the period before it: a parametric change made at that step acts from its
+plant period on, as in the node suite), nominal model vector, gains (16, 6 L), wrench limits,
 controller codes, noise stream keys."""
 Disturbances = namedtuple('Disturbances', ('HAS', 'CUR', 'CNZ', 'CROW', 'PUSH', 'NPUSH', 'WAVES', 'NWAVES'))
 """Per vehicle: any disturbance, current parameters (C_LEN), the chunk's current noise (rows
-CROW; CNZ (M, K * substeps, 2) for all), pushes (rows of 10) and their count, packed waves
-and their length."""
+CROW; CNZ (M, K, 2) for all: one pair per control period), pushes (rows of 10) and their
+count, packed waves and their length."""
 Thrusters = namedtuple('Thrusters', ('B', 'f_min', 'f_max', 'time_constant', 'failed'))
 """Shared: allocation matrix (6, n), limits, lag time constants, failed flags."""
 Allocation = namedtuple('Allocation', ('P', 'WB', 'w', 'lo', 'hi', 'active', 'N'))
@@ -90,18 +95,20 @@ Allocation = namedtuple('Allocation', ('P', 'WB', 'w', 'lo', 'hi', 'active', 'N'
 
 
 @njit(**JIT_INLINE)
-def sense_t(t_k, tile, par, loop, prof, scratch, sensors, L):
-    """Sensors at t (specific force from the dynamics of the wrench acting now, no current):
-    IMU and pressure with the noise of draws k * n_draw .. of each lane's stream, the
-    profile's sensor stages (`sensor_chain_t`), depth from the pressure."""
+def sense_t(t_k, tile, par, pv, v_c, loop, prof, scratch, sensors, L):
+    """Sensors at t_k, as the period that has just ended leaves the vehicle (the simulator
+    node's): specific force from the dynamics of plant pv under the wrench of that period's
+    last substep and its current v_c (3 L); IMU and pressure with the noise of draws
+    k * n_draw .. of each lane's stream, the profile's sensor stages (`sensor_chain_t`), depth
+    from the pressure."""
     XD, FSP, NZ, Z3, PR = scratch
     normals_t(par.KEY, t_k * loop.cols.shape[0], loop.cols, NZ, L)
-    plant_dynamics_t(tile.X, 0, par.PVP, tile.TT, Z3, Z3, XD, 0, L)
-    specific_force_t(par.PVP, tile.X, XD, FSP, L)
+    plant_dynamics_t(tile.X, 0, pv, tile.TT, v_c, Z3, XD, 0, L)
+    specific_force_t(pv, tile.X, XD, FSP, L)
     sd = loop.sd
     imu_t(tile.X, FSP, sd[1], sd[2], sd[3], NZ, sensors.q, sensors.omega, sensors.f, L)
     for l in range(L):
-        PR[l] = pressure_k(tile.X[2 * L + l], lane_s(par.PVP, PV_RHO, l, L), lane_s(par.PVP, PV_G, l, L), sd[0],
+        PR[l] = pressure_k(tile.X[2 * L + l], lane_s(pv, PV_RHO, l, L), lane_s(pv, PV_G, l, L), sd[0],
                            NZ[9 * L + l])
     sensor_chain_t(prof, PR, sensors.q, sensors.omega, sensors.f, NZ[BIAS_ROWS[0] * L:N_ROWS * L],
                    tile.ST[S_BG * L:(S_BG + 3) * L], tile.SD, t_k, L)
@@ -124,43 +131,59 @@ def allocate_t(alloc, alive, tau, u, need, tau1, u1, L):
 
 
 @njit(**JIT_INLINE)
-def disturbance_add_l(dist, l, c_h, t, h, tile, R3, dw, VC, L):
-    """Vehicle l's disturbance wrench at t added to tile.TT (pushes, waves), and its current
-    (Gauss-Markov speed and direction, `gauss_markov_current_s`, noise column c_h of the chunk)
-    into VC (3 L)."""
+def current_velocity_l(dist, ST, l, VC, L):
+    """Vehicle l's NED current (lane l of VC, 3 L) from its state: speed V and direction beta
+    (`auv_sim.disturbance.GaussMarkovCurrent.velocity`)."""
+    V, beta = ST[S_CV * L + l], ST[S_CB * L + l]
+    VC[l] = V * math.cos(beta)
+    VC[L + l] = V * math.sin(beta)
+    VC[2 * L + l] = dist.CUR[l, C_VERTICAL]
+
+
+@njit(**JIT_INLINE)
+def disturbance_l(dist, l, c, k, dt, tile, R3, dw, DW, VC, L):
+    """Vehicle l's disturbances of control period k, as the disturbance node publishes them for
+    t_k: the wrench of pushes and waves at t_k from the state at t_k into DW (6 L), and the
+    current (Gauss-Markov speed and direction, `gauss_markov_current_s`, advanced by dt with
+    noise column c of the chunk; not advanced at step 0) into VC (3 L)."""
     X, ST = tile.X, tile.ST
+    t = k * dt
     rotation_from_wxyz_into(X[3 * L + l], X[4 * L + l], X[5 * L + l], X[6 * L + l], R3)
     dw[:] = 0.0
     push_wrench_add(dist.PUSH[l, :dist.NPUSH[l]], t, R3, dw)
     wave_wrench_add(dist.WAVES[l, :dist.NWAVES[l]], t, R3, X[2 * L + l], dw)
     for i in range(6):
-        tile.TT[i * L + l] = tile.TT[i * L + l] + dw[i]
+        DW[i * L + l] = dw[i]
     cur = dist.CUR[l]
     if cur[C_SPEED] >= 0.0:
-        n2 = dist.CNZ[dist.CROW[l], c_h]
-        ST[S_CV * L + l], ST[S_CB * L + l] = gauss_markov_current_s(
-            ST[S_CV * L + l], ST[S_CB * L + l], cur[C_SPEED], cur[C_DIRECTION], cur[C_MU], cur[C_SIGMA],
-            cur[C_VMIN], cur[C_VMAX], cur[C_DIRECTION_MU], cur[C_DIRECTION_SIGMA], h, n2[0], n2[1])
-        VC[l] = ST[S_CV * L + l] * math.cos(ST[S_CB * L + l])
-        VC[L + l] = ST[S_CV * L + l] * math.sin(ST[S_CB * L + l])
-        VC[2 * L + l] = cur[C_VERTICAL]
+        if k > 0:
+            n2 = dist.CNZ[dist.CROW[l], c]
+            ST[S_CV * L + l], ST[S_CB * L + l] = gauss_markov_current_s(
+                ST[S_CV * L + l], ST[S_CB * L + l], cur[C_SPEED], cur[C_DIRECTION], cur[C_MU], cur[C_SIGMA],
+                cur[C_VMIN], cur[C_VMAX], cur[C_DIRECTION_MU], cur[C_DIRECTION_SIGMA], dt, n2[0], n2[1])
+        current_velocity_l(dist, ST, l, VC, L)
 
 
 @njit(**JIT_INLINE)
-def plant_period_t(c, t, loop, tile, par, dist, thr, cmd, gain, alive, scratch, L):
-    """The plant over [t, t + dt] in loop.substeps RK4 steps: thruster lag towards cmd, thrust
-    wrench, disturbances and current, RK4 (a stopped vehicle keeps its state)."""
-    THN, VC, Z3, XN, KS, R3, dw = scratch
+def plant_period_t(c, k, loop, tile, par, dist, thr, cmd, gain, alive, scratch, L):
+    """The plant over [t_k, t_k + dt]: the period's disturbances (`disturbance_l`, held over
+    it), then loop.substeps RK4 steps of thruster lag towards cmd, thrust wrench plus the
+    disturbance wrench, RK4 with the current (a stopped vehicle keeps its state)."""
+    THN, VC, Z3, XN, KS, R3, dw, DW = scratch
     h = loop.dt / loop.substeps
     X = tile.X
-    for j in range(loop.substeps):
+    VC[:] = 0.0
+    for l in range(L):
+        if dist.HAS[l]:
+            disturbance_l(dist, l, c, k, loop.dt, tile, R3, dw, DW, VC, L)
+    for _ in range(loop.substeps):
         thruster_lag_t(tile.TH, cmd, thr.f_min, thr.f_max, gain, thr.failed, THN, L)
         tile.TH[:] = THN
         thrust_wrench_t(thr.B, tile.TH, tile.TT, L)
-        VC[:] = 0.0
         for l in range(L):
             if dist.HAS[l]:
-                disturbance_add_l(dist, l, c * loop.substeps + j, t + j * h, h, tile, R3, dw, VC, L)
+                for i in range(6):
+                    tile.TT[i * L + l] = tile.TT[i * L + l] + DW[i * L + l]
         plant_step_t(X, par.PVP, tile.TT, h, VC, Z3, XN, KS, L)
         for i in range(13):
             for l in range(L):
@@ -183,7 +206,8 @@ def run_tile_k(k0, k1, loop, prof, tile, par, dist, alloc, thr, REF, LOG, do_log
     Z3 = np.zeros(3 * L)
     sense_scratch = (np.zeros(13 * L), np.zeros(3 * L), np.zeros(N_ROWS * L), Z3, np.zeros(L))
     plant_scratch = (np.zeros(n * L), np.zeros(3 * L), Z3, np.zeros(13 * L), np.zeros(52 * L), np.zeros((3, 3)),
-                     np.zeros(6))
+                     np.zeros(6), np.zeros(6 * L))
+    VS = np.zeros(3 * L)  # the current the sensors see: that of the period before
     sensors = Sensors(np.zeros(L), np.zeros(4 * L), np.zeros(3 * L), np.zeros(3 * L))
     RF = np.zeros(18 * L)
     ref = ReferenceSample(RF[:6 * L], RF[6 * L:12 * L], RF[12 * L:])
@@ -207,7 +231,10 @@ def run_tile_k(k0, k1, loop, prof, tile, par, dist, alloc, thr, REF, LOG, do_log
         if alive == 0:
             break
         c = k - k0
-        sense_t(k, tile, par, loop, prof, sense_scratch, sensors, L)
+        for l in range(L):
+            if k > 0 and dist.CUR[l, C_SPEED] >= 0.0:
+                current_velocity_l(dist, ST, l, VS, L)
+        sense_t(k, tile, par, par.PVS if k == k0 else par.PVP, VS, loop, prof, sense_scratch, sensors, L)
         for r in range(18):
             v = REF[c, r // 6, r % 6]
             for l in range(L):
@@ -226,7 +253,7 @@ def run_tile_k(k0, k1, loop, prof, tile, par, dist, alloc, thr, REF, LOG, do_log
         state.lam[:] = nxt.lam
         state.integral[:] = nxt.integral
         thruster_chain_t(prof, CMD, thr.f_min, thr.f_max, tile.TD, k, TGT, L)
-        plant_period_t(c, k * loop.dt, loop, tile, par, dist, thr, TGT, gain, ALIVE, plant_scratch, L)
+        plant_period_t(c, k, loop, tile, par, dist, thr, TGT, gain, ALIVE, plant_scratch, L)
 
 
 @njit(**JIT_INLINE)
@@ -266,8 +293,8 @@ def run_chunk_k(k0, k1, loop, prof, tiles, vehicles, dist, alloc, thr, REF, LOG,
         a, e = b * L, (b + 1) * L
         tile = Tiles(tiles.X[b], tiles.TH[b], tiles.TT[b], tiles.K1[b], tiles.LAM[b], tiles.INT[b], tiles.ST[b],
                      tiles.TD[b], tiles.SD[b])
-        par = Vehicles(vehicles.PVP[b], vehicles.PVM[b], vehicles.G[b], vehicles.LIM[b], vehicles.CT[b],
-                       vehicles.KEY[b])
+        par = Vehicles(vehicles.PVP[b], vehicles.PVS[b], vehicles.PVM[b], vehicles.G[b], vehicles.LIM[b],
+                       vehicles.CT[b], vehicles.KEY[b])
         d = Disturbances(dist.HAS[a:e], dist.CUR[a:e], dist.CNZ, dist.CROW[a:e], dist.PUSH[a:e], dist.NPUSH[a:e],
                          dist.WAVES[a:e], dist.NWAVES[a:e])
         run_tile_k(k0, k1, loop, prof, tile, par, d, alloc, thr, REF, LOG[a:e], do_log, lanes)

@@ -40,8 +40,8 @@ class SimulatorParams:
     plant_profile: str = spec('', "Plant profile: a name in config/profiles or a path to a YAML file (empty: the "
                               "scenario's; docs/realism.md)", read_only=True)
     wait_for: tuple[str, ...] = spec(('',), 'Node names to wait for before the first step', read_only=True)
-    lockstep_disturbance: bool = spec(False, 'Also wait for disturbance/wrench stamped t_k each step',
-                                      read_only=True)
+    lockstep_disturbance: bool = spec(False, 'Also wait for disturbance/wrench and disturbance/current stamped '
+                                      't_k each step', read_only=True)
     noise: SensorNoise = group(SensorNoise, prefix='noise.')
     buoyancy_offset: float = spec(0.0, 'Buoyancy added to rho g V, e.g. floats', lo=-1e3, hi=1e3, units='N')
     damping_scale: tuple[float, ...] = spec((1.0,) * 6, 'Per-axis damping scale of the plant', lo=0.01,

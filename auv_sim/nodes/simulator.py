@@ -1,7 +1,8 @@
 """Simulator node: integrates the plant, publishes /clock, sensors, ground truth and thrust.
 
 Lockstep (default): publish the sensors for t_k, wait for the thrust command stamped t_k
-(and the disturbance stamped t_k when `lockstep_disturbance`), integrate one period, repeat.
+(and the disturbance wrench and current stamped t_k when `lockstep_disturbance`), integrate
+one period with them held, repeat.
 A run is then a function of scenario, seed and parameters only. A failsafe command
 (`header.frame_id == 'failsafe'`: the allocator's wrench timeout, the controller's failsafe)
 never answers a step while the real command is awaited: it is counted and kept; only after
@@ -108,7 +109,7 @@ class SimulatorNode(Node):
         self.tau_total = np.zeros(6)
         self.k = 0
         self.period_ns = int(round(self.period * 1e9))
-        self.have_cmd = self.have_dist = False
+        self.have_cmd = self.have_dist = self.have_current = False
         self.started = False
         self.commands = self.watchdog_fired = self.rejected = 0
         self.faults = self.fault_timeouts = self.failsafe_commands = self.failsafe_steps = 0
@@ -238,8 +239,14 @@ class SimulatorNode(Node):
 
     def _on_current(self, msg: Vector3Stamped) -> None:
         v = vec3(msg.vector)
-        if np.all(np.isfinite(v)):
+        if not np.all(np.isfinite(v)):
+            return
+        if not self.lockstep_disturbance:
             self.current = v
+        elif stamp_to_ns(msg.header.stamp) == self.k * self.period_ns:
+            # the current of step k, not whichever arrived last: the wrench alone must not step
+            self.current, self.have_current = v, True
+            self._try_advance()
 
     # --- stepping ----------------------------------------------------------------------
     def _on_timer(self) -> None:
@@ -273,7 +280,7 @@ class SimulatorNode(Node):
         elif waited > self.watchdog_timeout:
             self.watchdog_fired += 1
             if self.have_cmd:
-                what = 'no disturbance/wrench: stepping with the last disturbance'
+                what = 'no disturbance/wrench or disturbance/current: stepping with the last disturbance'
             else:
                 what = 'no thrust command: stepping with zero thrust'
                 self.cmd = np.zeros_like(self.cmd)
@@ -285,7 +292,7 @@ class SimulatorNode(Node):
             self._publish(self.step_msgs)  # unanswered: the same messages again (a lost sample cannot stall)
 
     def _try_advance(self) -> None:
-        if self.have_cmd and (self.have_dist or not self.lockstep_disturbance):
+        if self.have_cmd and ((self.have_dist and self.have_current) or not self.lockstep_disturbance):
             self._advance()
 
     def _advance(self) -> None:
@@ -314,7 +321,7 @@ class SimulatorNode(Node):
             return
         self.x = x
         self.k += 1
-        self.have_cmd = self.have_dist = False
+        self.have_cmd = self.have_dist = self.have_current = False
         self.fs_cmd = None
         if self.wall_stepping is None:
             self.wall_stepping = time.monotonic()

@@ -1,9 +1,10 @@
 """Test oracle of the headless loop and the batch core: the closed loop as a plain Python loop,
 one step after the other, written apart from the kernel that production runs
 (`auv_sim.batch_kernels.run_tile_k`): its own step order, the public core functions (one vehicle
-each), scipy's allocation (`alloc_oracle`), and the current's Gauss-Markov noise drawn per
-substep from the schedule's generator; the plant profile's stages from the numpy functions of
-`auv_sim.realism`, not its kernels."""
+each), scipy's allocation (`alloc_oracle`), the disturbances as the disturbance node gives
+them (`auv_sim.nodes.disturbance`: once per control period and held over it, the current
+advanced by the schedule's generator from the second period on); the plant profile's stages
+from the numpy functions of `auv_sim.realism`, not its kernels."""
 from __future__ import annotations
 
 from typing import Any
@@ -54,7 +55,8 @@ def reference_loop(model: VehicleParams, params: ControllerParams, reference: Re
     node_step the controller is `auv_control.step.controller_step`, as the controller node
     runs it, instead of the estimation and law functions one after the other."""
     prof = cfg.plant_profile
-    plant = draw_plant(model, prof, cfg.seed) if plant is None else plant
+    drawn, base = plant is None, model if plant is None else plant  # parametric changes act on base
+    plant = draw_plant(model, prof, cfg.seed) if drawn else plant
     noise = sensor_noise(prof, cfg.noise)
     th = plant.thrusters
     alloc = Allocator(th.positions, th.directions, th.f_min, th.f_max)
@@ -70,6 +72,7 @@ def reference_loop(model: VehicleParams, params: ControllerParams, reference: Re
     thrust_cmd_log = np.zeros((n_steps, th.n))
     thrust_log = np.zeros((n_steps, th.n))
     t_log = np.arange(n_steps) * cfg.dt
+    period_ns = int(round(cfg.dt * 1e9))  # the simulator node's stamps
 
     x = plant_initial_state(np.array(cfg.initial_eta))
     thrust = np.zeros(th.n)
@@ -81,19 +84,23 @@ def reference_loop(model: VehicleParams, params: ControllerParams, reference: Re
     estimator, est = EstimatorParams(depth_rate=cfg.depth_rate, levant_L=cfg.levant_L,
                                      observer_bandwidth=cfg.observer_bandwidth), EstimatorState()
     current = disturbance.current_run() if disturbance is not None else None
+    v_c = None                                                             # the current of the last period
     bias = np.zeros(3)                                                     # gyro bias (docs/realism.md S4)
     sensor_line = None                                                     # latency S6, from the first sample
     # thruster delay T4
     thrust_line = delay_line(delay_samples(prof.thruster_delay, cfg.dt), np.zeros(th.n))
     for k in range(n_steps):
         t = t_log[k]
-        if disturbance is not None:
-            for change in disturbance.parametric_due(t - cfg.dt if k else -np.inf, t):
-                plant = plant.with_changes(**change)
-        # sensors at t (specific force from the dynamics of the wrench acting now)
-        f_sp = specific_force(plant, x, plant_dynamics(t, x, plant, tau_total))
+        sensed = plant  # the sensors of t see the vehicle as the last period left it (the simulator node)
+        if disturbance is not None:  # due in (t_{k-1}, t_k]: in effect from this period's plant on
+            for change in disturbance.parametric_due((k - 1) * period_ns / 1e9 if k else -np.inf,
+                                                     k * period_ns / 1e9):
+                base = base.with_changes(**change)
+                plant = draw_plant(base, prof, cfg.seed) if drawn else base
+        # sensors at t: specific force from the dynamics of the last period's wrench and current
+        f_sp = specific_force(sensed, x, plant_dynamics(t, x, sensed, tau_total, v_c))
         imu = imu_reading(x, f_sp, noise, rng)
-        pressure = pressure_reading(x[2], plant.rho, plant.gravity, noise.pressure, rng)
+        pressure = pressure_reading(x[2], sensed.rho, sensed.gravity, noise.pressure, rng)
         if prof != IDEAL:
             z_bias = rng.standard_normal(3) if prof.gyro_bias_walk > 0 else np.zeros(3)
             sample = np.concatenate([[quantise(pressure, prof.pressure_step)], imu.orientation,
@@ -142,14 +149,15 @@ def reference_loop(model: VehicleParams, params: ControllerParams, reference: Re
             esc, thrust_line = delay_step(thrust_line, quantise(command_from_force(u, th.f_min, th.f_max),
                                                                 prof.esc_step))
             target = thrust_from_command(esc, th.f_max, th.f_min, prof.deadband, prof.curve_exponent)
-        # plant over [t, t + dt]
-        for j in range(cfg.substeps):
+        # plant over [t, t + dt], the disturbance node's wrench and current of t held over it
+        w = None
+        if disturbance is not None:
+            w = disturbance.wrench(t, rotation_from_quat(x[Q]), x[2])
+            v_c = np.zeros(3) if current is None else current.velocity if k == 0 else current.advance(cfg.dt)
+        for _ in range(cfg.substeps):
             thrust = thruster_step(thrust, target, th, h, failed)
             tau_total = thrust_wrench(alloc.B, thrust)
-            v_c = None
-            if disturbance is not None:
-                R = rotation_from_quat(x[Q])
-                tau_total = tau_total + disturbance.wrench(t + j * h, R, x[2])
-                v_c = np.zeros(3) if current is None else current.advance(h)
+            if w is not None:
+                tau_total = tau_total + w
             x = plant_step(x, plant, tau_total, h, v_c)
     return LoopResult(t=t_log, thrust_cmd=thrust_cmd_log, thrust=thrust_log, **out)

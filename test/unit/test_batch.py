@@ -119,10 +119,11 @@ def test_a_batch_leaves_its_cases_as_they_were():
     assert np.array_equal(a.logs['eta'], b.logs['eta']) and np.array_equal(a.logs['nu'], b.logs['nu'])
 
 
-@pytest.mark.parametrize('name', ['nominal', 'pushes', 'thruster_failure'])
+@pytest.mark.parametrize('name', ['nominal', 'pushes', 'parametric', 'current', 'thruster_failure'])
 def test_batch_equals_the_reference_loop_under_the_pool_profile(name):
     # the profile's stages in the kernel = the numpy functions of auv_sim.realism in the
     # reference loop; cases without a plant get the profile's hydrodynamic draw of their seed
+    # (drawn again around the changed parameters after a parametric change)
     pool = load_profile('pool')
     sc = load_scenario(name)
     v = load_vehicle(sc.vehicle)

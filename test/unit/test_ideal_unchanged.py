@@ -5,7 +5,12 @@ recorded by `python test/unit/test_ideal_unchanged.py OUT.json` on that commit's
 Bits depend on the CPU's instruction set (FMA contraction, vector width is neutral), so the
 digests are compared on a CPU with the recorded features; on every CPU the final plant states
 (`final_x`, recorded beside them on the same CPU, equal bit for bit to 73a9ae1's there) must
-agree to 1e-9."""
+agree to 1e-9.
+
+`current` was re-recorded (same script, `rerecorded` in the data file) when the batch core came
+to hold the disturbances over the control period as the node suite does (docs/realism.md); the
+other scenarios are still 73a9ae1's (the pushes come after these 3 s, the parametric change at
+t = 0 acts from the first plant period on either way)."""
 from __future__ import annotations
 
 import hashlib
