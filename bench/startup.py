@@ -25,7 +25,11 @@ seconds.
   `warmup --suite` (not counted; the baseline's in a fresh NUMBA_CACHE_DIR, so nothing is
   written into that checkout), and the ratio is printed.
 * cold start: the same with an empty numba cache (NUMBA_CACHE_DIR = a new directory), as
-  after a fresh install; the nodes' "compiling ..." lines are shown.
+  after a fresh install; the nodes' "compiling ..." lines are shown. With --baseline the
+  baseline's cold starts alternate with these.
+* the machine's speed: beside every round of starts, a fresh interpreter starting one plain
+  rclpy node (import, init, a node with a publisher, shutdown); each start figure is also
+  given as a ratio to it (this machine is shared: compare ratios across runs, not seconds).
 * warm-up: `python -m auv_sim.warmup --batch --suite` into an empty cache, with its
   per-group compile times.
 
@@ -88,6 +92,17 @@ if sys.argv[2] == 'loop':
              disturbance=sc.disturbance())
     out.update(loop_cpu_s=cpu(), loop_s=time.perf_counter() - t0)
 print(json.dumps(out))
+'''
+# the machine's speed now, for ratios: a fresh interpreter starts one plain rclpy node
+# (import, init, a node with a publisher, shutdown), measured beside every start run
+RCLPY_NODE_SNIPPET = r'''
+import rclpy
+from std_msgs.msg import String
+rclpy.init()
+node = rclpy.create_node('bench_startup_plain')
+node.create_publisher(String, 'bench_startup_plain', 10).publish(String(data='x'))
+node.destroy_node()
+rclpy.shutdown()
 '''
 NODE_MODULES = ('auv_control.nodes.controller', 'auv_control.nodes.allocator', 'auv_sim.nodes.simulator',
                 'auv_control.nodes.trajectory', 'auv_sim.nodes.disturbance')
@@ -158,22 +173,32 @@ def node_imports(repeat: int, domain: int, baseline: Path | None) -> dict:
     return out
 
 
-def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path, timeout: float = 900.0) -> float:
-    """Seconds from starting `bringup` to the first non-failsafe wrench on controller/wrench."""
+def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path,
+                       timeout: float = 900.0) -> tuple[float, float]:
+    """Seconds from starting `bringup` to the first non-failsafe wrench on controller/wrench,
+    and to the first plant step (the first sensors/imu sample stamped after t = 0: step 0
+    answered by the allocator's command and integrated)."""
     os.environ.update(_env(domain))  # this process's probe node, before rclpy.init
     import rclpy
     from geometry_msgs.msg import WrenchStamped
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import Imu
     rclpy.init()
     node = rclpy.create_node(PROBE)
     got: list[float] = []
+    stepped: list[float] = []
 
     def on_wrench(msg) -> None:
         if msg.header.frame_id != 'failsafe' and not got:
             got.append(time.monotonic())
 
-    node.create_subscription(WrenchStamped, 'controller/wrench', on_wrench,
-                             QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    def on_imu(msg) -> None:
+        if (msg.header.stamp.sec or msg.header.stamp.nanosec) and not stepped:
+            stepped.append(time.monotonic())
+
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    node.create_subscription(WrenchStamped, 'controller/wrench', on_wrench, qos)
+    node.create_subscription(Imu, 'sensors/imu', on_imu, qos)
     cmd = [sys.executable, '-m', 'auv_sim.cli.bringup', '--duration', '2', '--log-dir', str(log_dir),
            '--wait-for', PROBE]
     trace = log_dir / 'trace'
@@ -184,10 +209,10 @@ def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path, ti
     wall0 = time.time()
     proc = subprocess.Popen(cmd, env=env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        while not got and proc.poll() is None and time.monotonic() - t0 < timeout:
+        while not (got and stepped) and proc.poll() is None and time.monotonic() - t0 < timeout:
             rclpy.spin_once(node, timeout_sec=0.05)
         drain = time.monotonic() + 5.0  # a short run can end before its messages were taken
-        while not got and time.monotonic() < drain:
+        while not (got and stepped) and time.monotonic() < drain:
             rclpy.spin_once(node, timeout_sec=0.05)
         _out, err = proc.communicate(timeout=120)
     finally:
@@ -196,11 +221,11 @@ def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path, ti
             proc.wait()
         node.destroy_node()
         rclpy.shutdown()
-    if not got:
+    if not (got and stepped):
         raise RuntimeError(f'no control step within {timeout} s (bringup exit {proc.returncode}): {err[-400:]}; '
                            f'logs in {log_dir}')
     (log_dir / 'bringup_start').write_text(repr(wall0))
-    return got[0] - t0
+    return got[0] - t0, stepped[0] - t0
 
 
 def _compiling_lines(log_dir: Path) -> list[str]:
@@ -217,16 +242,24 @@ def start(kind: str, repeat: int, domain: int, cache_dir: str = '',
     (tag, checkout, its NUMBA_CACHE_DIR or '') measured alternately, run by run."""
     roots = roots or [('', ROOT, cache_dir)]
     runs: dict[str, list[float]] = {tag: [] for tag, _r, _c in roots}
+    steps: dict[str, list[float]] = {tag: [] for tag, _r, _c in roots}  # to the first plant step
     traces: dict[str, list[dict]] = {tag: [] for tag, _r, _c in roots}
     notes = []
+    plain = []  # the plain rclpy node start, once per round
     for i in range(repeat):
+        wall, res = _wall([sys.executable, '-c', RCLPY_NODE_SNIPPET], _env(domain))
+        if res.returncode != 0:
+            raise RuntimeError(f'plain rclpy node failed: {res.stderr.strip()[-400:]}')
+        plain.append(wall)
         for tag, root, cache in roots:
             with tempfile.TemporaryDirectory(prefix=f'auv_bench_{kind}_') as tmp:
                 extra = {'NUMBA_CACHE_DIR': str(Path(tmp) / 'numba_cache')} if kind == 'cold' else {}
                 if kind == 'warm' and cache:
                     extra = {'NUMBA_CACHE_DIR': cache}
                 log_dir = Path(tmp) / 'logs'
-                runs[tag].append(_run_child(kind, domain, extra, log_dir, root))
+                wrench, step = _run_child(kind, domain, extra, log_dir, root)
+                runs[tag].append(wrench)
+                steps[tag].append(step)
                 traces[tag].append(read_trace(log_dir))
                 notes += [f'{tag}run {i + 1}, {ln}' for ln in _compiling_lines(log_dir)]
     for ln in notes:
@@ -237,7 +270,10 @@ def start(kind: str, repeat: int, domain: int, cache_dir: str = '',
         for line in breakdown(traces[tag]):
             print(f'    {line}')
         out[tag] = {'median_s': float(np.median(runs[tag])), 'max_s': float(np.max(runs[tag])),
-                    'runs': len(runs[tag]), 'target_s': TARGETS[kind]}
+                    'runs': len(runs[tag]), 'target_s': TARGETS[kind],
+                    'first_plant_step_s': float(np.median(steps[tag])),
+                    'plain_rclpy_node_s': float(np.median(plain)),
+                    'ratio_to_plain_rclpy_node': float(np.median(runs[tag]) / np.median(plain))}
     if len(roots) == 2:
         base = roots[1][0]
         out[''][f'ratio_to_{base.strip()}'] = out['']['median_s'] / out[base]['median_s']
@@ -287,7 +323,8 @@ def breakdown(traces: list[dict[str, dict[str, dict]]]) -> list[str]:
     return lines
 
 
-def _run_child(kind: str, domain: int, extra: dict[str, str], log_dir: Path, root: Path | None = None) -> float:
+def _run_child(kind: str, domain: int, extra: dict[str, str], log_dir: Path,
+               root: Path | None = None) -> tuple[float, float]:
     """One start in a child process (rclpy can be initialised once per process cleanly)."""
     import json
     cmd = [sys.executable, __file__, '--root', str(root or ROOT), '--child',
@@ -295,7 +332,9 @@ def _run_child(kind: str, domain: int, extra: dict[str, str], log_dir: Path, roo
     res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=1800, check=False)
     if res.returncode != 0:
         raise RuntimeError(f'{kind} start failed: {res.stderr.strip()[-600:]}')
-    return float(res.stdout.strip().splitlines()[-1])
+    import json
+    wrench, step = json.loads(res.stdout.strip().splitlines()[-1])
+    return float(wrench), float(step)
 
 
 def _fill_cache(root: Path, cache: str, domain: int) -> None:
@@ -340,7 +379,7 @@ def main() -> None:
     if args.child:
         import json
         c = json.loads(args.child)
-        print(first_control_step(c['domain'], c['env'], Path(c['log_dir'])))
+        print(json.dumps(first_control_step(c['domain'], c['env'], Path(c['log_dir']))))
         return
     print(f'code under test: {ROOT}')
     print(f'load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}', flush=True)
@@ -367,9 +406,10 @@ def main() -> None:
             else:
                 _fill_cache(ROOT, '', args.domain)
             figs['warm start to first control step'] = start('warm', args.repeat, args.domain, args.cache_dir)['']
-    if 'cold' in args.only:
-        figs['cold start (empty cache) to first control step'] = start('cold', max(1, args.repeat // 2),
-                                                                        args.domain)['']
+    if 'cold' in args.only:  # each checkout from an empty cache, alternately with --baseline
+        roots = [('', ROOT, '')] + ([('baseline ', base, '')] if base is not None else [])
+        for tag, fig in start('cold', max(1, args.repeat // 2), args.domain, roots=roots).items():
+            figs[f'{tag}cold start (empty cache) to first control step'] = fig
     if 'warmup' in args.only:
         figs['warmup --batch --suite, empty cache'] = warmup(args.domain)
     print(f'load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}')

@@ -32,6 +32,7 @@ from auv_control.nodes.common import (
     stamp_to_ns,
 )
 from auv_control.nodes.convert import joint_state, wrench_stamped, wrench_to_array
+from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.params_bridge import NodeParams
 from auv_control.validation import guard_thrust
 from auv_control.vehicle import load_vehicle
@@ -61,6 +62,14 @@ class AllocatorNode(Node):
         self.pub_unmet = self.create_publisher(WrenchStamped, 'allocator/unmet', QOS_DATA)
         self.create_subscription(WrenchStamped, 'controller/wrench', self._on_wrench, QOS_DATA_IN)
         self.create_timer(TICK, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        load_kernels(self, 'the allocation', self._warm_kernels)  # while discovery runs
+
+    def _warm_kernels(self) -> None:
+        """A wrench's path on made-up wrenches, results discarded (kernel_load): a feasible
+        one and one beyond the limits (the bounded solver)."""
+        for tau in (np.zeros(6), np.full(6, 1e4)):
+            res = self.alloc.allocate(tau, failed=self.failed)
+            guard_thrust(res.thrust, self.th.f_min, self.th.f_max, self.failed)
 
     def _thrusters(self, vehicle: str) -> dict[str, tuple[int, int]]:
         """The vehicle's thruster layout; failed_thrusters then ranges over its indices."""

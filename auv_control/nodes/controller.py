@@ -42,6 +42,7 @@ from sensor_msgs.msg import FluidPressure, Imu, JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_control.law import GainTable, initial_state
+from auv_control.model_kernels import P_ATM
 from auv_control.node_params import ControllerNodeParams
 from auv_control.nodes.common import (
     NS,
@@ -51,7 +52,8 @@ from auv_control.nodes.common import (
     QOS_LATCHED,
     run_node,
 )
-from auv_control.nodes.convert import joint_state, window_to_arrays, wrench_stamped
+from auv_control.nodes.convert import joint_state, reference_window, window_to_arrays, wrench_stamped
+from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.params_bridge import NodeParams
 from auv_control.params import AXES
 from auv_control.reference_window import ReferenceWindows
@@ -111,8 +113,23 @@ class ControllerNode(Node):
         self.sub_clock = self.create_subscription(ClockMsg, '/clock', self._on_clock, QOS_NEWEST)
         self.create_subscription(MultiDOFJointTrajectory, 'reference', self._on_reference, QOS_LATCHED)
         self.create_timer(WATCHDOG_PERIOD, self._on_watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        load_kernels(self, 'the controller step', self._warm_kernels)  # while discovery runs
         self.get_logger().info(f'{self.params.controller_type} on axes {list(self.params.axes)}, '
                                f'nominal model {self.model.name}')
+
+    def _warm_kernels(self) -> None:
+        """One pass of a sample's path on made-up inputs, results discarded (kernel_load): a
+        two-point reference window, a pressure and an IMU sample checked, one control step."""
+        m, zero = self.model, np.zeros((2, 6))
+        windows = ReferenceWindows()
+        windows.add(*window_to_arrays(reference_window(0, round(self.period * NS), zero, zero, zero)))
+        ref = windows.sample(round(self.period * NS) // 2)
+        depth, _ = check_pressure(P_ATM + m.rho * m.gravity, m.rho, m.gravity, self.limits)
+        _, n = imu_reason(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -m.gravity, self.limits)
+        sample = Sample(1.0 if depth is None else depth, np.array([1.0, 0.0, 0.0, 0.0]) / n, np.zeros(3),
+                        np.array([0.0, 0.0, -m.gravity]))
+        step = controller_step(self.table, m, self.estimator, EstimatorState(), self.state, ref, sample, self.period)
+        guard_wrench(step.tau, self.table.limit, fallback=self._failsafe_tau())
 
     def _init_safety(self) -> None:
         p = self.node_params.value

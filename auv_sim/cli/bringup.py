@@ -20,13 +20,9 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
-from rclpy.signals import SignalHandlerOptions
-
 from auv_control.errors import ConfigError
-from auv_control.nodes.common import check_params_file, close_nodes, config_dir, make_executor, spin
 from auv_control.params import CONTROLLER_TYPES
+from auv_control.paths import config_dir
 from auv_control.stop import STOP
 from auv_control.vehicle import load_vehicle
 from auv_sim.scenario import load_scenario
@@ -87,8 +83,10 @@ def plan(args: argparse.Namespace) -> Plan:
     if profile.endswith(('.yaml', '.yml')):
         profile = str(Path(profile).resolve())  # the nodes may run elsewhere
     sc.plant_profile(profile)  # a bad profile fails here, in one line
-    for f in args.params_file:
-        check_params_file(f)
+    if args.params_file:  # rclpy (imported with the node shells) only then: the node processes start sooner
+        from auv_control.nodes.common import check_params_file
+        for f in args.params_file:
+            check_params_file(f)
     scenario_path = sc.path
     params_dir = config_dir() / 'params'
     common = _p('use_sim_time', True)
@@ -199,6 +197,11 @@ def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
     """Create every node with cli_args and spin them until the simulator is done; SIGINT or
     SIGTERM end the run cleanly (exit 130), the recorder (first created) closes last."""
     STOP.install()
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
+
+    from auv_control.nodes.common import close_nodes, make_executor, spin
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     nodes: list = []
     executor = None

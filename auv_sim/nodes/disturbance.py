@@ -28,6 +28,7 @@ from rclpy.task import Future
 from auv_control.kinematics import rotation_from_quat
 from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, ns_to_stamp, run_node, stamp_to_ns
 from auv_control.nodes.convert import WORLD_FRAME, quat_msg_to_array, to_vector3, wrench_stamped
+from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.params_bridge import NodeParams
 from auv_sim.node_params import DisturbanceParams
 from auv_sim.scenario import load_scenario
@@ -71,6 +72,7 @@ class DisturbanceInjector(Node):
         # A steady-clock timer: with use_sim_time a lockstep sim clock stands still while we wait.
         self._retry = self.create_timer(RETRY_PERIOD, self._pump, clock=self._steady, autostart=False)
         self._sub = self.create_subscription(Odometry, 'odometry/ground_truth', self._on_odom, QOS_DATA_IN)
+        load_kernels(self, 'the disturbances', self._warm_kernels)  # while discovery runs
         s = self._schedule
         self.get_logger().info(
             f"scenario '{self._scenario.name}': {len(s.pushes)} push(es), "
@@ -80,6 +82,14 @@ class DisturbanceInjector(Node):
         if late:
             self.get_logger().warning(f'{len(late)} push(es) start at or after the run length {run:g} s and will not '
                                       f'happen (t = {late})')
+
+    def _warm_kernels(self) -> None:
+        """An odometry sample's path on a made-up pose, on a run of the current of its own
+        (results discarded: kernel_load)."""
+        self._schedule.wrench(0.0, rotation_from_quat(np.array([1.0, 0.0, 0.0, 0.0])), 0.0)
+        current = self._schedule.current_run()
+        if current is not None:
+            current.advance(0.01)
 
     def _on_odom(self, msg: Odometry) -> None:
         t_ns, prev = stamp_to_ns(msg.header.stamp), self._prev_ns

@@ -20,7 +20,10 @@ from auv_control.bag_format import MATCHED_TOPIC
 from auv_control.nodes.common import QOS_LATCHED
 
 MATCH_TIMEOUT = 30.0  # wall s the start waits for subscribers seen in the graph to match
-START_SETTLE = 1.0    # wall s the graph must stay unchanged before step 0
+# wall s the graph must stay unchanged before step 0: the other nodes match each other in that
+# time (on localhost, tens of ms). A pair that has not matched yet only costs a re-send of the
+# step (the handshake answers it again): the run is the same.
+START_SETTLE = 0.3
 
 
 class StartGate:

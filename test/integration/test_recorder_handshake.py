@@ -22,7 +22,7 @@ from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_LATCHED
 
 DOMAIN = 76
 SAFETY = 120.0  # s wall: a safety net for a loaded machine, never the outcome
-HELD = 3.0      # s wall the blocked start is watched (3x the simulator's 1 s graph settle)
+HELD = 3.0      # s wall the blocked start is watched (10x the simulator's 0.3 s graph settle)
 
 
 def _spin_until(executor, predicate, what: str, timeout: float = SAFETY) -> None:
