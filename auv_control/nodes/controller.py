@@ -120,8 +120,7 @@ class ControllerNode(Node):
     def _warm_kernels(self) -> None:
         """One pass of a sample's path on made-up inputs, results discarded (kernel_load): a
         two-point reference window, a pressure and an IMU sample checked, one control step."""
-        m, zero = self.model, np.zeros((2, 6))
-        windows = ReferenceWindows()
+        m, zero, windows = self.model, np.zeros((2, 6)), ReferenceWindows()
         windows.add(*window_to_arrays(reference_window(0, round(self.period * NS), zero, zero, zero)))
         ref = windows.sample(round(self.period * NS) // 2)
         depth, _ = check_pressure(P_ATM + m.rho * m.gravity, m.rho, m.gravity, self.limits)

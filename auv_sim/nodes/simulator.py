@@ -66,6 +66,7 @@ from auv_sim.nodes.sim_messages import (
     simulator_diagnostics,
 )
 from auv_sim.nodes.start_gate import StartGate
+from auv_sim.nodes.warm import warm_step_kernels
 from auv_sim.plant import P, Q, initial_state, plant_dynamics, plant_step, specific_force
 from auv_sim.realism import draw_plant, sensor_noise
 from auv_sim.scenario import load_scenario
@@ -139,27 +140,9 @@ class SimulatorNode(Node):
         self.create_subscription(Vector3Stamped, 'disturbance/current', self._on_current, QOS_DATA_IN)
         tick = self.period if self.mode == 'realtime' else 0.05
         self.create_timer(tick, self._on_timer)
-        load_kernels(self, 'the sensors', self._warm_kernels)  # step 0's; while discovery runs
+        load_kernels(self, 'the sensors', lambda: warm_step_kernels(self))  # step 0's; while discovery runs
         self.get_logger().info(f'{self.mode} simulation of {self.nominal.name}, scenario '
                                f'{self.scenario.name}, plant profile {self.profile.name}, {self.duration:g} s')
-
-    def _warm_kernels(self, advance: bool = False) -> None:
-        """The path of step 0's messages (`_publish_step`), or with ``advance`` that of a step
-        (`_advance`), on copies: their own hardware chain and noise stream, results discarded
-        (kernel_load); without and with a current."""
-        th = self.nominal.thrusters
-        hardware, rng, h = Hardware(self.profile, self.period, th), NoiseStream(0), self.period / self.substeps
-        for current in (None, np.zeros(3)):
-            tau, x = np.zeros(6), self.x
-            if advance:
-                thrust = thruster_step(np.zeros(th.n), hardware.thrust_targets(np.zeros(th.n), 0), th, h, self.failed)
-                tau = self.B @ thrust
-                x = plant_step(self.x, self.plant, tau, h, current)
-            f_sp = specific_force(self.plant, x, plant_dynamics(0.0, x, self.plant, tau, current))
-            imu = imu_reading(x, f_sp, self.noise, rng)
-            pressure = pressure_reading(x[2], self.plant.rho, self.plant.gravity, self.noise.pressure, rng)
-            pressure, imu = hardware.readings(pressure, imu, rng, 0)
-            sensor_messages(ns_to_stamp(0), x, pressure, imu, self.noise)
 
     # --- parameters ------------------------------------------------------------------
     def _vehicle(self, scenario: str, vehicle: str) -> dict[str, tuple[int, int]]:
@@ -273,7 +256,7 @@ class SimulatorNode(Node):
                 self._status()
                 # a step's kernels, while the other nodes answer step 0 (not before: on a cold
                 # start, compiling the plant would delay step 0 and so the first control step)
-                load_kernels(self, 'the plant and thrusters', lambda: self._warm_kernels(advance=True))
+                load_kernels(self, 'the plant and thrusters', lambda: warm_step_kernels(self, advance=True))
             return
         if self.mode == 'realtime':
             self._advance()

@@ -1,0 +1,31 @@
+"""The simulator's kernels called once on copies while it starts (`auv_control.nodes.kernel_load`)."""
+from __future__ import annotations
+
+import numpy as np
+
+from auv_control.nodes.common import ns_to_stamp
+from auv_sim.hardware import Hardware
+from auv_sim.nodes.sim_messages import sensor_messages
+from auv_sim.plant import plant_dynamics, plant_step, specific_force
+from auv_sim.sensors import NoiseStream, imu_reading, pressure_reading
+from auv_sim.thrusters import thruster_step
+
+
+def warm_step_kernels(sim, advance: bool = False) -> None:
+    """The path of step 0's messages (`SimulatorNode._publish_step`) of simulator ``sim``, or
+    with ``advance`` that of a step (`SimulatorNode._advance`), on copies: a hardware chain
+    and a noise stream of their own, results discarded, nothing of ``sim`` changed; without
+    and with a current."""
+    th = sim.nominal.thrusters
+    hardware, rng, h = Hardware(sim.profile, sim.period, th), NoiseStream(0), sim.period / sim.substeps
+    for current in (None, np.zeros(3)):
+        tau, x = np.zeros(6), sim.x
+        if advance:
+            thrust = thruster_step(np.zeros(th.n), hardware.thrust_targets(np.zeros(th.n), 0), th, h, sim.failed)
+            tau = sim.B @ thrust
+            x = plant_step(sim.x, sim.plant, tau, h, current)
+        f_sp = specific_force(sim.plant, x, plant_dynamics(0.0, x, sim.plant, tau, current))
+        imu = imu_reading(x, f_sp, sim.noise, rng)
+        pressure = pressure_reading(x[2], sim.plant.rho, sim.plant.gravity, sim.noise.pressure, rng)
+        pressure, imu = hardware.readings(pressure, imu, rng, 0)
+        sensor_messages(ns_to_stamp(0), x, pressure, imu, sim.noise)
