@@ -1,0 +1,61 @@
+"""`auv_control.nodes.kernel_load`: a node loading kernels that compile says so (one stderr
+line naming the group when the compile starts, one log line with the seconds when done); a
+node loading compiled kernels says nothing."""
+from __future__ import annotations
+
+from numba import njit
+
+from auv_control.jit import compile_log
+from auv_control.nodes.kernel_load import load_kernels
+
+
+class _Node:
+    """What load_kernels uses of an rclpy node: its name and logger."""
+
+    def __init__(self) -> None:
+        self.lines: list[str] = []
+
+    def get_name(self) -> str:
+        return 'probe'
+
+    def get_logger(self):
+        return self
+
+    def info(self, msg: str) -> None:
+        self.lines.append(msg)
+
+
+def test_a_group_that_compiles_says_so_and_a_compiled_one_is_silent(capsys, monkeypatch):
+    monkeypatch.setattr(compile_log, 'announce', True)
+
+    @njit
+    def first(x):
+        return x + 1.0
+
+    @njit
+    def second(x):
+        return first(x) * 2.0
+
+    node = _Node()
+    load_kernels(node, 'the probe kernels', lambda: (first(1.0), second(1.0)))
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith('[probe] compiling numba kernels of the probe kernels (')
+    assert '.first first;' in err[0]
+    assert len(node.lines) == 1 and node.lines[0].startswith('compiled 2 numba kernel(s) of the probe kernels in ')
+    assert '(other ' in node.lines[0]  # the compile seconds per kernel group (auv_control.warmup.kernel_group)
+    assert compile_log.announce  # the process's own compile line is back for later compiles
+
+    load_kernels(node, 'the probe kernels', lambda: (first(2.0), second(2.0)))  # compiled: nothing said
+    assert capsys.readouterr().err == '' and len(node.lines) == 1
+
+
+def test_a_quiet_process_prints_no_compile_line(capsys, monkeypatch):
+    monkeypatch.setattr(compile_log, 'announce', False)  # AUV_QUIET_COMPILE
+
+    @njit
+    def third(x):
+        return x - 1.0
+
+    node = _Node()
+    load_kernels(node, 'the probe kernels', lambda: third(1.0))
+    assert capsys.readouterr().err == '' and len(node.lines) == 1
