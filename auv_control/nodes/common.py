@@ -16,6 +16,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 
 from auv_control.errors import ConfigError
+from auv_control.nodes.kernel_load import CompileReport
 from auv_control.paths import config_dir, yaml_error_line  # noqa: F401 (config_dir re-exported)
 from auv_control.stop import STOP
 
@@ -230,7 +231,10 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
     executor = None
     code = 0
     try:
-        node = factory()
+        # a compile while the node is built (its kernels load there: kernel_load) says so
+        with CompileReport(getattr(factory, '__name__', prog), 'its start-up') as report:
+            node = factory()
+        report.done(node.get_logger())
         _warn_unknown(node, files)
         executor = make_executor()
         spin(executor, [node], lambda: getattr(node, 'done', False))

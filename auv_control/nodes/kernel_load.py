@@ -9,11 +9,12 @@ made-up inputs (results discarded, no state changed). Its endpoints are created 
 discovery and the simulator's start-up handshake run in the middleware's threads while the
 kernels load.
 
-A node that compiles says so: at its first compile it prints one line naming the group
-(instead of `auv_control.jit.CompileReporter`'s line), and when the group is ready it logs
-one line with the number of kernels compiled, the seconds taken and the compile seconds
-per kernel group (`auv_control.warmup.kernel_group`). A node loading from a
-warm cache prints nothing.
+A node that compiles says so (`CompileReport`, around the node's construction in
+`auv_control.nodes.common.run_node` and around each `load_kernels` outside it): at the first
+compile one stderr line naming the node and the kernel group (instead of
+`auv_control.jit.CompileReporter`'s line), and when done one log line with the number of
+kernels compiled, the seconds taken and the compile seconds per kernel group
+(`auv_control.warmup.kernel_group`). A node loading from a warm cache prints nothing.
 """
 from __future__ import annotations
 
@@ -21,46 +22,81 @@ import sys
 import time
 from typing import Callable
 
-from rclpy.node import Node
+_ACTIVE: list[CompileReport] = []  # the report open in this process, if any
 
 
-def load_kernels(node: Node, group: str, warm: Callable[[], object]) -> float:
-    """Run ``warm()`` (calls of the node's kernels) now; wall seconds taken. ``group`` names
-    the kernels in the compile lines (e.g. 'the controller step')."""
-    from numba.core import event  # numba: only nodes that run kernels call this
+class CompileReport:
+    """Context manager: the compile lines of what runs inside it (see the module docstring).
+    ``name`` is the node's name in the first line (its logger is given to `done`), ``group``
+    the kernels (a `load_kernels` inside names its own). Nothing happens in a process without
+    numba, or inside another report."""
 
-    from auv_control.jit import compile_log
+    def __init__(self, name: str, group: str) -> None:
+        self.name, self.group = name, group
+        self.compiled: list[tuple[str, float]] = []
+        self.said = False  # the first line is out
+        self.took = 0.0
+        self._listener = None
 
-    class Announce(event.Listener):
-        said = False
+    def __enter__(self) -> CompileReport:
+        if _ACTIVE or 'numba' not in sys.modules:  # nested, or nothing here can compile
+            return self
+        from numba.core import event
 
-        def on_start(self, ev) -> None:
-            if announce and not self.said:
-                self.said = True
-                f = ev.data['dispatcher'].py_func
-                print(f'[{node.get_name()}] compiling numba kernels of {group} ({f.__module__}.{f.__qualname__} '
-                      'first; once per install or kernel edit, cached after) ...', file=sys.stderr, flush=True)
+        from auv_control.jit import compile_log
+        report = self
 
-        def on_end(self, ev) -> None:
-            pass
+        class Announce(event.Listener):
+            def on_start(self, ev) -> None:
+                if report.announce and not report.said:
+                    report.said = True
+                    f = ev.data['dispatcher'].py_func
+                    print(f'[{report.name}] compiling numba kernels of {report.group} ({f.__module__}.'
+                          f'{f.__qualname__} first; once per install or kernel edit, cached after) ...',
+                          file=sys.stderr, flush=True)
 
-    n0 = len(compile_log.log)
-    announce = compile_log.announce
-    t0 = time.perf_counter()
-    compile_log.announce = False  # this group's line instead
-    try:
-        with event.install_listener('numba:compile', Announce()):
-            warm()
-    finally:
-        compile_log.announce = announce
-    took = time.perf_counter() - t0
-    compiled = compile_log.log[n0:]
-    if compiled:
+            def on_end(self, ev) -> None:
+                pass
+
+        self.announce, compile_log.announce = compile_log.announce, False  # this report's line instead
+        self._n0, self._t0 = len(compile_log.log), time.perf_counter()
+        self._listener = event.install_listener('numba:compile', Announce())
+        self._listener.__enter__()
+        _ACTIVE.append(self)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._listener is None:
+            return
+        from auv_control.jit import compile_log
+        self._listener.__exit__(*exc)
+        _ACTIVE.remove(self)
+        compile_log.announce = self.announce
+        self.took = time.perf_counter() - self._t0
+        self.compiled = compile_log.log[self._n0:]
+
+    def done(self, logger) -> None:
+        """One log line when something compiled."""
+        if not self.compiled:
+            return
         from auv_control.warmup import kernel_group
         per: dict[str, float] = {}
-        for name, sec in compiled:
+        for name, sec in self.compiled:
             per[kernel_group(name)] = per.get(kernel_group(name), 0.0) + sec
         parts = ', '.join(f'{g} {sec:.1f} s' for g, sec in sorted(per.items(), key=lambda kv: -kv[1]))
-        node.get_logger().info(f'compiled {len(compiled)} numba kernel(s) of {group} in {took:.1f} s ({parts}; '
-                               'once per install or kernel edit, cached for the next start)')
-    return took
+        logger.info(f'compiled {len(self.compiled)} numba kernel(s) of {self.group} in {self.took:.1f} s '
+                    f'({parts}; once per install or kernel edit, cached for the next start)')
+
+
+def load_kernels(node, group: str, warm: Callable[[], object]) -> None:
+    """Run ``warm()`` (calls of the node's kernels) now. ``group`` names the kernels in the
+    compile lines (e.g. 'the controller step'); inside the construction's report it names
+    them there."""
+    if _ACTIVE:
+        if not _ACTIVE[-1].said:
+            _ACTIVE[-1].name, _ACTIVE[-1].group = node.get_name(), group
+        warm()
+        return
+    with CompileReport(node.get_name(), group) as report:
+        warm()
+    report.done(node.get_logger())

@@ -6,7 +6,7 @@ from __future__ import annotations
 from numba import njit
 
 from auv_control.jit import compile_log
-from auv_control.nodes.kernel_load import load_kernels
+from auv_control.nodes.kernel_load import CompileReport, load_kernels
 
 
 class _Node:
@@ -47,6 +47,38 @@ def test_a_group_that_compiles_says_so_and_a_compiled_one_is_silent(capsys, monk
 
     load_kernels(node, 'the probe kernels', lambda: (first(2.0), second(2.0)))  # compiled: nothing said
     assert capsys.readouterr().err == '' and len(node.lines) == 1
+
+
+def test_inside_the_construction_report_one_line_each_and_the_group_of_the_first_compile(capsys, monkeypatch):
+    monkeypatch.setattr(compile_log, 'announce', True)
+
+    @njit
+    def before(x):
+        return x * 3.0
+
+    @njit
+    def inside(x):
+        return x * 4.0
+
+    node = _Node()
+    with CompileReport('ProbeNode', 'its start-up') as report:  # as run_node builds a node
+        before(1.0)  # compiled by the constructor before its load_kernels
+        load_kernels(node, 'the probe kernels', lambda: inside(1.0))
+    report.done(node.get_logger())
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith('[ProbeNode] compiling numba kernels of its start-up (')
+    assert len(node.lines) == 1 and node.lines[0].startswith('compiled 2 numba kernel(s) of its start-up in ')
+
+    @njit
+    def later(x):
+        return x * 5.0
+
+    with CompileReport('ProbeNode', 'its start-up') as report:
+        load_kernels(node, 'the probe kernels', lambda: later(1.0))  # the first compile: its group named
+    report.done(node.get_logger())
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith('[probe] compiling numba kernels of the probe kernels (')
+    assert len(node.lines) == 2 and node.lines[1].startswith('compiled 1 numba kernel(s) of the probe kernels in ')
 
 
 def test_a_quiet_process_prints_no_compile_line(capsys, monkeypatch):
