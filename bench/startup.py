@@ -14,7 +14,9 @@ seconds.
 * warm start: `bringup` (every node a separate process, lockstep) with the kernel cache of
   this tree filled (`python -m auv_sim.warmup --suite` first), from the start of the
   bringup process to the first wrench that a control step produced (not a failsafe one),
-  as seen by a probe node of this script that the simulator waits for. Broken down per
+  as seen by a probe node of this script that the simulator waits for; also the first plant
+  step (the first sensors/imu sample stamped after t = 0: step 0 answered through the
+  allocator and integrated), which on a cold start waits for every node's compile. Broken down per
   process and phase from a trace each process writes (bench/startup_trace: the bench puts it
   on PYTHONPATH; nothing else loads it): process start, interpreter ready, imports done
   (first rclpy.init), rclpy.init, node built (its executor made), first message out (the
