@@ -241,7 +241,8 @@ def start(kind: str, repeat: int, domain: int, cache_dir: str = '',
           roots: list[tuple[str, Path, str]] | None = None) -> dict:
     """Warm or cold start (median of `repeat` runs) to the first control step, with its
     per-process breakdown; a warm start with cache_dir uses that NUMBA_CACHE_DIR. ``roots``:
-    (tag, checkout, its NUMBA_CACHE_DIR or '') measured alternately, run by run."""
+    (tag, checkout, its NUMBA_CACHE_DIR or '') measured alternately, run by run, in the
+    order ABBA..."""
     roots = roots or [('', ROOT, cache_dir)]
     runs: dict[str, list[float]] = {tag: [] for tag, _r, _c in roots}
     steps: dict[str, list[float]] = {tag: [] for tag, _r, _c in roots}  # to the first plant step
@@ -253,7 +254,9 @@ def start(kind: str, repeat: int, domain: int, cache_dir: str = '',
         if res.returncode != 0:
             raise RuntimeError(f'plain rclpy node failed: {res.stderr.strip()[-400:]}')
         plain.append(wall)
-        for tag, root, cache in roots:
+        # ABBA: the first start after the plain node (and after the previous round) is slower
+        # on this machine (seen: 0.91x one way round, 1.3x the other), so the order alternates
+        for tag, root, cache in (roots if i % 2 == 0 else roots[::-1]):
             with tempfile.TemporaryDirectory(prefix=f'auv_bench_{kind}_') as tmp:
                 extra = {'NUMBA_CACHE_DIR': str(Path(tmp) / 'numba_cache')} if kind == 'cold' else {}
                 if kind == 'warm' and cache:
@@ -277,8 +280,8 @@ def start(kind: str, repeat: int, domain: int, cache_dir: str = '',
                     'plain_rclpy_node_s': float(np.median(plain)),
                     'ratio_to_plain_rclpy_node': float(np.median(runs[tag]) / np.median(plain))}
     if len(roots) == 2:
-        base = roots[1][0]
-        out[''][f'ratio_to_{base.strip()}'] = out['']['median_s'] / out[base]['median_s']
+        this, base = roots[0][0], roots[1][0]
+        out[this][f'ratio_to_{base.strip()}'] = out[this]['median_s'] / out[base]['median_s']
     return out
 
 
