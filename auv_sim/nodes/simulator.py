@@ -254,9 +254,6 @@ class SimulatorNode(Node):
                 self.started = True
                 self._publish_step()
                 self._status()
-                # a step's kernels, while the other nodes answer step 0 (not before: on a cold
-                # start, compiling the plant would delay step 0 and so the first control step)
-                load_kernels(self, 'the plant and thrusters', lambda: warm_step_kernels(self, advance=True))
             return
         if self.mode == 'realtime':
             self._advance()
@@ -295,6 +292,9 @@ class SimulatorNode(Node):
             self._advance()
 
     def _advance(self) -> None:
+        if self.k == 0:  # a step's kernels at the first step (before, they would compete with
+            # the other nodes' start for the CPU: docs/performance.md, session 8)
+            load_kernels(self, 'the plant and thrusters', lambda: warm_step_kernels(self, advance=True))
         th = self.nominal.thrusters
         h = self.period / self.substeps
         x = self.x
