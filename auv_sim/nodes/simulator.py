@@ -52,6 +52,7 @@ from auv_control.nodes.common import (
     wait_acked,
 )
 from auv_control.nodes.convert import joint_state, vec3, wrench_to_array
+from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.params_bridge import NodeParams
 from auv_control.nodes.viz import VehicleView
 from auv_control.validation import check_command
@@ -66,6 +67,7 @@ from auv_sim.nodes.sim_messages import (
     simulator_diagnostics,
 )
 from auv_sim.nodes.start_gate import StartGate
+from auv_sim.nodes.warm import warm_step_kernels
 from auv_sim.plant import P, Q, initial_state, plant_dynamics, plant_step, specific_force
 from auv_sim.realism import draw_plant, sensor_noise
 from auv_sim.scenario import load_scenario
@@ -139,6 +141,7 @@ class SimulatorNode(Node):
         self.create_subscription(Vector3Stamped, 'disturbance/current', self._on_current, QOS_DATA_IN)
         tick = self.period if self.mode == 'realtime' else 0.05
         self.create_timer(tick, self._on_timer)
+        load_kernels(self, 'the sensors', lambda: warm_step_kernels(self))  # step 0's; while discovery runs
         self.get_logger().info(f'{self.mode} simulation of {self.nominal.name}, scenario '
                                f'{self.scenario.name}, plant profile {self.profile.name}, {self.duration:g} s')
 
@@ -296,6 +299,9 @@ class SimulatorNode(Node):
             self._advance()
 
     def _advance(self) -> None:
+        if self.k == 0:  # a step's kernels at the first step (before, they would compete with
+            # the other nodes' start for the CPU: docs/performance.md, session 8)
+            load_kernels(self, 'the plant and thrusters', lambda: warm_step_kernels(self, advance=True))
         th = self.nominal.thrusters
         h = self.period / self.substeps
         x = self.x
