@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Callable
+from typing import Any, Callable
 
 _ACTIVE: list[CompileReport] = []  # the report open in this process, if any
 
@@ -39,7 +39,7 @@ class CompileReport:
         self.compiled: list[tuple[str, float]] = []
         self.said = False  # the first line is out
         self.took = 0.0
-        self._listener = None
+        self._listener: Any = None
 
     def __enter__(self) -> CompileReport:
         if _ACTIVE or 'numba' not in sys.modules:  # nested, or nothing here can compile
