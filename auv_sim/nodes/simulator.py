@@ -2,8 +2,7 @@
 
 Lockstep (default): publish the sensors for t_k, wait for the thrust command stamped t_k
 (and the disturbance wrench and current stamped t_k when `lockstep_disturbance`), integrate
-one period with them held, repeat.
-A run is then a function of scenario, seed and parameters only. A failsafe command
+one period with them held, repeat: a run is a function of its inputs only. A failsafe command
 (`header.frame_id == 'failsafe'`: the allocator's wrench timeout, the controller's failsafe)
 never answers a step while the real command is awaited: it is counted and kept; only after
 `fault_timeout` wall s without the real command is it applied (zero thrust). With no command
@@ -14,14 +13,10 @@ command returns. Unanswered step messages are re-sent every RESEND wall s (same 
 sample lost to a full queue cannot stall the run).
 Real time: integrate on a wall timer with the latest command (failsafe ones included).
 
-Reliability (docs/interfaces.md): a malformed thrust command is rejected and counted, and the
-last accepted one stays; a non-finite plant state is logged with its cause and stops the node
-with exit code 1. `fail_thruster` (run time) makes one more thruster produce no thrust.
-
-Plant profile (docs/realism.md): the scenario's ``plant_profile`` or the parameter of that name,
-run by the batch core's kernels (`auv_sim.hardware`) on the batch core's noise stream
-(`auv_sim.sensors.NoiseStream`), so that a lockstep run and `auv_sim.closed_loop.simulate` on
-the same inputs agree. The start-up handshake is `auv_sim.nodes.start_gate`.
+A malformed thrust command is rejected and counted (the last accepted one stays); a
+non-finite plant state stops the node with exit code 1 (docs/interfaces.md). The plant
+profile (docs/realism.md) runs on the batch core's kernels (`auv_sim.hardware`) and noise
+stream, so a lockstep run and `auv_sim.closed_loop.simulate` agree on the same inputs.
 """
 from __future__ import annotations
 
