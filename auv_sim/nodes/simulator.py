@@ -1,8 +1,8 @@
 """Simulator node: integrates the plant, publishes /clock, sensors, ground truth and thrust.
 
 Lockstep (default): publish the sensors for t_k, wait for the thrust command stamped t_k
-(and the disturbance stamped t_k when `lockstep_disturbance`), integrate one period, repeat.
-A run is then a function of scenario, seed and parameters only. A failsafe command
+(and the disturbance wrench and current stamped t_k when `lockstep_disturbance`), integrate
+one period with them held, repeat: a run is a function of its inputs only. A failsafe command
 (`header.frame_id == 'failsafe'`: the allocator's wrench timeout, the controller's failsafe)
 never answers a step while the real command is awaited: it is counted and kept; only after
 `fault_timeout` wall s without the real command is it applied (zero thrust). With no command
@@ -13,14 +13,10 @@ command returns. Unanswered step messages are re-sent every RESEND wall s (same 
 sample lost to a full queue cannot stall the run).
 Real time: integrate on a wall timer with the latest command (failsafe ones included).
 
-Reliability (docs/interfaces.md): a malformed thrust command is rejected and counted, and the
-last accepted one stays; a non-finite plant state is logged with its cause and stops the node
-with exit code 1. `fail_thruster` (run time) makes one more thruster produce no thrust.
-
-Plant profile (docs/realism.md): the scenario's ``plant_profile`` or the parameter of that name,
-run by the batch core's kernels (`auv_sim.hardware`) on the batch core's noise stream
-(`auv_sim.sensors.NoiseStream`), so that a lockstep run and `auv_sim.closed_loop.simulate` on
-the same inputs agree. The start-up handshake is `auv_sim.nodes.start_gate`.
+A malformed thrust command is rejected and counted (the last accepted one stays); a
+non-finite plant state stops the node with exit code 1 (docs/interfaces.md). The plant
+profile (docs/realism.md) runs on the batch core's kernels (`auv_sim.hardware`) and noise
+stream, so a lockstep run and `auv_sim.closed_loop.simulate` agree on the same inputs.
 """
 from __future__ import annotations
 
@@ -51,6 +47,7 @@ from auv_control.nodes.common import (
     wait_acked,
 )
 from auv_control.nodes.convert import joint_state, vec3, wrench_to_array
+from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.params_bridge import NodeParams
 from auv_control.nodes.viz import VehicleView
 from auv_control.validation import check_command
@@ -65,6 +62,7 @@ from auv_sim.nodes.sim_messages import (
     simulator_diagnostics,
 )
 from auv_sim.nodes.start_gate import StartGate
+from auv_sim.nodes.warm import warm_step_kernels
 from auv_sim.plant import P, Q, initial_state, plant_dynamics, plant_step, specific_force
 from auv_sim.realism import draw_plant, sensor_noise
 from auv_sim.scenario import load_scenario
@@ -108,7 +106,7 @@ class SimulatorNode(Node):
         self.tau_total = np.zeros(6)
         self.k = 0
         self.period_ns = int(round(self.period * 1e9))
-        self.have_cmd = self.have_dist = False
+        self.have_cmd = self.have_dist = self.have_current = False
         self.started = False
         self.commands = self.watchdog_fired = self.rejected = 0
         self.faults = self.fault_timeouts = self.failsafe_commands = self.failsafe_steps = 0
@@ -138,6 +136,7 @@ class SimulatorNode(Node):
         self.create_subscription(Vector3Stamped, 'disturbance/current', self._on_current, QOS_DATA_IN)
         tick = self.period if self.mode == 'realtime' else 0.05
         self.create_timer(tick, self._on_timer)
+        load_kernels(self, 'the sensors', lambda: warm_step_kernels(self))  # step 0's; while discovery runs
         self.get_logger().info(f'{self.mode} simulation of {self.nominal.name}, scenario '
                                f'{self.scenario.name}, plant profile {self.profile.name}, {self.duration:g} s')
 
@@ -238,8 +237,14 @@ class SimulatorNode(Node):
 
     def _on_current(self, msg: Vector3Stamped) -> None:
         v = vec3(msg.vector)
-        if np.all(np.isfinite(v)):
+        if not np.all(np.isfinite(v)):
+            return
+        if not self.lockstep_disturbance:
             self.current = v
+        elif stamp_to_ns(msg.header.stamp) == self.k * self.period_ns:
+            # the current of step k, not whichever arrived last: the wrench alone must not step
+            self.current, self.have_current = v, True
+            self._try_advance()
 
     # --- stepping ----------------------------------------------------------------------
     def _on_timer(self) -> None:
@@ -273,7 +278,7 @@ class SimulatorNode(Node):
         elif waited > self.watchdog_timeout:
             self.watchdog_fired += 1
             if self.have_cmd:
-                what = 'no disturbance/wrench: stepping with the last disturbance'
+                what = 'no disturbance/wrench or disturbance/current: stepping with the last disturbance'
             else:
                 what = 'no thrust command: stepping with zero thrust'
                 self.cmd = np.zeros_like(self.cmd)
@@ -285,10 +290,13 @@ class SimulatorNode(Node):
             self._publish(self.step_msgs)  # unanswered: the same messages again (a lost sample cannot stall)
 
     def _try_advance(self) -> None:
-        if self.have_cmd and (self.have_dist or not self.lockstep_disturbance):
+        if self.have_cmd and ((self.have_dist and self.have_current) or not self.lockstep_disturbance):
             self._advance()
 
     def _advance(self) -> None:
+        if self.k == 0:  # a step's kernels at the first step (before, they would compete with
+            # the other nodes' start for the CPU: docs/performance.md, session 8)
+            load_kernels(self, 'the plant and thrusters', lambda: warm_step_kernels(self, advance=True))
         th = self.nominal.thrusters
         h = self.period / self.substeps
         x = self.x
@@ -314,7 +322,7 @@ class SimulatorNode(Node):
             return
         self.x = x
         self.k += 1
-        self.have_cmd = self.have_dist = False
+        self.have_cmd = self.have_dist = self.have_current = False
         self.fs_cmd = None
         if self.wall_stepping is None:
             self.wall_stepping = time.monotonic()
