@@ -125,7 +125,7 @@ def _imports(module: str) -> frozenset[str]:
             base = '.'.join([*package.split('.')[:len(package.split('.')) - dots + 1], *([base] if base else [])])
         names.add(base)
         names.update(f'{base}.{n.split(" as ")[0].strip()}' for n in what.strip('()').split(',') if n.strip())
-    out = set()
+    out: set[str] = set()
     for n in names:
         parts = n.split('.')
         out.update('.'.join(parts[:i]) for i in range(1, len(parts) + 1))
@@ -153,6 +153,8 @@ def sources_stamp(module: str) -> bytes:
 class _PackageStamp:
     """Locator mixin: serves only functions of the two packages, stamped with the
     `sources_stamp` of their module."""
+
+    _module: str
 
     @classmethod
     def from_function(cls, py_func, py_file):
