@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from auv_control.paths import config_dir
 from auv_sim.cli.tuning import INT_WEIGHT, SCALES, SEARCH_SPACES, Budget, LawResult, TuneSpec, spec_dict, tune_all
 
 __all__ = ['OBJECTIVE_TEXT', 'command_for', 'params_text', 'summary_markdown', 'tune_and_write', 'write_outputs']
@@ -152,7 +153,8 @@ def command_for(spec: TuneSpec, params_dir: str | None = 'config/params', out: s
     parts = ['python -m auv_sim.cli.tune', '--out', out]
     parts += [f'{k} {shlex.quote(str(v))}' for k, v, default in opts if str(v) != str(default)]
     if params_dir is not None:
-        parts += ['--write-params'] if params_dir == 'config/params' else ['--write-params', shlex.quote(params_dir)]
+        shipped = params_dir == 'config/params' or Path(params_dir).resolve() == (config_dir() / 'params').resolve()
+        parts += ['--write-params'] if shipped else ['--write-params', shlex.quote(params_dir)]
     return ' '.join(parts)
 
 

@@ -4,20 +4,20 @@
 # plant profile pool; scenarios nominal, parametric, pushes; 60 s per training case, 60 s per held-out case
 # training seeds: 1-4; held-out seeds: 1001-1016
 # budget (the same for every law): 64 Sobol candidates (the defaults first) + 2 local rounds x 32 = 128 candidates, each on 12 training cases (scramble/step seed 14)
-# J training: default 4.541 -> tuned 3.648; held-out: default 4.563 -> tuned 3.633
+# J training: default 4.545 -> tuned 3.72; held-out: default 4.573 -> tuned 3.698
 # reproduce: python -m auv_sim.cli.tune --out out/tune --write-params
 /**/controller:
   ros__parameters:
     controller_type: iagsta  # the law this file selects
     z:
-      Lambda: 0.4549  # tuned (default 1.0), searched on [0.2, 5]
-      mu1: 0.08192  # tuned (default 0.2), searched on [0.01, 2]
-      mu2: 1.596  # tuned (default 1.0), searched on [0.1, 10]
-      omega: 0.1921  # tuned (default 2.0), searched on [0.1, 20]
-      mu: 0.001421  # tuned (default 0.01), searched on [0.001, 0.1]
+      Lambda: 0.8109  # tuned (default 1.0), searched on [0.2, 5]
+      mu1: 0.2394  # tuned (default 0.2), searched on [0.01, 2]
+      mu2: 1.048  # tuned (default 1.0), searched on [0.1, 10]
+      omega: 1.164  # tuned (default 2.0), searched on [0.1, 20]
+      mu: 0.009461  # tuned (default 0.01), searched on [0.001, 0.1]
     psi:
-      Lambda: 3.854  # tuned (default 1.0), searched on [0.2, 5]
-      mu1: 0.1582  # tuned (default 0.2), searched on [0.01, 2]
-      mu2: 0.9979  # tuned (default 1.0), searched on [0.1, 10]
-      omega: 0.3685  # tuned (default 2.0), searched on [0.1, 20]
-      mu: 0.008931  # tuned (default 0.01), searched on [0.001, 0.1]
+      Lambda: 1.759  # tuned (default 1.0), searched on [0.2, 5]
+      mu1: 0.3092  # tuned (default 0.2), searched on [0.01, 2]
+      mu2: 0.8782  # tuned (default 1.0), searched on [0.1, 10]
+      omega: 6.717  # tuned (default 2.0), searched on [0.1, 20]
+      mu: 0.02935  # tuned (default 0.01), searched on [0.001, 0.1]

@@ -10,7 +10,7 @@ import yaml
 from auv_control.params import params_from_flat
 from auv_control.paths import config_dir
 from auv_sim.cli.tuning import SEARCH_SPACES, Budget, TuneSpec, default_point, tune_all
-from auv_sim.cli.tuning_files import params_text, write_outputs
+from auv_sim.cli.tuning_files import command_for, params_text, write_outputs
 
 TINY = TuneSpec(scenarios=('nominal',), train_seeds=(1,), test_seeds=(2,), duration=2.0, held_out_duration=2.0,
                 budget=Budget(sobol=4, rounds=1, per_round=2))
@@ -100,3 +100,11 @@ def test_the_shipped_tuned_files_load_and_validate(law):
     for key in ('# objective: J = ', '# training seeds: ', '; held-out seeds: ', '# budget (the same for every law)',
                 '# reproduce: python -m auv_sim.cli.tune'):
         assert key in text, key
+    assert text.splitlines()[[ln.startswith('# reproduce') for ln in text.splitlines()].index(True)].endswith(
+        '--write-params')  # a path-free command: it reproduces the file on any checkout
+
+
+def test_the_reproduce_command_names_the_shipped_params_dir_without_a_path(tmp_path):
+    assert command_for(TuneSpec(), str(config_dir() / 'params')).endswith('--out out/tune --write-params')
+    assert command_for(TuneSpec(), 'config/params').endswith('--out out/tune --write-params')
+    assert command_for(TuneSpec(), str(tmp_path)).endswith(f'--write-params {tmp_path}')
