@@ -88,6 +88,11 @@ class BatchCase:
     initial_eta: Sequence[float] | None = None
 
 
+def case_plant(case: BatchCase, profile) -> VehicleParams:
+    """The plant a case starts with: its own, or the plant profile's draw of its seed."""
+    return draw_plant(case.model, profile, case.seed) if case.plant is None else case.plant
+
+
 @dataclass
 class BatchResult:
     """Logs (N, steps, ...) in `LoopResult` order when recorded, the final plant states and
@@ -177,7 +182,7 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
     # a case's plant before the profile's draw (the draw applies to a case without an explicit
     # plant): parametric changes act on it, and the draw is made again, as the simulator node does
     bases = [c.model if c.plant is None else c.plant for c in cases]
-    plants = [draw_plant(c.model, profile, c.seed) if c.plant is None else c.plant for c in cases]
+    plants = [case_plant(c, profile) for c in cases]
     th = plants[0].thrusters
     n = th.n
     alloc = Allocator(th.positions, th.directions, th.f_min, th.f_max)

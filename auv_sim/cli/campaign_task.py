@@ -94,17 +94,16 @@ def _build(cases, duration):
     cfg = LoopConfig(duration=duration or sc.duration, initial_eta=tuple(sc.initial_eta),
                      failed_thrusters=sc.failed_thrusters, plant_profile=profile)
     batch: list[Any] = []
-    plants: dict[int, Any] = {}  # one draw per seed in the chunk
     for c in cases:
         try:
-            if c['seed'] not in plants:
-                plants[c['seed']] = draw_plant(v, profile, c['seed'])
-            plant = plants[c['seed']]
+            draw_plant(v, profile, c['seed'])  # a bad profile fails this case here, with its reason
             params = params_from_flat({**sc.controller, 'controller_type': c['controller'], **c['gains']})
             # the scenario's own seed reuses its disturbance as is
             dist = sc.disturbance() if c['seed'] == sc.seed else schedule_from_config(sc.disturbance_cfg,
                                                                                      seed=c['seed'])
-            batch.append(BatchCase(model=v, plant=plant, params=params, seed=c['seed'], disturbance=dist))
+            # plant None: the batch core draws it (`draw_plant(v, profile, seed)`) and draws it again
+            # around a parametric change, as the simulator node does
+            batch.append(BatchCase(model=v, params=params, seed=c['seed'], disturbance=dist))
         except Exception as err:  # noqa: BLE001 (this case's row says why)
             batch.append(err)
     return batch, sc.reference(), cfg

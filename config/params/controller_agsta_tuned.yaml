@@ -4,7 +4,7 @@
 # plant profile pool; scenarios nominal, parametric, pushes; 60 s per training case, 60 s per held-out case
 # training seeds: 1-4; held-out seeds: 1001-1016
 # budget (the same for every law): 64 Sobol candidates (the defaults first) + 2 local rounds x 32 = 128 candidates, each on 12 training cases (scramble/step seed 14)
-# J training: default 6.784 -> tuned 3.641; held-out: default 6.528 -> tuned 3.655
+# J training: default 6.801 -> tuned 3.662; held-out: default 6.54 -> tuned 3.663
 # reproduce: python -m auv_sim.cli.tune --out out/tune --write-params
 /**/controller:
   ros__parameters:

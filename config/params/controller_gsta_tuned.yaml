@@ -4,7 +4,7 @@
 # plant profile pool; scenarios nominal, parametric, pushes; 60 s per training case, 60 s per held-out case
 # training seeds: 1-4; held-out seeds: 1001-1016
 # budget (the same for every law): 64 Sobol candidates (the defaults first) + 2 local rounds x 32 = 128 candidates, each on 12 training cases (scramble/step seed 14)
-# J training: default 5.866 -> tuned 3.418; held-out: default 5.73 -> tuned 3.43
+# J training: default 5.876 -> tuned 3.435; held-out: default 5.734 -> tuned 3.431
 # reproduce: python -m auv_sim.cli.tune --out out/tune --write-params
 /**/controller:
   ros__parameters:

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from auv_control.errors import ConfigError
+from auv_sim.batch import case_plant
 from auv_sim.cli.campaign_task import _build
 from auv_sim.cli.montecarlo import LAWS, MC_SCENARIOS, gains_from_params_file, mc_cases, run_montecarlo
 from auv_sim.realism import draw_plant, load_profile
@@ -15,16 +16,16 @@ def test_both_laws_of_a_seed_run_the_same_plant_draw_and_seeds_differ():
     assert len(cases) == len(MC_SCENARIOS) * len(LAWS) * 3 and list(seeds) == list(MC_SCENARIOS)
     for sc in MC_SCENARIOS:
         mine = [c for c in cases if c['scenario'] == sc]
-        batch, _, _ = _build(mine, 1.0)
-        plant = {(c['controller'], c['seed']): b.plant for c, b in zip(mine, batch, strict=True)}
+        batch, _, loop = _build(mine, 1.0)
+        plant = {(c['controller'], c['seed']): case_plant(b, loop.plant_profile) for c, b in zip(mine, batch, strict=True)}
         for s in seeds[sc]:
             assert np.array_equal(plant[('iagsta', s)].pv, plant[('agsta', s)].pv)
             assert np.array_equal(plant[('iagsta', s)].pv, draw_plant(batch[0].model, load_profile('pool'), s).pv)
         assert not np.array_equal(plant[('iagsta', seeds[sc][0])].pv, plant[('iagsta', seeds[sc][1])].pv)
         assert seeds[sc][0] == batch[0].seed  # seed index 0 is the scenario's own (the bag's)
     ideal, _ = mc_cases(1, 'ideal', scenarios=('nominal',))
-    b, _, _ = _build(ideal, 1.0)
-    assert np.array_equal(b[0].plant.pv, b[0].model.pv)
+    b, _, loop = _build(ideal, 1.0)
+    assert np.array_equal(case_plant(b[0], loop.plant_profile).pv, b[0].model.pv)
 
 
 def test_the_cases_of_one_task_must_name_one_plant_profile():

@@ -9,6 +9,7 @@ import pytest
 from auv_control.analysis.spectrum import rms_above
 from auv_control.errors import ConfigError
 from auv_control.vehicle import load_vehicle
+from auv_sim.batch import case_plant
 from auv_sim.cli import campaign
 from auv_sim.cli.campaign_file import check_campaign, expand, objective_value
 from auv_sim.cli.campaign_task import _build, run_task
@@ -25,13 +26,16 @@ def test_each_seed_meets_the_plant_draw_plant_gives_it_whatever_the_controller()
     batch, _, loop = _build(cases, CFG['duration'])
     nominal, pool = load_vehicle('leonard'), load_profile('pool')
     assert loop.plant_profile == pool  # the batch core runs its thrusters and sensors too
-    for c, b in zip(cases, batch, strict=True):
+    plants = [case_plant(b, loop.plant_profile) for b in batch]  # what the batch core runs
+    for c, b, plant in zip(cases, batch, plants, strict=True):
         want = draw_plant(nominal, pool, c['seed'])
-        assert np.array_equal(b.plant.added_mass, want.added_mass) and b.plant.buoyancy_offset == want.buoyancy_offset
+        assert np.array_equal(plant.added_mass, want.added_mass) and plant.buoyancy_offset == want.buoyancy_offset
         assert b.model is nominal or np.array_equal(b.model.added_mass, nominal.added_mass)
-    assert not np.array_equal(batch[0].plant.added_mass, batch[1].plant.added_mass)  # seeds 3 and 4 differ
+        assert b.plant is None  # drawn by the batch core, and drawn again at a parametric change
+    assert not np.array_equal(plants[0].added_mass, plants[1].added_mass)  # seeds 3 and 4 differ
     ideal, _, loop = _build(expand(dict(CFG, plant_profile='ideal')), CFG['duration'])
-    assert np.array_equal(ideal[0].plant.added_mass, nominal.added_mass) and loop.plant_profile == load_profile('ideal')
+    assert np.array_equal(case_plant(ideal[0], loop.plant_profile).added_mass, nominal.added_mass)
+    assert loop.plant_profile == load_profile('ideal')
 
 
 def test_without_the_key_each_scenario_runs_its_own_profile(tmp_path):
