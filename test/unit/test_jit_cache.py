@@ -37,13 +37,20 @@ def _run(root: Path, stderr: list[str] | None = None) -> list[str]:
     return res.stdout.split()
 
 
-def test_an_edit_of_a_called_kernel_in_another_file_recompiles_the_caller(tmp_path):
+def _probe_tree(root: Path, options: str = 'JIT_INLINE') -> Path:
+    """A copy of both packages with a callee kernel (decorated with `options`) and its caller;
+    the callee's file."""
     for pkg in ('auv_sim', 'auv_control'):
-        shutil.copytree(ROOT / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns('__pycache__'))
-    callee = tmp_path / 'auv_control' / '_probe_callee.py'
-    callee.write_text('from numba import njit\nfrom auv_control.jit import JIT_INLINE\n\n\n'
-                      '@njit(**JIT_INLINE)\ndef callee():\n    return 1.0\n')
-    (tmp_path / 'auv_sim' / '_probe_caller.py').write_text(CALLER)
+        shutil.copytree(ROOT / pkg, root / pkg, ignore=shutil.ignore_patterns('__pycache__'))
+    callee = root / 'auv_control' / '_probe_callee.py'
+    callee.write_text(f'from numba import njit\nfrom auv_control.jit import {options}\n\n\n'
+                      f'@njit(**{options})\ndef callee():\n    return 1.0\n')
+    (root / 'auv_sim' / '_probe_caller.py').write_text(CALLER)
+    return callee
+
+
+def test_an_edit_of_a_called_kernel_in_another_file_recompiles_the_caller(tmp_path):
+    callee = _probe_tree(tmp_path)
     assert _run(tmp_path) == ['1.0', '0', '1']          # compiled
     assert _run(tmp_path) == ['1.0', '1', '0']          # from the cache
     callee.write_text(callee.read_text().replace('return 1.0', 'return 2.0'))
@@ -52,12 +59,7 @@ def test_an_edit_of_a_called_kernel_in_another_file_recompiles_the_caller(tmp_pa
 
 
 def test_an_edit_of_a_module_no_kernel_imports_keeps_the_cache(tmp_path):
-    for pkg in ('auv_sim', 'auv_control'):
-        shutil.copytree(ROOT / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns('__pycache__'))
-    (tmp_path / 'auv_control' / '_probe_callee.py').write_text(
-        'from numba import njit\nfrom auv_control.jit import JIT_CALLED\n\n\n'
-        '@njit(**JIT_CALLED)\ndef callee():\n    return 1.0\n')
-    (tmp_path / 'auv_sim' / '_probe_caller.py').write_text(CALLER)
+    _probe_tree(tmp_path, 'JIT_CALLED')
     assert _run(tmp_path) == ['1.0', '0', '1']          # compiled
     for other in ('auv_control/stop.py', 'auv_control/nodes/controller.py', 'auv_sim/batch.py'):
         with open(tmp_path / other, 'a') as f:
@@ -69,12 +71,7 @@ def test_an_edit_of_a_module_no_kernel_imports_keeps_the_cache(tmp_path):
 
 
 def test_a_process_that_compiles_says_so_in_one_line_and_a_cached_one_is_silent(tmp_path):
-    for pkg in ('auv_sim', 'auv_control'):
-        shutil.copytree(ROOT / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns('__pycache__'))
-    (tmp_path / 'auv_control' / '_probe_callee.py').write_text(
-        'from numba import njit\nfrom auv_control.jit import JIT_INLINE\n\n\n'
-        '@njit(**JIT_INLINE)\ndef callee():\n    return 1.0\n')
-    (tmp_path / 'auv_sim' / '_probe_caller.py').write_text(CALLER)
+    _probe_tree(tmp_path)
     err: list[str] = []
     assert _run(tmp_path, err) == ['1.0', '0', '1']
     assert _run(tmp_path, err) == ['1.0', '1', '0']
