@@ -82,7 +82,6 @@ def _build(cases, duration):
     from auv_sim.cli.campaign_file import plant_profile
     from auv_sim.closed_loop import LoopConfig
     from auv_sim.disturbance_config import schedule_from_config
-    from auv_sim.realism import draw_plant
     from auv_sim.scenario import load_scenario
     sc = load_scenario(cases[0]['scenario'])
     v = load_vehicle(sc.vehicle)
@@ -96,7 +95,6 @@ def _build(cases, duration):
     batch: list[Any] = []
     for c in cases:
         try:
-            draw_plant(v, profile, c['seed'])  # a bad profile fails this case here, with its reason
             params = params_from_flat({**sc.controller, 'controller_type': c['controller'], **c['gains']})
             # the scenario's own seed reuses its disturbance as is
             dist = sc.disturbance() if c['seed'] == sc.seed else schedule_from_config(sc.disturbance_cfg,
