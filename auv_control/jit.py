@@ -1,8 +1,7 @@
 """numba set-up shared by every kernel module; imported before anything is compiled.
 
 * JIT options: `JIT` for kernels; for the helpers of their hot loops `JIT_INLINE` (numba's
-  IR-level inlining) or `JIT_CALLED` (meant for LLVM-level inlining, ``forceinline``; IR
-  inlining for now, see its definition).
+  IR-level inlining) or `JIT_CALLED` (LLVM-level inlining, ``forceinline``).
   numba's IR inlining re-runs its front end (bytecode to IR, then typing) for every copy: a
   helper inlined at 72 call sites of the batch core's call tree was 72 front-end runs, and
   the 451 copies of that tree were 52 % of its compile time. A `JIT_CALLED` helper is
@@ -11,7 +10,10 @@
   contracted to FMA the same way: test_ideal_unchanged). It suits the small leaves used
   many times and the big helpers used a few times (the dynamics, 5 copies). Not for deep
   chains: LLVM re-optimises an inlined helper in the library of every caller up the chain
-  (everything `JIT_CALLED` made LLVM 74 % of a longer compile).
+  (everything `JIT_CALLED` made LLVM 74 % of a longer compile). With `JIT_CALLED` the batch
+  core's cached object rounds differently from the code its compiling process runs (its
+  parallel region, optimised twice): every process loads it from the cache instead
+  (`auv_sim.batch_cache`).
 * Node entry points (`node_entries`): the single-vehicle kernels that the public core
   functions (and so the ROS nodes) call from Python are compiled without numba's IR-level
   inlining of the big helpers marked `node_called`. `inline='always'` makes numba type the
@@ -68,12 +70,7 @@ config: Any = _numba_config
 
 JIT: dict[str, Any] = dict(cache=True, error_model='numpy', fastmath={'contract'})
 JIT_INLINE: dict[str, Any] = dict(JIT, inline='always')  # numba IR-level inlining
-# JIT_CALLED would be dict(JIT, forceinline=True) (compiled once per signature, inlined by LLVM):
-# bit-identical and half the batch core's compile when every helper compiles in one process,
-# but the thruster_failure batch changed its last bits when the batch core linked helpers that
-# another process had compiled into the cache (docs/performance.md): IR inlining until that is
-# understood.
-JIT_CALLED: dict[str, Any] = dict(JIT_INLINE)
+JIT_CALLED: dict[str, Any] = dict(JIT, forceinline=True)
 
 _ROOT = Path(__file__).resolve().parents[1]
 _PACKAGES = ('auv_sim', 'auv_control')

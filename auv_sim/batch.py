@@ -44,6 +44,7 @@ from auv_control.params import ControllerParams, EstimatorParams
 from auv_control.step import estimator_record
 from auv_control.trajectory import Reference
 from auv_control.vehicle import VehicleParams
+from auv_sim.batch_cache import ensure_cached
 from auv_sim.batch_kernels import (
     C_LEN,
     LOG6,
@@ -160,6 +161,7 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
     final state is kept (memory O(N)); logs are (N, steps, ...) otherwise.
     """
     import numba
+    ensure_cached(run_chunk_k)  # every process runs the cached core (auv_sim.batch_cache)
     before = numba.get_num_threads()
     # no more threads than tiles: an idle worker of the prange spins and, on a busy
     # machine, takes CPU from the one that works (N = 1 ran 7x slower with 2 threads)

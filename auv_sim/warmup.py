@@ -31,6 +31,7 @@ import numpy as np
 
 from auv_control import warmup as vehicle_warmup
 from auv_control.warmup import ROOT, Phase, Stamp, announce, report
+from auv_sim.batch_cache import COMPILING_ENV
 
 PACKAGES = ('auv_sim', 'auv_control')
 
@@ -164,6 +165,7 @@ def start_batch_core() -> subprocess.Popen:
 
 def main() -> int:
     if '--batch-core' in sys.argv:  # the second process of `start_batch_core`
+        os.environ[COMPILING_ENV] = '1'  # compiles the batch core here (auv_sim.batch_cache)
         announce(ROOT, quiet=True)
         warm_batch()
         return 0

@@ -8,9 +8,11 @@ digests are compared on a CPU with the recorded features; on every CPU the final
 agree to 1e-9.
 
 `current` was re-recorded (same script, `rerecorded` in the data file) when the batch core came
-to hold the disturbances over the control period as the node suite does (docs/realism.md); the
-other scenarios are still 73a9ae1's (the pushes come after these 3 s, the parametric change at
-t = 0 acts from the first plant period on either way)."""
+to hold the disturbances over the control period as the node suite does (docs/realism.md), and
+`thruster_failure` when the batch core's helpers came to be inlined by LLVM instead of numba
+(`auv_control.jit.JIT_CALLED`; final states 2e-16 apart, `auv_sim.batch_cache`); the other
+scenarios are still 73a9ae1's (the pushes come after these 3 s, the parametric change at t = 0
+acts from the first plant period on either way)."""
 from __future__ import annotations
 
 import hashlib

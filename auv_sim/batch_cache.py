@@ -1,0 +1,70 @@
+"""The batch core as every process runs it: loaded from numba's on-disk cache.
+
+A prange kernel runs different machine code in the process that compiled it than in the
+processes that load it from the cache: the compiling process calls the parallel region's own
+library, a loading process the copy linked into the kernel's cached object, which LLVM has
+optimised a second time. Both are correct; their last bits differ where the second pass
+contracts other products into FMAs (the thruster_failure batch of test_ideal_unchanged: final
+states 2e-16 apart). So that a run's bits do not depend on whether its process was the first
+after a kernel edit, no process runs a batch core it compiled itself: `ensure_cached`
+compiles it in a separate process (``python -m auv_sim.warmup --batch-core``) when the cache
+does not hold it, and the caller then loads it (docs/performance.md).
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+#: set in the compiling process itself (``warmup --batch-core``): it compiles in-process
+COMPILING_ENV = 'AUV_BATCH_CORE_COMPILING'
+
+
+def _cache(dispatcher):
+    """numba's FunctionCache of a ``cache=True`` dispatcher, or None without a cache (private
+    attributes: numba is pinned, and test_batch_cache runs every one used here)."""
+    cache = getattr(dispatcher, '_cache', None)
+    return cache if cache is not None and hasattr(cache, '_cache_file') else None
+
+
+def is_cached(dispatcher) -> bool:
+    """True if the on-disk cache holds an entry of `dispatcher` for this CPU and source: its
+    index is fresh (the package stamp, `auv_control.jit.sources_stamp`) and a key carries this
+    codegen's magic tuple and the function's bytecode hash (numba's index key without the
+    signature: the batch core has one)."""
+    cache = _cache(dispatcher)
+    if cache is None:
+        return False
+    want = cache._index_key(None, dispatcher.targetctx.codegen())[1:]
+    return any(key[1:] == want for key in cache._cache_file._load_index())
+
+
+def ensure_cached(dispatcher, command: list[str] | None = None) -> None:
+    """Make `dispatcher` load from the cache at its first call in this process: if the cache
+    does not hold it, run `command` (default ``python -m auv_sim.warmup --batch-core``), which
+    compiles it into the cache, with COMPILING_ENV set; one compile at a time per cache, under
+    a file lock beside it. No-op if it has run in this process, inside the compiling process,
+    or without a writable cache; if the command fails, it compiles here at its first call."""
+    if dispatcher.signatures or os.environ.get(COMPILING_ENV) or is_cached(dispatcher):
+        return
+    cache = _cache(dispatcher)
+    if cache is None:
+        return
+    path = Path(cache._cache_path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        lock = open(path / 'batch_core.lock', 'a+')  # noqa: SIM115 (held below)
+    except OSError:
+        return
+    with lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if is_cached(dispatcher):  # another process compiled it while this one waited
+            return
+        env = dict(os.environ, **{COMPILING_ENV: '1'})
+        cmd = command or [sys.executable, '-m', 'auv_sim.warmup', '--batch-core']
+        res = subprocess.run(cmd, env=env, check=False)
+    if res.returncode != 0 or not is_cached(dispatcher):
+        print(f'auv_sim: compiling {dispatcher.py_func.__qualname__} in a separate process failed '
+              f'(exit {res.returncode}); it compiles in this one', file=sys.stderr)

@@ -1,0 +1,62 @@
+"""`auv_sim.batch_cache`: a kernel missing from numba's cache is compiled by another process,
+and the caller loads it from the cache (so that no process runs a batch core it compiled)."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+PROBE = '''
+from numba import njit
+
+from auv_control.jit import JIT
+
+
+@njit(**JIT)
+def probe(x):
+    return x + 1.0
+'''
+
+DRIVER = '''
+import sys
+import probe_mod
+from auv_sim.batch_cache import ensure_cached, is_cached
+before = is_cached(probe_mod.probe)
+ensure_cached(probe_mod.probe, sys.argv[1:] or None)
+after = is_cached(probe_mod.probe)
+y = probe_mod.probe(1.0)
+print(before, after, y, probe_mod.probe.stats.cache_hits.total(), probe_mod.probe.stats.cache_misses.total())
+'''
+
+COMPILE = ('import os, probe_mod; assert os.environ["AUV_BATCH_CORE_COMPILING"] == "1"; '
+           'probe_mod.probe(1.0)')
+
+
+def _run(tmp: Path, *command: str) -> tuple[list[str], str]:
+    env = {**os.environ, 'PYTHONPATH': os.pathsep.join([str(tmp), str(ROOT)])}
+    env.pop('AUV_BATCH_CORE_COMPILING', None)
+    res = subprocess.run([sys.executable, str(tmp / 'driver.py'), *command], cwd=tmp, env=env, check=True,
+                         capture_output=True, text=True)
+    return res.stdout.split(), res.stderr
+
+
+def test_a_missing_kernel_is_compiled_by_another_process_and_loaded_here(tmp_path):
+    (tmp_path / 'probe_mod.py').write_text(PROBE)
+    (tmp_path / 'driver.py').write_text(DRIVER)
+    compile_cmd = (sys.executable, '-c', COMPILE)
+    # not cached: the command compiles it (with the compiling flag set), this process loads it
+    assert _run(tmp_path, *compile_cmd)[0] == ['False', 'True', '2.0', '1', '0']
+    # cached: no command runs (a failing one would say so), loaded again
+    out, err = _run(tmp_path, sys.executable, '-c', 'raise SystemExit(3)')
+    assert out == ['True', 'True', '2.0', '1', '0'] and 'failed' not in err
+
+
+def test_a_failed_compile_process_is_reported_and_the_kernel_compiles_here(tmp_path):
+    (tmp_path / 'probe_mod.py').write_text(PROBE)
+    (tmp_path / 'driver.py').write_text(DRIVER)
+    out, err = _run(tmp_path, sys.executable, '-c', 'raise SystemExit(3)')
+    assert out == ['False', 'False', '2.0', '0', '1']
+    assert 'compiling probe in a separate process failed (exit 3)' in err
