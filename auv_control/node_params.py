@@ -6,9 +6,8 @@ from __future__ import annotations
 from dataclasses import MISSING, dataclass
 
 from auv_control.errors import ConfigError
-from auv_control.params import ControllerParams, EstimatorParams
+from auv_control.params import FAILSAFE_MODES, ControllerParams, EstimatorParams, SampleLimits
 from auv_control.schema import check_bounds, group, spec
-from auv_control.validation import FAILSAFE_MODES, SampleLimits
 
 #: Upper bound of a thruster index before the vehicle is known; a node narrows it to n - 1.
 MAX_THRUSTERS = 64

@@ -128,3 +128,26 @@ def params_from_flat(flat: Mapping[str, Any], base: ControllerParams | None = No
 def params_to_flat(p: ControllerParams) -> dict[str, Any]:
     """Inverse of params_from_flat (for dumps and ROS declarations)."""
     return to_flat(p)
+
+
+FAILSAFE_MODES = ('zero', 'hold')  # the controller node's failsafe wrench (validation.hold_wrench)
+
+
+@dataclass(frozen=True)
+class SampleLimits:
+    """Plausibility bounds of one sensor sample (controller parameters; auv_control.schema)."""
+
+    depth_min: float = spec(-2.0, 'Shallowest plausible depth (NED down; negative: above the surface)',
+                            lo=-1e4, hi=1e4, units='m', read_only=True)
+    depth_max: float = spec(100.0, 'Deepest plausible depth', lo=-1e4, hi=1e4, units='m', read_only=True)
+    quat_tolerance: float = spec(0.01, 'Accepted | |q| - 1 | of the IMU quaternion', lo=1e-6, hi=0.5,
+                                 read_only=True)
+    max_angular_rate: float = spec(20.0, 'Accepted |body rate| per axis', lo=1e-3, hi=1e4, units='rad/s',
+                                   read_only=True)
+    max_specific_force: float = spec(200.0, 'Accepted |specific force| per axis', lo=1e-3, hi=1e5,
+                                     units='m/s^2', read_only=True)
+
+    def __post_init__(self) -> None:
+        check_bounds(self)  # finite and within the ranges
+        if self.depth_min >= self.depth_max:
+            raise ConfigError(f'depth_min={self.depth_min!r} must be < depth_max={self.depth_max!r}')

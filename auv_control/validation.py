@@ -18,38 +18,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from auv_control.errors import ConfigError
 from auv_control.estimation import depth_from_pressure
 from auv_control.model import restoring
-from auv_control.schema import check_bounds, spec
+from auv_control.params import SampleLimits
 from auv_control.vehicle import VehicleParams
 
 # Why a sample was rejected (counter keys).
 REASONS = ('non_finite', 'quaternion', 'depth', 'range', 'stamp')
 SENSORS = ('pressure', 'imu')
-FAILSAFE_MODES = ('zero', 'hold')
-
-
-@dataclass(frozen=True)
-class SampleLimits:
-    """Plausibility bounds of one sensor sample (controller parameters; auv_control.schema)."""
-
-    depth_min: float = spec(-2.0, 'Shallowest plausible depth (NED down; negative: above the surface)',
-                            lo=-1e4, hi=1e4, units='m', read_only=True)
-    depth_max: float = spec(100.0, 'Deepest plausible depth', lo=-1e4, hi=1e4, units='m', read_only=True)
-    quat_tolerance: float = spec(0.01, 'Accepted | |q| - 1 | of the IMU quaternion', lo=1e-6, hi=0.5,
-                                 read_only=True)
-    max_angular_rate: float = spec(20.0, 'Accepted |body rate| per axis', lo=1e-3, hi=1e4, units='rad/s',
-                                   read_only=True)
-    max_specific_force: float = spec(200.0, 'Accepted |specific force| per axis', lo=1e-3, hi=1e5,
-                                     units='m/s^2', read_only=True)
-
-    def __post_init__(self) -> None:
-        check_bounds(self)  # finite and within the ranges
-        if self.depth_min >= self.depth_max:
-            raise ConfigError(f'depth_min={self.depth_min!r} must be < depth_max={self.depth_max!r}')
-
-
 def check_pressure(pressure: float, rho: float, gravity: float,
                    limits: SampleLimits) -> tuple[float | None, str | None]:
     """Depth (m) from an absolute pressure (Pa), or (None, reason)."""
@@ -214,5 +190,5 @@ def check_command(u: np.ndarray, f_min: np.ndarray, f_max: np.ndarray, rel_tol: 
     return None
 
 
-__all__ = ['FAILSAFE_MODES', 'REASONS', 'SENSORS', 'SampleLimits', 'Supervisor', 'check_command', 'check_imu',
+__all__ = ['REASONS', 'SENSORS', 'Supervisor', 'check_command', 'check_imu',
            'check_pressure', 'guard_thrust', 'guard_wrench', 'hold_wrench', 'imu_reason']

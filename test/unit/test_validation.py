@@ -7,8 +7,8 @@ import pytest
 from auv_control.errors import ConfigError
 from auv_control.model import restoring
 from auv_control.model_kernels import P_ATM
+from auv_control.params import SampleLimits
 from auv_control.validation import (
-    SampleLimits,
     Supervisor,
     check_command,
     check_imu,
