@@ -1,7 +1,6 @@
 """Shared rclpy plumbing for the node shells: entry point, QoS, time stamps, config lookup."""
 from __future__ import annotations
 
-import gc
 import os
 import sys
 import time
@@ -181,8 +180,6 @@ def spin(executor, nodes: list[Node], until: Callable[[], bool]) -> None:
     STOP.spinning = True
     for n in nodes:
         executor.add_node(n)
-    if os.environ.get('AUV_GC_FREEZE', '1') == '1':
-        gc.freeze()
     while not STOP.requested and rclpy.ok() and not until():
         executor.spin_once(timeout_sec=0.1)
 
