@@ -8,7 +8,7 @@ from geometry_msgs.msg import Vector3, Wrench, WrenchStamped
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from auv_control.frames import quats_from_euler
+from auv_control.kinematics import euler_from_quat, quat_from_euler
 from auv_control.nodes.common import ns_to_stamp, stamp_to_ns
 
 BODY_FRAME = 'base_link_fsd'
@@ -67,11 +67,10 @@ def reference_window(t0_ns: int, period_ns: int, eta: np.ndarray, eta_dot: np.nd
     msg.header.stamp = ns_to_stamp(t0_ns)
     msg.header.frame_id = WORLD_FRAME
     msg.joint_names = [BODY_FRAME]
-    quats = quats_from_euler(eta[:, 3:])  # numpy: the trajectory node needs no numba kernel
     for i in range(len(eta)):
         tr = Transform()
         tr.translation = to_vector3(eta[i, :3])
-        array_to_quat_msg(quats[i], tr.rotation)
+        array_to_quat_msg(quat_from_euler(*eta[i, 3:]), tr.rotation)
         pt = MultiDOFJointTrajectoryPoint()
         pt.transforms = [tr]
         pt.velocities = [Twist(linear=to_vector3(eta_dot[i, :3]), angular=to_vector3(eta_dot[i, 3:]))]
@@ -84,7 +83,6 @@ def reference_window(t0_ns: int, period_ns: int, eta: np.ndarray, eta_dot: np.nd
 
 def window_to_arrays(msg: MultiDOFJointTrajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Inverse of reference_window: times (N,) int ns and (N, 6) eta, eta_dot, eta_ddot."""
-    from auv_control.kinematics import euler_from_quat  # numba's: imported by the controller, not the trajectory node
     t0 = stamp_to_ns(msg.header.stamp)
     n = len(msg.points)
     times = np.empty(n, dtype=np.int64)
