@@ -62,13 +62,14 @@ class AllocatorNode(Node):
         self.pub_unmet = self.create_publisher(WrenchStamped, 'allocator/unmet', QOS_DATA)
         self.create_subscription(WrenchStamped, 'controller/wrench', self._on_wrench, QOS_DATA_IN)
         self.create_timer(TICK, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        load_kernels(self, 'the allocation', self._warm_kernels)  # while discovery runs
+        self.kernels_loaded = False
 
     def _warm_kernels(self) -> None:
         """A wrench's path on made-up wrenches, results discarded (kernel_load): a feasible
-        one and one beyond the limits (the bounded solver). In the constructor, so that the
-        first wrench is answered at once: loaded at the first wrench (0.55 CPU s), it held the
-        first 40 commands of a real-time run 0.1-0.4 s late (docs/performance.md, session 9)."""
+        one and one beyond the limits (the bounded solver). Run at the first wrench, not in
+        the constructor: the first control step does not wait for the allocation, and on two
+        shared cores its load (0.55 CPU s; a compile of 20 CPU s on a cold start) would delay
+        the simulator's and the controller's start (docs/performance.md, session 8)."""
         for tau in (np.zeros(6), np.full(6, 1e4)):
             res = self.alloc.allocate(tau, failed=self.failed)
             guard_thrust(res.thrust, self.th.f_min, self.th.f_max, self.failed)
@@ -103,7 +104,10 @@ class AllocatorNode(Node):
             self.get_logger().warn(f'non-finite wrench rejected ({self.rejected} so far)',
                                    throttle_duration_sec=1.0)
             return
-        self.last_wrench_wall = time.monotonic()
+        if not self.kernels_loaded:
+            self.kernels_loaded = True
+            load_kernels(self, 'the allocation', self._warm_kernels)
+        self.last_wrench_wall = time.monotonic()  # after the load: its seconds are no wrench timeout
         if self.timed_out:
             self.timed_out = False
             self.get_logger().info('wrenches again: thrust commands resumed')

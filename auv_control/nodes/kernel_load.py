@@ -3,14 +3,14 @@
 A numba kernel is loaded from the on-disk cache (or compiled, after an install or a kernel
 edit) at its first call. The first one a process loads also builds numba's CPU target
 (0.4-0.5 s of CPU). Called from a message callback, that time lies between the
-simulator's first step and the node's first answer. Every node with kernels (the controller,
-the allocator, the simulator, the disturbance node) calls `load_kernels` at the end of its
-constructor instead, with a function that calls its per-message kernels once on made-up
-inputs (results discarded, no state changed). Its endpoints are created by then, so
+simulator's first step and the node's first answer. A node that step 0 waits for (the
+controller; the simulator for step 0's sensors; the disturbance node) calls `load_kernels`
+at the end of its constructor instead, with a function that calls its per-message kernels
+once on made-up inputs (results discarded, no state changed). Its endpoints are created by then, so
 discovery and the simulator's start-up handshake run in the middleware's threads while the
-kernels load, and the run starts with every kernel ready: loaded at their first message,
-the allocation and the plant step held the first 40 commands of a real-time run 0.1-0.4 s
-late (docs/performance.md, session 9).
+kernels load. Kernels needed only later (the allocation, a plant step) are loaded the same
+way at their first message: on two shared cores, loading them before step 0 takes CPU from
+the nodes that step 0 waits for (docs/performance.md, session 8).
 
 A node that compiles says so (`CompileReport`, around the node's construction in
 `auv_control.nodes.common.run_node` and around each `load_kernels` outside it): at the first

@@ -136,8 +136,7 @@ class SimulatorNode(Node):
         self.create_subscription(Vector3Stamped, 'disturbance/current', self._on_current, QOS_DATA_IN)
         tick = self.period if self.mode == 'realtime' else 0.05
         self.create_timer(tick, self._on_timer)
-        # a step's kernels, step 0's sensors and every later step's plant: while discovery runs
-        load_kernels(self, 'the sensors, plant and thrusters', lambda: warm_step_kernels(self))
+        load_kernels(self, 'the sensors', lambda: warm_step_kernels(self))  # step 0's; while discovery runs
         self.get_logger().info(f'{self.mode} simulation of {self.nominal.name}, scenario '
                                f'{self.scenario.name}, plant profile {self.profile.name}, {self.duration:g} s')
 
@@ -295,6 +294,9 @@ class SimulatorNode(Node):
             self._advance()
 
     def _advance(self) -> None:
+        if self.k == 0:  # a step's kernels at the first step (before, they would compete with
+            # the other nodes' start for the CPU: docs/performance.md, session 8)
+            load_kernels(self, 'the plant and thrusters', lambda: warm_step_kernels(self, advance=True))
         th = self.nominal.thrusters
         h = self.period / self.substeps
         x = self.x

@@ -11,13 +11,14 @@ from auv_sim.sensors import NoiseStream, imu_reading, pressure_reading
 from auv_sim.thrusters import thruster_step
 
 
-def warm_step_kernels(sim) -> None:
-    """The path of step 0's messages (`SimulatorNode._publish_step`) of simulator ``sim``, and
-    that of a step (`SimulatorNode._advance`), on copies: a hardware chain and a noise stream of
-    their own, results discarded, nothing of ``sim`` changed; without and with a current."""
+def warm_step_kernels(sim, advance: bool = False) -> None:
+    """The path of step 0's messages (`SimulatorNode._publish_step`) of simulator ``sim``, or
+    with ``advance`` that of a step (`SimulatorNode._advance`), on copies: a hardware chain
+    and a noise stream of their own, results discarded, nothing of ``sim`` changed; without
+    and with a current."""
     th = sim.nominal.thrusters
     hardware, rng, h = Hardware(sim.profile, sim.period, th), NoiseStream(0), sim.period / sim.substeps
-    for current, advance in ((None, False), (np.zeros(3), False), (None, True), (np.zeros(3), True)):
+    for current in (None, np.zeros(3)):
         tau, x = np.zeros(6), sim.x
         if advance:
             thrust = thruster_step(np.zeros(th.n), hardware.thrust_targets(np.zeros(th.n), 0), th, h, sim.failed)
