@@ -257,14 +257,14 @@ class SimulatorNode(Node):
                 self._publish_step()
                 self._status()
             return
-        if self.mode == 'realtime':
-            self._advance()
-            return
         now = time.monotonic()
         waited, idle = now - self.step_wall, now - self.last_pub_wall
-        if self.k == 0 and self.commands == 0:
-            if idle > 0.5:
+        if self.k == 0 and self.commands == 0:  # both modes: the clock runs from step 0's first answer,
+            if idle > 0.5:                      # when every node has loaded its kernels
                 self._publish(self.step_msgs)  # start-up handshake: the same messages again
+            return
+        if self.mode == 'realtime':
+            self._advance()
             return
         if self.fs_cmd is not None and not self.have_cmd:
             if waited > self.fault_timeout:
