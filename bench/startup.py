@@ -201,7 +201,9 @@ def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path,
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
     node.create_subscription(WrenchStamped, 'controller/wrench', on_wrench, qos)
     node.create_subscription(Imu, 'sensors/imu', on_imu, qos)
-    cmd = [sys.executable, '-m', 'auv_sim.cli.bringup', '--duration', '2', '--log-dir', str(log_dir),
+    # 10 s: a probe whose participant the controller discovers late (Fast DDS announces every 3 s)
+    # still sees a wrench; the figures are of the first ones it sees
+    cmd = [sys.executable, '-m', 'auv_sim.cli.bringup', '--duration', '10', '--log-dir', str(log_dir),
            '--wait-for', PROBE]
     trace = log_dir / 'trace'
     trace.mkdir(parents=True, exist_ok=True)
