@@ -8,7 +8,10 @@ contracts other products into FMAs (the thruster_failure batch of test_ideal_unc
 states 2e-16 apart). So that a run's bits do not depend on whether its process was the first
 after a kernel edit, no process runs a batch core it compiled itself: `ensure_cached`
 compiles it in a separate process (``python -m auv_sim.warmup --batch-core``) when the cache
-does not hold it, and the caller then loads it (docs/performance.md).
+does not hold it, and the caller then loads it (docs/performance.md). Every compile of it into
+one cache, the warm-up's too, holds `compile_lock`: a process that needs the core while another
+compiles it waits and loads it instead of compiling it a second time (the paper job beside the
+test session's background warm-up did).
 """
 from __future__ import annotations
 
@@ -16,6 +19,8 @@ import fcntl
 import os
 import subprocess
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 #: set in the compiling process itself (``warmup --batch-core``): it compiles in-process
@@ -41,26 +46,40 @@ def is_cached(dispatcher) -> bool:
     return any(key[1:] == want for key in cache._cache_file._load_index())
 
 
-def ensure_cached(dispatcher, command: list[str] | None = None) -> None:
-    """Make `dispatcher` load from the cache at its first call in this process: if the cache
-    does not hold it, run `command` (default ``python -m auv_sim.warmup --batch-core``), which
-    compiles it into the cache, with COMPILING_ENV set; one compile at a time per cache, under
-    a file lock beside it. No-op if it has run in this process, inside the compiling process,
-    or without a writable cache; if the command fails, it compiles here at its first call."""
-    if dispatcher.signatures or os.environ.get(COMPILING_ENV) or is_cached(dispatcher):
-        return
+@contextmanager
+def compile_lock(dispatcher) -> Iterator[bool]:
+    """Hold the compile lock of `dispatcher`'s cache (a file beside it) in the block: the
+    processes that compile the batch core into one cache (`ensure_cached`'s, the warm-up's)
+    take turns, and the later ones find it cached. Yields False without a writable cache; a
+    process started by `ensure_cached` (COMPILING_ENV set: its parent holds the lock) yields
+    True at once."""
     cache = _cache(dispatcher)
-    if cache is None:
+    if os.environ.get(COMPILING_ENV):
+        yield True
         return
-    path = Path(cache._cache_path)
     try:
+        path = Path(cache._cache_path)
         path.mkdir(parents=True, exist_ok=True)
         lock = open(path / 'batch_core.lock', 'a+')  # noqa: SIM115 (held below)
-    except OSError:
+    except (AttributeError, OSError):  # no cache, or not writable
+        yield False
         return
     with lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        if is_cached(dispatcher):  # another process compiled it while this one waited
+        yield True
+
+
+def ensure_cached(dispatcher, command: list[str] | None = None) -> None:
+    """Make `dispatcher` load from the cache at its first call in this process: if the cache
+    does not hold it, run `command` (default ``python -m auv_sim.warmup --batch-core``), which
+    compiles it into the cache, with COMPILING_ENV set; under `compile_lock`, so that a process
+    that finds another compiling waits for it and loads. No-op if it has run in this process,
+    inside the compiling process, or without a writable cache; if the command fails, it
+    compiles here at its first call."""
+    if dispatcher.signatures or os.environ.get(COMPILING_ENV) or is_cached(dispatcher):
+        return
+    with compile_lock(dispatcher) as locked:
+        if not locked or is_cached(dispatcher):  # no cache; or compiled while this one waited
             return
         env = dict(os.environ, **{COMPILING_ENV: '1'})
         cmd = command or [sys.executable, '-m', 'auv_sim.warmup', '--batch-core']

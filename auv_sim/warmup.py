@@ -31,7 +31,7 @@ import numpy as np
 
 from auv_control import warmup as vehicle_warmup
 from auv_control.warmup import ROOT, Phase, Stamp, announce, report
-from auv_sim.batch_cache import COMPILING_ENV
+from auv_sim.batch_cache import COMPILING_ENV, compile_lock
 
 PACKAGES = ('auv_sim', 'auv_control')
 
@@ -164,10 +164,12 @@ def start_batch_core() -> subprocess.Popen:
 
 
 def main() -> int:
-    if '--batch-core' in sys.argv:  # the second process of `start_batch_core`
-        os.environ[COMPILING_ENV] = '1'  # compiles the batch core here (auv_sim.batch_cache)
-        announce(ROOT, quiet=True)
-        warm_batch()
+    if '--batch-core' in sys.argv:  # the second process of `start_batch_core`, or of `ensure_cached`
+        from auv_sim.batch_kernels import run_chunk_k
+        with compile_lock(run_chunk_k):  # a process that needs the core meanwhile waits, then loads it
+            os.environ[COMPILING_ENV] = '1'  # compiles the batch core here (auv_sim.batch_cache)
+            announce(ROOT, quiet=True)
+            warm_batch()
         return 0
     suite = '--suite' in sys.argv
     batch = '--batch' in sys.argv

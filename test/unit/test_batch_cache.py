@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -60,3 +61,56 @@ def test_a_failed_compile_process_is_reported_and_the_kernel_compiles_here(tmp_p
     out, err = _run(tmp_path, sys.executable, '-c', 'raise SystemExit(3)')
     assert out == ['False', 'False', '2.0', '0', '1']
     assert 'compiling probe in a separate process failed (exit 3)' in err
+
+
+HOLDER = '''
+import sys, time
+from pathlib import Path
+import probe_mod
+from auv_sim.batch_cache import compile_lock
+held, release = Path(sys.argv[1]), Path(sys.argv[2])
+with compile_lock(probe_mod.probe) as locked:
+    assert locked
+    held.write_text(str(Path(probe_mod.probe._cache._cache_path) / 'batch_core.lock'))
+    while not release.exists():
+        time.sleep(0.02)
+    probe_mod.probe(1.0)  # compiles into the cache while holding the lock
+'''
+
+
+def _waiting_on(lock: Path) -> bool:
+    """A process is blocked on the flock of `lock` (Linux /proc/locks: '->' marks a waiter)."""
+    ino = f':{os.stat(lock).st_ino} '
+    return any('->' in ln and ino in ln for ln in Path('/proc/locks').read_text().splitlines())
+
+
+def test_a_process_that_finds_another_compiling_waits_and_loads_its_kernel(tmp_path):
+    (tmp_path / 'probe_mod.py').write_text(PROBE)
+    (tmp_path / 'driver.py').write_text(DRIVER)
+    (tmp_path / 'holder.py').write_text(HOLDER)
+    env = {**os.environ, 'PYTHONPATH': os.pathsep.join([str(tmp_path), str(ROOT)])}
+    env.pop('AUV_BATCH_CORE_COMPILING', None)
+    held, release = tmp_path / 'held', tmp_path / 'release'
+    holder = subprocess.Popen([sys.executable, str(tmp_path / 'holder.py'), str(held), str(release)], cwd=tmp_path,
+                              env=env)
+    driver = None
+    try:
+        while not held.exists():  # the holder has the lock; it compiles once released
+            assert holder.poll() is None, 'the lock holder exited early'
+            time.sleep(0.05)
+        lock = Path(held.read_text())
+        # a failing command: it would only run if the driver did not wait for the holder
+        driver = subprocess.Popen([sys.executable, str(tmp_path / 'driver.py'), sys.executable, '-c',
+                                   'raise SystemExit(3)'], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True)
+        while not _waiting_on(lock):
+            assert driver.poll() is None, f'the driver did not wait: {driver.communicate()}'
+            time.sleep(0.05)
+        release.write_text('')
+        out, err = driver.communicate(timeout=120)
+    finally:
+        release.write_text('')
+        holder.wait(timeout=120)
+        if driver is not None and driver.poll() is None:
+            driver.kill()
+    assert out.split() == ['False', 'True', '2.0', '1', '0'] and 'failed' not in err
