@@ -177,9 +177,12 @@ def test_malformed_sensor_flood_never_reaches_the_thrusters_and_tracking_recover
     assert rejected >= 0.5 * n_fuzz  # most of the flood was delivered, all of that was rejected
     for reason in ('non_finite', 'quaternion', 'depth', 'range', 'stamp'):
         assert int(ctl[f'rejected.{reason}']) > 0
-    # lockstep: every one of the 3000 steps answered by the control law, nothing by a timeout
-    assert ctl['failsafe_entries'] == '0' and alloc['timeouts'] == '0' and alloc['failsafe_commands'] == '0'
-    assert status['steps'] == 3000 and status['reproducible'] and status['failsafe_commands'] == 0
+    # lockstep: every one of the 3000 steps answered by the control law, none by a failsafe. The
+    # allocator's wrench_timeout is wall time: on a loaded machine it may send a failsafe
+    # command while a step is late, which the simulator counts and does not apply (issue 12.1)
+    assert ctl['failsafe_entries'] == '0'
+    assert status['steps'] == 3000 and status['reproducible'] and status['failsafe_steps'] == 0
+    assert status['fault_timeouts'] == 0 and status['watchdog_steps'] == 0
     assert not any('RuntimeWarning' in text or 'Traceback' in text for text in logs.values())
     assert t[-1] == pytest.approx(30.0)
     assert rmse(e[late, 2]) < 0.05 and recovery < 10.0
