@@ -79,9 +79,13 @@ with compile_lock(probe_mod.probe) as locked:
 
 
 def _waiting_on(lock: Path) -> bool:
-    """A process is blocked on the flock of `lock` (Linux /proc/locks: '->' marks a waiter)."""
-    ino = f':{os.stat(lock).st_ino} '
-    return any('->' in ln and ino in ln for ln in Path('/proc/locks').read_text().splitlines())
+    """A process is blocked on the flock of `lock` (Linux /proc/locks: '->' marks a waiter);
+    False where that cannot be seen."""
+    try:
+        ino, text = f':{os.stat(lock).st_ino} ', Path('/proc/locks').read_text()
+    except OSError:
+        return False
+    return any('->' in ln and ino in ln for ln in text.splitlines())
 
 
 def test_a_process_that_finds_another_compiling_waits_and_loads_its_kernel(tmp_path):
@@ -103,7 +107,8 @@ def test_a_process_that_finds_another_compiling_waits_and_loads_its_kernel(tmp_p
         driver = subprocess.Popen([sys.executable, str(tmp_path / 'driver.py'), sys.executable, '-c',
                                    'raise SystemExit(3)'], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
                                   stderr=subprocess.PIPE, text=True)
-        while not _waiting_on(lock):
+        deadline = time.monotonic() + 60.0  # safety net where /proc/locks shows no waiter (then it waits anyway)
+        while not _waiting_on(lock) and time.monotonic() < deadline:
             assert driver.poll() is None, f'the driver did not wait: {driver.communicate()}'
             time.sleep(0.05)
         release.write_text('')
