@@ -26,6 +26,8 @@ from auv_control.vehicle import VehicleParams
 # Why a sample was rejected (counter keys).
 REASONS = ('non_finite', 'quaternion', 'depth', 'range', 'stamp')
 SENSORS = ('pressure', 'imu')
+
+
 def check_pressure(pressure: float, rho: float, gravity: float,
                    limits: SampleLimits) -> tuple[float | None, str | None]:
     """Depth (m) from an absolute pressure (Pa), or (None, reason)."""

@@ -53,15 +53,17 @@ def compile_lock(dispatcher) -> Iterator[bool]:
     take turns, and the later ones find it cached. Yields False without a writable cache; a
     process started by `ensure_cached` (COMPILING_ENV set: its parent holds the lock) yields
     True at once."""
-    cache = _cache(dispatcher)
     if os.environ.get(COMPILING_ENV):
         yield True
         return
+    cache = _cache(dispatcher)
     try:
+        if cache is None:
+            raise OSError('no cache')
         path = Path(cache._cache_path)
         path.mkdir(parents=True, exist_ok=True)
         lock = open(path / 'batch_core.lock', 'a+')  # noqa: SIM115 (held below)
-    except (AttributeError, OSError):  # no cache, or not writable
+    except OSError:  # no cache, or not writable
         yield False
         return
     with lock:
