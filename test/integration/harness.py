@@ -108,9 +108,8 @@ class Listener:
     def __init__(self, topics: dict[str, type], name: str = 'test_listener', ready_timeout: float = 60.0) -> None:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-        from auv_control.nodes.common import QOS_LATCHED
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node(f'{name}_sub', context=self.context)
@@ -122,8 +121,12 @@ class Listener:
         self.subs = []
         # deep enough that a listener starved of CPU for seconds drops nothing (a run's length)
         deep = QoSProfile(depth=LISTENER_DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+        # the latched reference as deep too: a depth-1 reader lagging by one window (1 s) under
+        # load overwrites the unread one (lost one of 4 replayed windows in CI at stop 9)
+        latched = QoSProfile(depth=LISTENER_DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
         for topic, mtype in topics.items():
-            qos = QOS_LATCHED if topic == 'reference' else deep
+            qos = latched if topic == 'reference' else deep
             self.subs.append(self.node.create_subscription(mtype, topic, self._cb(topic), qos))
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
