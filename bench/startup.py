@@ -58,8 +58,9 @@ from _common import parser, report
 
 ROOT = Path(__file__).resolve().parents[1]  # the code under test (--root)
 PROBE = 'bench_startup_probe'
+OBSERVER_PROFILE = Path(__file__).resolve().parents[1] / 'config' / 'dds' / 'early_observer.xml'  # the probe's
 TRACE_DIR = Path(__file__).resolve().parent / 'startup_trace'  # its sitecustomize.py
-PHASES = ('process', 'interpreter', 'imports', 'rclpy_init', 'node', 'first_publish', 'first_wrench')
+PHASES = ('process', 'interpreter', 'imports', 'rclpy_init', 'participant', 'node', 'first_publish', 'first_wrench')
 TARGETS = {'launch': 1.0, 'warm': 3.0, 'cold': 20.0, 'warmup': 60.0}  # issue 12.3, idle machine
 
 LAUNCH_SNIPPET = r'''
@@ -181,6 +182,10 @@ def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path,
     and to the first plant step (the first sensors/imu sample stamped after t = 0: step 0
     answered by the allocator's command and integrated)."""
     os.environ.update(_env(domain))  # this process's probe node, before rclpy.init
+    # the probe exists before the suite: announced every 0.2 s, step 0 does not wait up to 3 s
+    # for the simulator to discover it (docs/runtime.md, "Start-up"); the suite's nodes keep
+    # Fast DDS's defaults
+    os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(OBSERVER_PROFILE)
     import rclpy
     from geometry_msgs.msg import WrenchStamped
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -208,6 +213,7 @@ def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path,
     trace = log_dir / 'trace'
     trace.mkdir(parents=True, exist_ok=True)
     env = _env(domain, **extra_env, AUV_STARTUP_TRACE=str(trace))
+    env.pop('FASTRTPS_DEFAULT_PROFILES_FILE', None)
     env['PYTHONPATH'] = str(TRACE_DIR) + os.pathsep + env['PYTHONPATH']
     t0 = time.monotonic()
     wall0 = time.time()
@@ -279,6 +285,10 @@ def start(kind: str, repeat: int, domain: int, cache_dir: str = '',
         out[tag] = {'median_s': float(np.median(runs[tag])), 'max_s': float(np.max(runs[tag])),
                     'runs': len(runs[tag]), 'target_s': TARGETS[kind],
                     'first_plant_step_s': float(np.median(steps[tag])),
+                    # the same moment from the controller's own trace (without the probe's delivery)
+                    'controller_trace_first_wrench_s': float(np.median(
+                        [tr['controller']['first_wrench']['t'] for tr in traces[tag]
+                         if 'first_wrench' in tr.get('controller', {})] or [np.nan])),
                     'plain_rclpy_node_s': float(np.median(plain)),
                     'ratio_to_plain_rclpy_node': float(np.median(runs[tag]) / np.median(plain))}
     if len(roots) == 2:
@@ -315,7 +325,8 @@ def breakdown(traces: list[dict[str, dict[str, dict]]]) -> list[str]:
             if not have:
                 continue
             t = float(np.median([p[ph]['t'] for p in have]))
-            prev = [max((q['cpu'] for k, q in p.items() if k != ph and q['t'] <= p[ph]['t']), default=0.0)
+            prev = [max((q['cpu'] for k, q in p.items() if k in PHASES and k != ph and q['t'] <= p[ph]['t']),
+                        default=0.0)
                     for p in have]
             cpu = float(np.median([p[ph]['cpu'] - c for p, c in zip(have, prev, strict=True)]))
             cells.append(f'{ph} {t:.2f} [{cpu:.2f}]')

@@ -201,14 +201,16 @@ def close_nodes(nodes: list[Node]) -> None:
             print(f'{n.get_name()}: destroy failed: {err}', file=sys.stderr)
 
 
-def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defer_signals: bool = False) -> int:
+def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defer_signals: bool = False,
+             dds_profile: str = '') -> int:
     """Standard entry point: init, spin, clean exit 0 on SIGINT/SIGTERM at any moment (no
     traceback), one clear line and exit code 2 for configuration errors (parameters, params
     files, presets, scenarios, bag paths). A node ends the loop itself with ``done = True``
     and sets its ``exit_code``; ``close()``, if it has one, runs before ``destroy_node``.
 
     ``defer_signals``: a signal while ``factory`` runs does not interrupt it; the node is
-    built, then closed at once (the recorder: its bag is always complete)."""
+    built, then closed at once (the recorder: its bag is always complete). ``dds_profile``:
+    config/dds/NAME.xml for this process unless one is chosen (`use_dds_profile`)."""
     STOP.defer = defer_signals
     STOP.install()
     if STOP.requested:  # signalled while the node's modules were imported
@@ -222,6 +224,8 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
     except ConfigError as err:
         print(f'{prog}: {err}', file=sys.stderr)
         return 2
+    if dds_profile:
+        use_dds_profile(dds_profile)
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except RuntimeError as err:  # rcl's argument parser (RCLError): a params file it rejects
@@ -255,6 +259,16 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
         rclpy.try_shutdown()
         STOP.closing()
     return code
+
+
+DDS_PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
+
+
+def use_dds_profile(name: str) -> None:
+    """This process's Fast DDS profile: config/dds/NAME.xml, unless one is chosen already
+    (the user's wins). Call before the process's first node."""
+    if not os.environ.get(DDS_PROFILE_ENV):
+        os.environ[DDS_PROFILE_ENV] = str(config_dir() / 'dds' / f'{name}.xml')
 
 
 def wait_acked(pubs, timeout: float) -> list[str]:

@@ -393,7 +393,7 @@ class SimulatorNode(Node):
                                                     self.rejected, self.faults, self.exit_code, self.in_fault))
 
 def main(args=None) -> int:
-    return run_node(SimulatorNode, args)
+    return run_node(SimulatorNode, args, dds_profile='simulator')  # heartbeats every 0.2 s: a short flush
 
 
 if __name__ == '__main__':

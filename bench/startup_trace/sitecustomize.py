@@ -11,12 +11,15 @@ group (`auv_control.warmup.kernel_group`). Marks:
   (site and the .pth files done);
 * ``imports``: the first ``rclpy.init`` call (the node module and its imports are loaded);
 * ``rclpy_init``: ``rclpy.init`` returned;
+* ``participant``: the first node is made (with it, the process's DDS participant);
 * ``node``: the executor is made (`auv_control.nodes.common.run_node` makes it once the node
   is built: parameters, publishers, ...);
 * ``first_publish``: the node's first message on any topic but rosout and parameter events
   (the simulator's first, after its start-up handshake, is a step's);
 * ``first_wrench``: the first non-failsafe message on ``controller/wrench`` (the first control step);
-* ``exit``: the process ends (what numba loaded after the last mark).
+* ``exit``: the process ends (what numba loaded after the last mark);
+* ``pub TOPIC``, ``recv TOPIC``: the first message published, or taken by a subscription, on
+  each topic (where a start waits for discovery; not phases of the breakdown).
 
 The wrappers only time calls; they change no argument and no result.
 """
@@ -148,6 +151,22 @@ def _patch(name: str, module, trace: _Trace) -> None:
             return init(self, *a, **k)
 
         module.Executor.__init__ = traced_executor_init
+    elif name == 'rclpy.node':  # the DDS participant is made with a context's first node
+        node_init = module.Node.__init__
+        create_subscription = module.Node.create_subscription
+
+        def traced_node_init(self, *a, **k):
+            trace.mark('participant')
+            return node_init(self, *a, **k)
+
+        def traced_create_subscription(self, msg_type, topic, callback, *a, **k):
+            def first(msg, _cb=callback, _topic=topic):
+                trace.mark(f'recv {_topic}')
+                return _cb(msg)
+            return create_subscription(self, msg_type, topic, first, *a, **k)
+
+        module.Node.__init__ = traced_node_init
+        module.Node.create_subscription = traced_create_subscription
     elif name == 'rclpy.publisher':
         publish = module.Publisher.publish
 
@@ -155,6 +174,7 @@ def _patch(name: str, module, trace: _Trace) -> None:
             topic = self.topic_name
             if not topic.endswith(('/rosout', '/parameter_events')):
                 trace.mark('first_publish')
+                trace.mark(f'pub {topic}')
                 if topic.endswith('controller/wrench') and getattr(msg.header, 'frame_id', '') != 'failsafe':
                     trace.mark('first_wrench')
             return publish(self, msg)
@@ -162,7 +182,7 @@ def _patch(name: str, module, trace: _Trace) -> None:
         module.Publisher.publish = traced_publish
 
 
-_PATCHED = ('numba.core.event', 'rclpy', 'rclpy.experimental', 'rclpy.executors', 'rclpy.publisher')
+_PATCHED = ('numba.core.event', 'rclpy', 'rclpy.experimental', 'rclpy.executors', 'rclpy.node', 'rclpy.publisher')
 
 
 class _PatchingLoader:

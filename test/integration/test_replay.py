@@ -28,6 +28,8 @@ def source(tmp_path_factory) -> str:
     res = bringup('--scenario', 'pushes', '--duration', str(DURATION), '--record', str(bag),
                   domain_id=RECORD_DOMAIN, log_dir=tmp / 'logs', wait=())
     assert res.returncode == 0, res.stderr
+    # the recorder acknowledged the last step before the simulator left (config/dds/simulator.xml)
+    assert 'not all acknowledged' not in (tmp / 'logs' / 'simulator.log').read_text()
     return str(bag)
 
 
