@@ -244,7 +244,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument('--params-file', action='append', default=[], help='extra ROS params file(s)')
     ap.add_argument('--namespace', default='', help='e.g. /leonard')
     ap.add_argument('--wait-for', action='append', default=[], metavar='NODE',
-                    help='also wait for this node (e.g. a monitor) before the first step')
+                    help='also wait for this node (e.g. a monitor) before the first step; a monitor started '
+                         'before the suite is seen at once with config/dds/early_observer.xml (docs/runtime.md)')
     ap.add_argument('--viewer', type=int, nargs='?', const=8765, default=None, metavar='PORT',
                     help='serve the run to Foxglove on ws://HOST:PORT (default port 8765; docs/visualisation.md)')
     ap.add_argument('--viewer-host', default='127.0.0.1', help='address the viewer binds (default: localhost)')
