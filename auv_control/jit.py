@@ -95,6 +95,33 @@ def prefer_512_bit_vectors() -> None:
         config.CPU_FEATURES = features + ',-prefer-256-bit'
 
 
+def defer_blas_import() -> None:
+    """numba's array maths module, loaded with a process's first kernel (compiled or from the
+    cache), learns at its import whether BLAS is there by importing scipy.linalg: 0.2-0.26 CPU s
+    in every node process (most of it scipy's array-API layer), although only the allocation
+    kernels call BLAS. Here that check only asks whether scipy is installed; scipy.linalg is
+    imported where BLAS is used: numba's helper imports ``scipy.linalg.cython_blas`` at the
+    first BLAS call, and compiling a BLAS call runs numba's full check (the LAPACK integer
+    width included), as before. numba is pinned; test_jit_internals checks both halves."""
+    if 'numba.np.arraymath' in sys.modules:
+        return
+    import importlib.util
+
+    import numba.np.linalg as linalg
+    full_check = linalg.ensure_blas
+
+    def scipy_installed() -> None:
+        if importlib.util.find_spec('scipy') is None:
+            raise ImportError('scipy 0.16+ is required for linear algebra')
+
+    linalg.ensure_blas = scipy_installed
+    try:
+        import numba.np.arraymath as arraymath
+    finally:
+        linalg.ensure_blas = full_check
+    arraymath.ensure_blas = full_check  # bound by its `from ... import` while the probe was in place
+
+
 def _module_file(module: str) -> Path | None:
     """The source of a module of the two packages (a package: its __init__.py); None if none."""
     if module.split('.')[0] not in _PACKAGES:
@@ -337,4 +364,5 @@ def _kernel_name(dispatcher) -> str:
 compile_log = CompileReporter()
 numba_event.register('numba:compile', compile_log)
 prefer_512_bit_vectors()
+defer_blas_import()
 use_package_locators()

@@ -6,6 +6,9 @@ pinned in requirements.txt; these tests say what to fix when a new numba changes
   it is absent (afterwards the target machine exists and would not see the setting).
 * ``caching.CacheImpl._locator_classes``: numba's default cache locators, which
   `auv_control.jit.NUMBA_LOCATORS` repeats behind the package's own locators.
+* ``numba.np.arraymath`` asks ``numba.np.linalg.ensure_blas`` at its import whether BLAS is
+  there (``_HAVE_BLAS``); `defer_blas_import` answers that from scipy being installed, so a
+  kernel without BLAS loads without importing scipy.linalg, and a BLAS call still works.
 """
 from __future__ import annotations
 
@@ -57,3 +60,25 @@ def test_the_package_locators_come_first_in_numbas_locator_setting():
                                                            'PackageUserWideLocator')]
     assert names[3:] == defaults
     assert locator in ('PackageInTreeLocator', 'PackageUserWideLocator', 'PackageUserProvidedLocator')
+
+BLAS_PROBE = '''
+import sys
+import numpy as np
+from numba import njit
+import auv_control.jit  # noqa: F401 (the deferral)
+import numba.np.arraymath as arraymath
+import numba.np.linalg as linalg
+njit(lambda x: x + 1.0)(1.0)
+print(arraymath._HAVE_BLAS, arraymath.ensure_blas is linalg.ensure_blas, 'scipy.linalg' in sys.modules)
+a = np.arange(9.0).reshape(3, 3)
+print(np.array_equal(njit(lambda m: m @ m)(a), a @ a), 'scipy.linalg.cython_blas' in sys.modules)
+'''
+
+
+def test_a_kernel_without_blas_loads_without_scipy_linalg_and_blas_still_works():
+    env = {**os.environ, 'PYTHONPATH': str(ROOT)}
+    res = subprocess.run([sys.executable, '-c', BLAS_PROBE], env=env, check=True, capture_output=True, text=True,
+                         cwd=ROOT)
+    first, second = res.stdout.split('\n')[:2]
+    assert first.split() == ['True', 'True', 'False']  # BLAS known there, numba's own check back, no scipy.linalg
+    assert second.split() == ['True', 'True']  # the matrix product through BLAS, scipy's BLAS imported for it
