@@ -16,14 +16,14 @@ from harness import ROOT, ros_env
 DURATION = float(os.environ.get('AUV_PAPER_LOAD_DURATION', '6.0'))
 
 
-def _paper(out, burners: int) -> tuple[subprocess.CompletedProcess, float]:
-    """`paper --duration DURATION` into ``out`` with ``burners`` CPU-burning processes beside
-    it; the result and its wall seconds."""
+def _paper(out, burners: int, *extra: str) -> tuple[subprocess.CompletedProcess, float]:
+    """`paper --duration DURATION [extra]` into ``out`` with ``burners`` CPU-burning processes
+    beside it; the result and its wall seconds."""
     procs = [subprocess.Popen([sys.executable, '-c', 'while 1: pass']) for _ in range(burners)]
     t0 = time.monotonic()
     try:
         res = subprocess.run([sys.executable, '-m', 'auv_sim.cli.paper', '--out', str(out),
-                              '--duration', str(DURATION)], env=ros_env(30), cwd=ROOT, capture_output=True,
+                              '--duration', str(DURATION), *extra], env=ros_env(30), cwd=ROOT, capture_output=True,
                              text=True, timeout=1800)
     finally:
         for b in procs:
@@ -87,10 +87,11 @@ def _bag_sequences(bag) -> dict[str, list[tuple[int, tuple]]]:
 def test_paper_runs_beside_two_cpu_burners_are_bit_identical_to_runs_without(idle, tmp_path):
     """Issue 12.1: `paper --duration D` (two runs at a time) with two CPU-burning processes
     beside it records the same wrench and thrust sequences, bit for bit, as without them
-    (D = DURATION, default 6 s)."""
+    (D = DURATION, default 6 s). Its Monte Carlo (the batch core, no bags) is left out
+    (``--mc-seeds 0``): the burners would only burn longer."""
     idle_out, idle_res, idle_wall = idle
     assert idle_res.returncode == 0, idle_res.stderr
-    res, wall = _paper(tmp_path / 'burners', 2)
+    res, wall = _paper(tmp_path / 'burners', 2, '--mc-seeds', '0')
     assert res.returncode == 0, res.stderr
     print(f'\n  paper --duration {DURATION:g}: {idle_wall:.0f} s without, {wall:.0f} s beside two burners')
     for sc in ('nominal', 'parametric', 'pushes'):
