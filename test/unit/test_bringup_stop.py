@@ -16,7 +16,8 @@ def _start(code):
 
 def test_stop_kills_only_the_nodes_that_ignore_sigint():
     procs = {'stuck': _start(IGNORE_SIGINT), 'polite': _start(EXIT_ON_SIGINT)}
-    killed = _stop(procs, ['polite', 'stuck'], timeout=1.0)
+    # 5 s: the polite one's exit under load (1.0 s failed once beside the batch-core compile, load 6)
+    killed = _stop(procs, ['polite', 'stuck'], timeout=5.0)
     assert killed == ['stuck']
     assert procs['stuck'].returncode == -9
     assert procs['polite'].returncode not in (0, -9)  # KeyboardInterrupt: 1
