@@ -5,7 +5,8 @@ and the order and company the tests run in (docs/performance.md, "The test suite
   pytest-xdist: once, in the controller, before the workers start). A no-op when nothing
   changed since the last warm-up, e.g. right after `./dev test`'s.
 * The batch core (`warmup --batch`, the longest compile) only when a collected test runs it
-  (BATCH_TESTS), and in the background: it compiles while the other tests run, and a batch
+  (BATCH_TESTS) and the cache lacks it (`./dev test` of the whole suite compiles it beside its
+  static checks, before pytest starts), and in the background: it compiles while the other tests run, and a batch
   test waits for it at its set-up (`_BatchWarmup`). One compile per checkout even with several
   workers: the compiling process holds a lock that the waiting tests take shared.
 * Under pytest-xdist (`./dev test` runs two workers, `--dist loadfile`): a test file stays on
