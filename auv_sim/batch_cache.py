@@ -22,6 +22,7 @@ import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import IO
 
 #: set in the compiling process itself (``warmup --batch-core``): it compiles in-process
 COMPILING_ENV = 'AUV_BATCH_CORE_COMPILING'
@@ -46,6 +47,18 @@ def is_cached(dispatcher) -> bool:
     return any(key[1:] == want for key in cache._cache_file._load_index())
 
 
+def _open_lock(cache) -> IO[str] | None:
+    """The lock file beside `cache` (a numba cache or None), or None if there is none to write."""
+    if cache is None:
+        return None
+    path = Path(cache._cache_path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        return open(path / 'batch_core.lock', 'a+')  # noqa: SIM115 (the caller holds it)
+    except OSError:
+        return None
+
+
 @contextmanager
 def compile_lock(dispatcher) -> Iterator[bool]:
     """Hold the compile lock of `dispatcher`'s cache (a file beside it) in the block: the
@@ -56,14 +69,8 @@ def compile_lock(dispatcher) -> Iterator[bool]:
     if os.environ.get(COMPILING_ENV):
         yield True
         return
-    cache = _cache(dispatcher)
-    try:
-        if cache is None:
-            raise OSError('no cache')
-        path = Path(cache._cache_path)
-        path.mkdir(parents=True, exist_ok=True)
-        lock = open(path / 'batch_core.lock', 'a+')  # noqa: SIM115 (held below)
-    except OSError:  # no cache, or not writable
+    lock = _open_lock(_cache(dispatcher))
+    if lock is None:
         yield False
         return
     with lock:

@@ -26,6 +26,7 @@ The wrappers only time calls; they change no argument and no result.
 from __future__ import annotations
 
 import atexit
+import inspect
 import json
 import os
 import resource
@@ -160,9 +161,11 @@ def _patch(name: str, module, trace: _Trace) -> None:
             return node_init(self, *a, **k)
 
         def traced_create_subscription(self, msg_type, topic, callback, *a, **k):
-            def first(msg, _cb=callback, _topic=topic):
-                trace.mark(f'recv {_topic}')
-                return _cb(msg)
+            def first(*args):
+                trace.mark(f'recv {topic}')
+                return callback(*args)
+            # the callback's signature: rclpy picks by it whether to pass MessageInfo
+            first.__signature__ = inspect.signature(callback)  # type: ignore[attr-defined]
             return create_subscription(self, msg_type, topic, first, *a, **k)
 
         module.Node.__init__ = traced_node_init

@@ -7,6 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(HERE.parents[1] / 'config' / 'dds' / 'early_observer.xml'))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from harness import DDS_PROFILE_ENV, OBSERVER_PROFILE  # noqa: E402
+
+os.environ.setdefault(DDS_PROFILE_ENV, OBSERVER_PROFILE)

@@ -12,7 +12,8 @@ from contextlib import contextmanager
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-OBSERVER_PROFILE = 'config/dds/early_observer.xml'  # this process's participants (conftest.py)
+#: this test process's own participants announce every 0.2 s (conftest.py; docs/runtime.md)
+DDS_PROFILE_ENV, OBSERVER_PROFILE = 'FASTRTPS_DEFAULT_PROFILES_FILE', str(ROOT / 'config' / 'dds' / 'early_observer.xml')
 #: Added to every test's domain id, so that two checkouts can run their suites side by side.
 DOMAIN_OFFSET = int(os.environ.get('AUV_TEST_DOMAIN_OFFSET', '0'))
 
@@ -45,8 +46,8 @@ def domain(domain_id: int) -> int:
 def ros_env(domain_id: int) -> dict[str, str]:
     """The environment for ROS processes of one test: own domain, localhost discovery."""
     env = dict(os.environ)
-    if env.get('FASTRTPS_DEFAULT_PROFILES_FILE', '').endswith(OBSERVER_PROFILE):
-        del env['FASTRTPS_DEFAULT_PROFILES_FILE']  # the test process's own (conftest.py), not the nodes'
+    if env.get(DDS_PROFILE_ENV) == OBSERVER_PROFILE:
+        del env[DDS_PROFILE_ENV]  # the test process's own (conftest.py), not the nodes'
     venv = Path(sys.executable).resolve().parent.parent
     env.update(ROS_DOMAIN_ID=str(domain(domain_id)), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONPATH=str(ROOT) + os.pathsep + env.get('PYTHONPATH', ''))
