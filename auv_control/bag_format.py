@@ -44,7 +44,7 @@ CONTRACT_TOPICS: dict[str, str] = {
 LATCHED = frozenset({'reference', 'simulator/status', 'robot_description', 'reference/path'})
 #: Contract topics whose suite publishers are volatile (the others offer QOS_DATA or are LATCHED).
 VOLATILE_TOPICS = frozenset({'/clock', 'diagnostics', '/parameter_events', '/rosout'})
-#: The recorder's start-up handshake (latched JSON {"node": name, "matched": {topic: matched
-#: publishers}}, republished on change); the lockstep simulator starts once every count equals
-#: the graph's.
-MATCHED_TOPIC = 'recorder/matched'
+#: The start-up handshake's reports (latched JSON {"node": name, "matched": {topic: matched
+#: publishers}, "subscribers": {topic: matched subscriptions}}, republished on change; not
+#: recorded); the lockstep simulator starts once every count equals the graph's.
+MATCHED_TOPIC = 'handshake/matched'

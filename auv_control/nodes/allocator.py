@@ -33,6 +33,7 @@ from auv_control.nodes.common import (
 )
 from auv_control.nodes.convert import joint_state, wrench_stamped, wrench_to_array
 from auv_control.nodes.kernel_load import load_kernels
+from auv_control.nodes.match_report import MatchReport, subscribers_matched
 from auv_control.nodes.params_bridge import NodeParams
 from auv_control.validation import guard_thrust
 from auv_control.vehicle import load_vehicle
@@ -60,6 +61,7 @@ class AllocatorNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', QOS_DIAGNOSTICS)
         self.pub_cmd = self.create_publisher(JointState, 'thrusters/command', QOS_DATA)
         self.pub_unmet = self.create_publisher(WrenchStamped, 'allocator/unmet', QOS_DATA)
+        self.match_report = MatchReport(self, subscribers_matched((self.pub_cmd, self.pub_unmet)))
         self.create_subscription(WrenchStamped, 'controller/wrench', self._on_wrench, QOS_DATA_IN)
         self.create_timer(TICK, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.kernels_loaded = False
@@ -106,6 +108,7 @@ class AllocatorNode(Node):
             return
         if not self.kernels_loaded:
             self.kernels_loaded = True
+            self.match_report.stop()  # step 0 is out: the start-up handshake is over
             load_kernels(self, 'the allocation', self._warm_kernels)
         self.last_wrench_wall = time.monotonic()  # after the load: its seconds are no wrench timeout
         if self.timed_out:

@@ -44,16 +44,10 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from auv_control.law import GainTable, initial_state
 from auv_control.model_kernels import P_ATM
 from auv_control.node_params import ControllerNodeParams
-from auv_control.nodes.common import (
-    NS,
-    QOS_DATA,
-    QOS_DATA_IN,
-    QOS_DIAGNOSTICS,
-    QOS_LATCHED,
-    run_node,
-)
+from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, QOS_LATCHED, run_node
 from auv_control.nodes.convert import joint_state, reference_window, window_to_arrays, wrench_stamped
 from auv_control.nodes.kernel_load import load_kernels
+from auv_control.nodes.match_report import MatchReport, subscribers_matched
 from auv_control.nodes.params_bridge import NodeParams
 from auv_control.params import AXES
 from auv_control.reference_window import ReferenceWindows
@@ -107,6 +101,7 @@ class ControllerNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', QOS_DIAGNOSTICS)
         self.pub_wrench = self.create_publisher(WrenchStamped, 'controller/wrench', QOS_DATA)
         self.pub_internals = self.create_publisher(JointState, 'controller/internals', QOS_DATA)
+        self.match_report = MatchReport(self, subscribers_matched((self.pub_wrench, self.pub_internals)))
         self.sub_pressure = self.create_subscription(FluidPressure, 'sensors/pressure', self._on_pressure, QOS_DATA_IN)
         self.sub_imu = self.create_subscription(Imu, 'sensors/imu', self._on_imu, QOS_DATA_IN)
         # the newest /clock the middleware holds (taken in every sensor callback): how late a sample is
@@ -362,6 +357,7 @@ class ControllerNode(Node):
             self.counts['late_steps'] += 1
         q, omega, f_sp = sample['imu']
         if self.last_ns is None:
+            self.match_report.stop()  # step 0 is out: the start-up handshake is over
             k1 = ', '.join(f'{AXES[i]} {self.state.k1[i]:g}' for i in np.flatnonzero(self.table.mask))
             self.get_logger().info(f'first control step at t={t_ns * 1e-9:.3f} s with k1: {k1} (k1_init)')
         step = controller_step(self.table, self.model, self.estimator, self.est, self.state, ref,

@@ -10,7 +10,7 @@
   log time. The bag's ``ros_distro`` is ``jazzy``.
 * QoS: each contract topic subscribed reliable with the durability its publishers offer,
   stored with the QoS they offer; reliable subscriptions are KEEP_ALL. The matched
-  publishers go out on `recorder/matched` for the simulator's start-up handshake.
+  publishers go out on `handshake/matched` for the simulator's start-up handshake.
 * No silent loss: losses are the gaps in the publishers' sequence numbers
   (`auv_control.analysis.sequence`), logged and stored in `counts.json` and the bag's
   `auv_control.counts` custom data; the last `simulator/status` in `auv_control.run_status`.
@@ -41,7 +41,6 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import StoragePlugin
 from rosbags.typesys import Stores, get_typestore
-from std_msgs.msg import String
 
 from auv_control import bag_format as fmt
 from auv_control.analysis.sequence import SequenceTracker
@@ -49,11 +48,11 @@ from auv_control.errors import BagError, ConfigError
 from auv_control.node_params import RecorderParams
 from auv_control.nodes import bag_io
 from auv_control.nodes.common import QOS_DATA, QOS_LATCHED, run_node
+from auv_control.nodes.match_report import MatchReport
 from auv_control.nodes.params_bridge import NodeParams
 
 __all__ = ['Recorder', 'main']
 
-MATCHED_PERIOD = 0.05  # s of wall time between checks of the matched publishers
 DISCOVERY_PERIOD = 1.0  # s of wall time between graph checks
 DRAIN_TIMEOUT = 1.0  # s of wall time spent at most on taking in-flight messages at shutdown
 WRITER_POLL = 0.005  # s the writer thread sleeps when the queue is empty
@@ -158,10 +157,7 @@ class Recorder(Node):
         self._thread.start()
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(DISCOVERY_PERIOD, self._discover, clock=wall)
-        self._matched_topic = self.resolve_topic_name(fmt.MATCHED_TOPIC)
-        self._pub_matched = self.create_publisher(String, fmt.MATCHED_TOPIC, QOS_LATCHED)
-        self._matched_seen: dict[str, int] | None = None
-        self.create_timer(MATCHED_PERIOD, self._report_matched, clock=wall)
+        self._matched = MatchReport(self, self._publishers_matched)
         self.get_logger().info(f'recording {len(self._subs)} topics into {self.path} '
                                f'(discover={self.discover}, flush every {self.flush_period} s)')
 
@@ -206,15 +202,12 @@ class Recorder(Node):
         sub = self.create_subscription(cls, topic, callback, qos, raw=True, event_callbacks=events)
         self._subs[topic] = (sub, qos)
 
-    def _report_matched(self) -> None:
-        """Publish how many publishers each data subscription has matched, when it changes
-        (the volatile data topics; /rosout, /parameter_events and the like do not hold a run)."""
-        matched = {t: sub.get_publisher_count() for t, (sub, qos) in sorted(self._subs.items())
-                   if qos.durability == DurabilityPolicy.VOLATILE and t not in self._volatile_aux}
-        if matched != self._matched_seen:
-            self._matched_seen = matched
-            self._pub_matched.publish(String(data=json.dumps({'node': self.get_fully_qualified_name(),
-                                                              'matched': matched})))
+    def _publishers_matched(self) -> dict[str, dict[str, int]]:
+        """The recorder's side of the start-up handshake: publishers matched per data
+        subscription (the volatile data topics; /rosout, /parameter_events and the like do
+        not hold a run)."""
+        return {'matched': {t: sub.get_publisher_count() for t, (sub, qos) in sorted(self._subs.items())
+                            if qos.durability == DurabilityPolicy.VOLATILE and t not in self._volatile_aux}}
 
     def _on_mismatch(self, topic: str) -> None:
         self._mismatch.add(topic)  # fixed at the next discovery check (no warning: it is handled)
@@ -222,7 +215,7 @@ class Recorder(Node):
     def _discover(self) -> None:
         ns = self.get_namespace().rstrip('/')
         for topic, types in self.get_topic_names_and_types():
-            if topic in (fmt.PROVENANCE_TOPIC, self._matched_topic) or not types:
+            if topic in (fmt.PROVENANCE_TOPIC, self._matched.topic) or not types:
                 continue
             if topic in self._subs:
                 sub, qos = self._subs[topic]

@@ -29,6 +29,7 @@ from auv_control.kinematics import rotation_from_quat
 from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, ns_to_stamp, run_node, stamp_to_ns
 from auv_control.nodes.convert import WORLD_FRAME, quat_msg_to_array, to_vector3, wrench_stamped
 from auv_control.nodes.kernel_load import load_kernels
+from auv_control.nodes.match_report import MatchReport, subscribers_matched
 from auv_control.nodes.params_bridge import NodeParams
 from auv_sim.node_params import DisturbanceParams
 from auv_sim.scenario import load_scenario
@@ -69,6 +70,7 @@ class DisturbanceInjector(Node):
         self._client = self.create_client(SetParameters, self._service)
         self._pub_wrench = self.create_publisher(WrenchStamped, 'disturbance/wrench', QOS_DATA)
         self._pub_current = self.create_publisher(Vector3Stamped, 'disturbance/current', QOS_DATA)
+        self._match_report = MatchReport(self, subscribers_matched((self._pub_wrench, self._pub_current)))
         # A steady-clock timer: with use_sim_time a lockstep sim clock stands still while we wait.
         self._retry = self.create_timer(RETRY_PERIOD, self._pump, clock=self._steady, autostart=False)
         self._sub = self.create_subscription(Odometry, 'odometry/ground_truth', self._on_odom, QOS_DATA_IN)
@@ -93,6 +95,8 @@ class DisturbanceInjector(Node):
 
     def _on_odom(self, msg: Odometry) -> None:
         t_ns, prev = stamp_to_ns(msg.header.stamp), self._prev_ns
+        if prev is None:
+            self._match_report.stop()  # step 0 is out: the start-up handshake is over
         if prev is not None and t_ns < prev:
             self.get_logger().warning(f'odometry went back to t = {t_ns / NS} s: restarting the schedule')
             self._schedule, prev = self._scenario.disturbance(), None

@@ -3,8 +3,11 @@
 The data topics are volatile, so a subscriber that matched after step 0 would miss the start
 of the run. Step 0 waits until every subscriber the graph shows on the simulator's outputs has
 matched, the graph has not changed for START_SETTLE wall s (the other nodes have matched each
-other too), and every recorder has reported on MATCHED_TOPIC that it matched every publisher
-of the topics it records; after MATCH_TIMEOUT wall s the run starts anyway, with a warning.
+other too), and every node reporting on MATCHED_TOPIC (auv_control/nodes/match_report.py) has
+matched both ways what the graph shows: a recorder every publisher of the topics it records,
+the controller, allocator and disturbance node every subscriber of their outputs (so that
+their answers to step 0 reach the bag). After MATCH_TIMEOUT wall s the run starts anyway,
+with a warning.
 """
 from __future__ import annotations
 
@@ -14,6 +17,7 @@ from typing import Sequence
 
 from rclpy.node import Node
 from rclpy.publisher import Publisher
+from rclpy.qos import QoSProfile
 from std_msgs.msg import String
 
 from auv_control.bag_format import MATCHED_TOPIC
@@ -24,6 +28,10 @@ MATCH_TIMEOUT = 30.0  # wall s the start waits for subscribers seen in the graph
 # time (on localhost, tens of ms). A pair that has not matched yet only costs a re-send of the
 # step (the handshake answers it again): the run is the same.
 START_SETTLE = 0.3
+SIDES = ('matched', 'subscribers')  # the two sides of a report
+# latched, but deep: each reporter keeps its last report, and a depth-1 reader would keep only
+# the last of several reports that arrive together (one reporter's would be lost)
+QOS_REPORTS = QoSProfile(depth=100, reliability=QOS_LATCHED.reliability, durability=QOS_LATCHED.durability)
 
 
 class StartGate:
@@ -34,12 +42,13 @@ class StartGate:
         self.match_since: float | None = None
         self.graph_seen: tuple = ()
         self.graph_since = 0.0
-        self.recorder_reports: dict[str, dict[str, int]] = {}  # node -> topic -> matched publishers
-        self.sub_recorders = node.create_subscription(String, MATCHED_TOPIC, self._on_report, QOS_LATCHED)
+        # node -> side ('matched': publishers, 'subscribers': subscriptions) -> topic -> count
+        self.reports: dict[str, dict[str, dict[str, int]]] = {}
+        self.sub_reports = node.create_subscription(String, MATCHED_TOPIC, self._on_report, QOS_REPORTS)
 
     def ready(self) -> bool:
         """True once the outputs have matched, the graph has settled and the recorders have
-        caught up, or MATCH_TIMEOUT wall s after the first call."""
+        caught up (every report), or MATCH_TIMEOUT wall s after the first call."""
         node, now = self.node, time.monotonic()
         if self.match_since is None:
             self.match_since = now
@@ -48,7 +57,7 @@ class StartGate:
         if graph != self.graph_seen:
             self.graph_seen, self.graph_since = graph, now
         matched = all(p.get_subscription_count() >= node.count_subscribers(p.topic_name) for p in self.pubs)
-        if matched and now - self.graph_since >= START_SETTLE and self._recorders_matched():
+        if matched and now - self.graph_since >= START_SETTLE and self._reports_matched():
             return True
         if now - self.match_since > MATCH_TIMEOUT:
             node.get_logger().warn(f'starting although the graph did not settle within {MATCH_TIMEOUT} s')
@@ -58,14 +67,17 @@ class StartGate:
     def _on_report(self, msg: String) -> None:
         try:
             report = json.loads(msg.data)
-            self.recorder_reports[str(report['node'])] = {str(t): int(n) for t, n in report['matched'].items()}
+            self.reports[str(report['node'])] = {side: {str(t): int(n) for t, n in report.get(side, {}).items()}
+                                                 for side in SIDES}
         except (ValueError, KeyError, TypeError, AttributeError):
-            self.node.get_logger().warn(f'ignoring a malformed {self.sub_recorders.topic_name} message')
+            self.node.get_logger().warn(f'ignoring a malformed {self.sub_reports.topic_name} message')
 
-    def _recorders_matched(self) -> bool:
-        """Every recorder in the graph has reported, and has matched every publisher the graph
-        shows on each data topic it records."""
-        if self.node.count_publishers(self.sub_recorders.topic_name) > len(self.recorder_reports):
+    def _reports_matched(self) -> bool:
+        """Every reporting node in the graph has reported, and has matched as many publishers
+        (`matched`) and subscriptions (`subscribers`) on each topic as the graph shows."""
+        node = self.node
+        if node.count_publishers(self.sub_reports.topic_name) > len(self.reports):
             return False
-        return all(n >= self.node.count_publishers(t) for rep in self.recorder_reports.values()
-                   for t, n in rep.items())
+        graph = {'matched': node.count_publishers, 'subscribers': node.count_subscribers}
+        return all(n >= graph[side](t) for rep in self.reports.values() for side, counts in rep.items()
+                   for t, n in counts.items())

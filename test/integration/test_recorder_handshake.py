@@ -1,9 +1,9 @@
-"""The start-up handshake with recorders (data topics are volatile, docs/interfaces.md QoS).
+"""The start-up handshake's reports (data topics are volatile, docs/interfaces.md QoS).
 
-A lockstep simulator does not take step 0 while a recorder in the graph reports fewer
-matched publishers on a data topic than the graph shows, and takes it once the report
-catches up. The recorder side (its report from its own subscriptions) is checked on a real
-recorder process. Domain 76.
+A lockstep simulator does not take step 0 while a node in the graph reports fewer matched
+endpoints on a data topic than the graph shows (a recorder: publishers; the controller:
+subscriptions), and takes it once the report catches up. Each side's report is also checked
+on a real process (recorder, controller). Domain 76.
 """
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ import subprocess
 import sys
 import time
 
+import pytest
 from geometry_msgs.msg import WrenchStamped
 from harness import ROOT, ros_env, use_domain
 from sensor_msgs.msg import Imu
@@ -32,56 +33,77 @@ def _spin_until(executor, predicate, what: str, timeout: float = SAFETY) -> None
         executor.spin_once(timeout_sec=0.05)
 
 
-def test_the_simulator_takes_step_0_only_once_every_recorder_has_matched_every_publisher(tmp_path):
+# side -> (the fake reporter, the real node reporting that side, what it reports on /controller/wrench)
+SIDES = {'matched': ('/fake_recorder', 'auv_control.nodes.recorder', '/recorder'),
+         'subscribers': ('/fake_controller', 'auv_control.nodes.controller', '/controller')}
+
+
+@pytest.mark.parametrize('side', SIDES)
+def test_the_simulator_takes_step_0_only_once_every_report_has_matched_the_graph(side, tmp_path):
+    """`matched`: a recorder has not matched the wrench publisher the graph shows; `subscribers`:
+    the controller's wrench publisher has not matched the subscription the graph shows (its
+    answer to step 0 would not reach the bag)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
+    fake_name, real_module, real_name = SIDES[side]
     use_domain(DOMAIN)
     rclpy.init()
     node = rclpy.create_node('test_gate')
     samples: list[Imu] = []
     reports: list[dict] = []
     node.create_subscription(Imu, 'sensors/imu', samples.append, QOS_DATA_IN)
-    node.create_publisher(WrenchStamped, 'controller/wrench', QOS_DATA)  # a data publisher in the graph
+    if side == 'matched':  # a data publisher in the graph
+        node.create_publisher(WrenchStamped, 'controller/wrench', QOS_DATA)
+    else:  # a data subscriber in the graph
+        node.create_subscription(WrenchStamped, 'controller/wrench', lambda _m: None, QOS_DATA_IN)
     fake = node.create_publisher(String, MATCHED_TOPIC, QOS_LATCHED)
+    other = node.create_publisher(String, MATCHED_TOPIC, QOS_LATCHED)  # a second reporter, matched from the start
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     log = open(tmp_path / 'nodes.log', 'w')
     sim = subprocess.Popen([sys.executable, '-m', 'auv_sim.nodes.simulator', '--ros-args', '-p', 'scenario:=nominal',
                             '-p', 'wait_for:=[test_gate]', '-p', 'duration:=1.0'],
                            env=ros_env(DOMAIN), cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
-    rec = None
+    real = None
     try:
-        fake.publish(String(data=json.dumps({'node': '/fake_recorder', 'matched': {'/controller/wrench': 0}})))
+        other.publish(String(data=json.dumps({'node': '/other', side: {}})))
+        fake.publish(String(data=json.dumps({'node': fake_name, side: {'/controller/wrench': 0}})))
         _spin_until(executor, lambda: fake.get_subscription_count() > 0 and node.count_publishers('sensors/imu') > 0,
                     'simulator in the graph')
         t0 = time.monotonic()
         while time.monotonic() - t0 < HELD:
             executor.spin_once(timeout_sec=0.05)
-        assert samples == [], 'step 0 was taken while a recorder had not matched /controller/wrench'
+        assert samples == [], f'step 0 was taken while {fake_name} had not matched /controller/wrench'
 
-        fake.publish(String(data=json.dumps({'node': '/fake_recorder', 'matched': {'/controller/wrench': 1}})))
+        fake.publish(String(data=json.dumps({'node': fake_name, side: {'/controller/wrench': 1}})))
         _spin_until(executor, lambda: len(samples) > 0, 'step 0 after the report caught up')
         assert samples[0].header.stamp.sec == 0 and samples[0].header.stamp.nanosec == 0
+        log.flush()
+        # both reports arrived at once and were kept: the gate opened on them, not on its timeout
+        assert 'did not settle' not in (tmp_path / 'nodes.log').read_text()
 
-        # a real recorder reports what its own subscriptions have matched
+        # the real node reports what its own endpoints have matched
         node.create_subscription(String, MATCHED_TOPIC, lambda m: reports.append(json.loads(m.data)), QOS_LATCHED)
-        rec = subprocess.Popen([sys.executable, '-m', 'auv_control.nodes.recorder', '--ros-args',
-                                '-p', f'output:={tmp_path / "bag"}'],
-                               env=ros_env(DOMAIN), cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
+        args = ['-p', f'output:={tmp_path / "bag"}'] if side == 'matched' else []
+        real = subprocess.Popen([sys.executable, '-m', real_module, '--ros-args', *args],
+                                env=ros_env(DOMAIN), cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
 
         def matched_all() -> bool:
-            mine = [r for r in reports if r['node'] == '/recorder']
-            return bool(mine) and mine[-1]['matched'].get('/controller/wrench') == 1 \
-                and mine[-1]['matched'].get('/sensors/imu') == 1
-        _spin_until(executor, matched_all, 'a recorder report with /controller/wrench and /sensors/imu matched')
-        last = [r for r in reports if r['node'] == '/recorder'][-1]['matched']
-        assert '/rosout' not in last and '/reference' not in last, last  # data topics only
+            mine = [r for r in reports if r['node'] == real_name]
+            want = ('/controller/wrench', '/sensors/imu') if side == 'matched' else ('/controller/wrench',)
+            return bool(mine) and all(mine[-1][side].get(t) == 1 for t in want)
+        _spin_until(executor, matched_all, f'a {real_name} report with /controller/wrench matched')
+        last = [r for r in reports if r['node'] == real_name][-1][side]
+        if side == 'matched':
+            assert '/rosout' not in last and '/reference' not in last, last  # data topics only
+        else:
+            assert set(last) == {'/controller/wrench', '/controller/internals'}, last
     finally:
-        for p in (sim, rec):
+        for p in (sim, real):
             if p is not None and p.poll() is None:
                 p.terminate()
-        for p in (sim, rec):
+        for p in (sim, real):
             if p is not None:
                 try:
                     p.wait(timeout=20)

@@ -298,6 +298,7 @@ def test_a_sensor_dropout_enters_the_failsafe_within_the_timeout_and_fresh_data_
         # 1. the sensors stop, the clock runs on: stale on the ROS clock
         nd = len(lis.get('diagnostics'))
         nw = len(lis.get('controller/wrench'))
+        last_sample_ns = fake.t_ns
         t_stop = time.monotonic()
         t_seen = None
         end = t_stop + 2.0
@@ -309,7 +310,9 @@ def test_a_sensor_dropout_enters_the_failsafe_within_the_timeout_and_fresh_data_
         assert t_seen is not None, 'no failsafe diagnostics'
         _, kv = _transition(lis, nd, True)
         st_err, _ = _transition(lis, nd, True)
-        fs_wrenches = lis.get('controller/wrench')[nw:]
+        # answers to the last samples may still be in flight when nw is read: only later stamps count
+        fs_wrenches = [m for m in lis.get('controller/wrench')[nw:]
+                       if m.header.stamp.sec * 10**9 + m.header.stamp.nanosec > last_sample_ns]
         rows.append(('sensors stop, clock runs: stop -> failsafe diagnostics (wall)', f'{t_seen - t_stop:.3f} s',
                      f'(sensor_timeout {timeout} s)'))
         # 2. fresh data returns

@@ -29,7 +29,9 @@ def source(tmp_path_factory) -> str:
                   domain_id=RECORD_DOMAIN, log_dir=tmp / 'logs', wait=())
     assert res.returncode == 0, res.stderr
     # the recorder acknowledged the last step before the simulator left (config/dds/simulator.xml)
-    assert 'not all acknowledged' not in (tmp / 'logs' / 'simulator.log').read_text()
+    log = (tmp / 'logs' / 'simulator.log').read_text()
+    assert 'not all acknowledged' not in log
+    assert 'did not settle' not in log  # step 0 on the handshake's reports, not on its timeout
     return str(bag)
 
 
