@@ -34,6 +34,7 @@ class Stop:
         self.requested = False
         self.spinning = False
         self.defer = False  # True: before the spin a signal only sets the flag (the recorder)
+        self.interrupted = False  # a signal raised SystemExit into the start-up
         self.executor: Any = None
 
     def install(self) -> None:
@@ -69,14 +70,20 @@ class Stop:
     def _on_signal(self, _signum: int, _frame: Any) -> None:
         self.requested = True
         if not (self.spinning or self.defer):
+            self.interrupted = True
             raise SystemExit(0)  # nothing to close yet
         if self.executor is not None:
             self.executor.wake()
 
 
 def _quiet_unraisable(info: Any) -> None:
-    """A SystemExit from the handler above inside a ctypes callback is expected: no report."""
+    """Expected, so not reported: a SystemExit from the handler above inside a ctypes
+    callback; and, once that SystemExit has interrupted the start-up, the AttributeError of a
+    `__del__` whose object it interrupted in `__init__` (rclpy's RcutilsLogger, for one)."""
     if isinstance(info.exc_value, SystemExit):
+        return
+    if STOP.interrupted and isinstance(info.exc_value, AttributeError) \
+            and getattr(info.object, '__name__', '') == '__del__':
         return
     sys.__unraisablehook__(info)
 

@@ -44,3 +44,22 @@ def test_a_blocked_teardown_ends_with_its_stacks_and_exit_1():
 def test_leave_exits_with_the_code_after_flushing_and_skips_the_finalisation():
     res = _run(LEAVE)
     assert res.returncode == 3 and res.stdout == 'flushed', (res.stdout, res.stderr)
+
+
+# a signal in the middle of an __init__ (rclpy's RcutilsLogger, seen in test_signals): the
+# half-built object's __del__ then fails on the attribute never set; that is the stop's doing
+HALF_BUILT = ('import os, signal\nfrom auv_control.stop import STOP\nSTOP.install()\n'
+              'class Half:\n    def __init__(self):\n        self.name = "x"\n'
+              '        {interrupt}\n        self.pair = None\n'
+              '    def __del__(self):\n        if self.pair:\n            pass\n'
+              'try:\n    Half()\nexcept SystemExit:\n    pass\n')
+
+
+def test_a_half_built_object_left_by_a_start_up_signal_prints_nothing():
+    res = _run(HALF_BUILT.format(interrupt='os.kill(os.getpid(), signal.SIGTERM)'))
+    assert res.returncode == 0 and res.stderr == '', res.stderr
+
+
+def test_the_same_failing_del_without_a_signal_is_still_reported():
+    res = _run(HALF_BUILT.format(interrupt='raise SystemExit(0)'))
+    assert 'AttributeError' in res.stderr and 'pair' in res.stderr, res.stderr
