@@ -37,6 +37,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import FluidPressure, Imu, JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -49,6 +50,7 @@ from auv_control.nodes.convert import joint_state, reference_window, window_to_a
 from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.match_report import MatchReport, subscribers_matched
 from auv_control.nodes.params_bridge import NodeParams
+from auv_control.nodes.window_cdr import window_from_cdr
 from auv_control.params import AXES
 from auv_control.reference_window import ReferenceWindows
 from auv_control.step import EstimatorState, Sample, controller_step
@@ -106,7 +108,7 @@ class ControllerNode(Node):
         self.sub_imu = self.create_subscription(Imu, 'sensors/imu', self._on_imu, QOS_DATA_IN)
         # the newest /clock the middleware holds (taken in every sensor callback): how late a sample is
         self.sub_clock = self.create_subscription(ClockMsg, '/clock', self._on_clock, QOS_NEWEST)
-        self.create_subscription(MultiDOFJointTrajectory, 'reference', self._on_reference, QOS_LATCHED)
+        self.create_subscription(MultiDOFJointTrajectory, 'reference', self._on_reference, QOS_LATCHED, raw=True)
         self.create_timer(WATCHDOG_PERIOD, self._on_watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         load_kernels(self, 'the controller step', self._warm_kernels)  # while discovery runs
         self.get_logger().info(f'{self.params.controller_type} on axes {list(self.params.axes)}, '
@@ -150,8 +152,9 @@ class ControllerNode(Node):
             self.get_logger().info(f'parameters updated ({", ".join(names)})')
 
     # --- inputs ----------------------------------------------------------------------
-    def _on_reference(self, msg: MultiDOFJointTrajectory) -> None:
-        self.windows.add(*window_to_arrays(msg))
+    def _on_reference(self, data: bytes) -> None:
+        arrays = window_from_cdr(data)  # 0.2 ms instead of 7.5 for 201 points (a late sample)
+        self.windows.add(*(arrays or window_to_arrays(deserialize_message(data, MultiDOFJointTrajectory))))
         self._process()
 
     def _on_pressure(self, msg: FluidPressure) -> None:
