@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from harness import use_domain
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import FluidPressure, Imu
 
 from auv_control.model_kernels import P_ATM
@@ -46,7 +47,7 @@ def node():
     k = 6001
     eta = np.zeros((k, 6))
     eta[:, 2] = 0.5
-    n._on_reference(reference_window(0, 10 * MS, eta, np.zeros((k, 6)), np.zeros((k, 6))))
+    n._on_reference(serialize_message(reference_window(0, 10 * MS, eta, np.zeros((k, 6)), np.zeros((k, 6)))))  # raw
     try:
         yield n
     finally:
