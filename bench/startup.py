@@ -56,9 +56,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import parser, report
 
+from auv_control.nodes.common import DDS_PROFILE_ENV, dds_profile_path
+
 ROOT = Path(__file__).resolve().parents[1]  # the code under test (--root)
 PROBE = 'bench_startup_probe'
-OBSERVER_PROFILE = Path(__file__).resolve().parents[1] / 'config' / 'dds' / 'early_observer.xml'  # the probe's
+OBSERVER_PROFILE = dds_profile_path('early_observer')  # the probe's
 TRACE_DIR = Path(__file__).resolve().parent / 'startup_trace'  # its sitecustomize.py
 PHASES = ('process', 'interpreter', 'imports', 'rclpy_init', 'participant', 'node', 'first_publish', 'first_wrench')
 TARGETS = {'launch': 1.0, 'warm': 3.0, 'cold': 20.0, 'warmup': 60.0}  # issue 12.3, idle machine
@@ -185,7 +187,7 @@ def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path,
     # the probe exists before the suite: announced every 0.2 s, step 0 does not wait up to 3 s
     # for the simulator to discover it (docs/runtime.md, "Start-up"); the suite's nodes keep
     # Fast DDS's defaults
-    os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(OBSERVER_PROFILE)
+    os.environ[DDS_PROFILE_ENV] = str(OBSERVER_PROFILE)
     import rclpy
     from geometry_msgs.msg import WrenchStamped
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -213,7 +215,7 @@ def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path,
     trace = log_dir / 'trace'
     trace.mkdir(parents=True, exist_ok=True)
     env = _env(domain, **extra_env, AUV_STARTUP_TRACE=str(trace))
-    env.pop('FASTRTPS_DEFAULT_PROFILES_FILE', None)
+    env.pop(DDS_PROFILE_ENV, None)
     env['PYTHONPATH'] = str(TRACE_DIR) + os.pathsep + env['PYTHONPATH']
     t0 = time.monotonic()
     wall0 = time.time()

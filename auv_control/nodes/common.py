@@ -264,11 +264,16 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
 DDS_PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
 
 
+def dds_profile_path(name: str) -> Path:
+    """config/dds/NAME.xml: a Fast DDS profile of the suite (docs/runtime.md)."""
+    return config_dir() / 'dds' / f'{name}.xml'
+
+
 def use_dds_profile(name: str) -> None:
     """This process's Fast DDS profile: config/dds/NAME.xml, unless one is chosen already
     (the user's wins). Call before the process's first node."""
     if not os.environ.get(DDS_PROFILE_ENV):
-        os.environ[DDS_PROFILE_ENV] = str(config_dir() / 'dds' / f'{name}.xml')
+        os.environ[DDS_PROFILE_ENV] = str(dds_profile_path(name))
 
 
 def wait_acked(pubs, timeout: float) -> list[str]:

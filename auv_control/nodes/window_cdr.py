@@ -6,19 +6,20 @@ per window, so about 1 sample in 100: the real-time p99). The windows of the tra
 have one transform, one velocity and one acceleration per point, so every point has the same
 size and the points are one strided array in the message's bytes. `window_from_cdr` reads
 them as numpy views and returns what `window_to_arrays(deserialize_message(data))` returns,
-bit for bit (the same Euler kernel per row). Any other layout gives None: the caller then
-deserializes as usual.
+bit for bit (the same Euler kernel per row); rosbags' CDR deserializer would still take
+2.5 ms, building objects too. Any other layout gives None: the caller then deserializes as
+usual.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from auv_control.kinematics import euler_from_quat
+from auv_control.nodes.common import NS
 
 __all__ = ['window_from_cdr']
 
 CDR_LE = b'\x00\x01'  # encapsulation: plain CDR, little endian
-NS = 1_000_000_000
 Arrays = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 

@@ -8,6 +8,6 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import DDS_PROFILE_ENV, OBSERVER_PROFILE  # noqa: E402
+from harness import DDS_PROFILE_ENV, OBSERVER_PROFILE  # noqa: E402 (the harness is found through sys.path)
 
 os.environ.setdefault(DDS_PROFILE_ENV, OBSERVER_PROFILE)

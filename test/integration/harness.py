@@ -11,9 +11,11 @@ from collections import defaultdict
 from contextlib import contextmanager
 from pathlib import Path
 
+from auv_control.nodes.common import DDS_PROFILE_ENV, dds_profile_path
+
 ROOT = Path(__file__).resolve().parents[2]
 #: this test process's own participants announce every 0.2 s (conftest.py; docs/runtime.md)
-DDS_PROFILE_ENV, OBSERVER_PROFILE = 'FASTRTPS_DEFAULT_PROFILES_FILE', str(ROOT / 'config' / 'dds' / 'early_observer.xml')
+OBSERVER_PROFILE = str(dds_profile_path('early_observer'))
 #: Added to every test's domain id, so that two checkouts can run their suites side by side.
 DOMAIN_OFFSET = int(os.environ.get('AUV_TEST_DOMAIN_OFFSET', '0'))
 
