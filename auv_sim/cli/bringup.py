@@ -156,8 +156,14 @@ def _stop(procs: dict[str, subprocess.Popen], names: list[str], timeout: float =
     return killed
 
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def run(args: argparse.Namespace) -> int:
-    """Start the processes, wait for the simulator, stop the others (recorder last)."""
+    """Start the processes, wait for the simulator, stop the others (recorder last).
+
+    SIGTERM is handled as SIGINT: the children are stopped, not orphaned."""
     p = plan(args)
     order: list[str] = [e for e in ('recorder', 'viewer', 'trajectory', 'disturbance', 'controller', 'allocator',
                                     'simulator') if e in p.ros_args]
@@ -167,6 +173,8 @@ def run(args: argparse.Namespace) -> int:
     log_dir.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ)
     procs: dict[str, subprocess.Popen] = {}
+    previous = {signal.SIGINT: signal.getsignal(signal.SIGINT),
+                signal.SIGTERM: signal.signal(signal.SIGTERM, _interrupt)}
     try:
         for exe in order:
             module = NODES[exe][0]
@@ -182,8 +190,12 @@ def run(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         code = 130
     finally:
+        for sig in previous:  # a second signal must not cut the stop short (it ends in SIGKILL anyway)
+            signal.signal(sig, signal.SIG_IGN)
         slow = _stop(procs, [e for e in order if e not in ('recorder',)])
         _stop(procs, ['recorder'], timeout=20.0)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     if slow:  # the run itself is complete: the recorder (stopped after them) has all of it
         print(f'bringup: {", ".join(slow)} did not exit within 10 s of SIGINT and were killed; '
               f'logs in {log_dir}', file=sys.stderr)

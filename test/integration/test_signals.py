@@ -20,10 +20,12 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 from harness import ROOT, ros_env
 
 DOMAINS = (92, 93)  # two trials at a time (test_viewer owns 90-91)
+BRINGUP_DOMAIN = 97
 TRIALS = 20
 DURATION = '4.0'  # s of sim time: the run ends inside the window of moments
 BAD = ('Traceback', 'context is not valid', "publisher's context is invalid", 'Failed to publish')
@@ -150,3 +152,48 @@ def test_sigint_and_sigterm_at_random_moments_end_every_node_cleanly(tmp_path, c
             assert code == 0, f"{where}: {exe} exited {code}:\n{t['logs'][exe][-3000:]}"
             assert not t['bad'][exe], f"{where}: {exe} printed {t['bad'][exe]}:\n{t['logs'][exe][-3000:]}"
         assert _bag_complete(t['bag']) == '', f"{where}: bag {_bag_complete(t['bag'])}"
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        return [int(c) for c in Path(f'/proc/{pid}/task/{pid}/children').read_text().split()]
+    except OSError:
+        return []
+
+
+def _running(pid: int) -> bool:
+    try:
+        return Path(f'/proc/{pid}/stat').read_text().split()[2] != 'Z'
+    except OSError:
+        return False
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_a_signal_to_bringup_alone_stops_its_nodes_and_leaves_a_complete_bag(tmp_path, sig):
+    """`kill` of the runner only (not its process group): it stops every node it started,
+    none is left running, and the bag is complete."""
+    bag = tmp_path / 'bag'
+    env = ros_env(BRINGUP_DOMAIN)
+    proc = subprocess.Popen([sys.executable, '-m', 'auv_sim.cli.bringup', '--scenario', 'nominal', '--duration',
+                             '600.0', '--record', str(bag), '--log-dir', str(tmp_path)], env=env, cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    sim_log = tmp_path / 'simulator.log'
+    deadline = time.monotonic() + 120.0
+    while 'lockstep simulation' not in (sim_log.read_text() if sim_log.exists() else ''):
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+        time.sleep(0.1)
+    children = _children(proc.pid)
+    try:
+        assert len(children) >= 5, children  # recorder, trajectory, controller, allocator, simulator (+ disturbance)
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 130, err
+        assert 'Traceback' not in err, err
+        left = [c for c in children if _running(c)]
+        assert not left, f'still running after bringup exited: {left}'
+    finally:
+        for c in children:
+            if _running(c):
+                os.kill(c, signal.SIGKILL)
+    assert _bag_complete(bag) == ''
