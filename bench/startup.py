@@ -59,6 +59,7 @@ from _common import parser, report
 from auv_control.nodes.common import DDS_PROFILE_ENV, dds_profile_path
 
 ROOT = Path(__file__).resolve().parents[1]  # the code under test (--root)
+RECORD = False  # --record: the starts include the recorder
 PROBE = 'bench_startup_probe'
 OBSERVER_PROFILE = dds_profile_path('early_observer')  # the probe's
 TRACE_DIR = Path(__file__).resolve().parent / 'startup_trace'  # its sitecustomize.py
@@ -211,7 +212,7 @@ def first_control_step(domain: int, extra_env: dict[str, str], log_dir: Path,
     # 10 s: a probe whose participant the controller discovers late (Fast DDS announces every 3 s)
     # still sees a wrench; the figures are of the first ones it sees
     cmd = [sys.executable, '-m', 'auv_sim.cli.bringup', '--duration', '10', '--log-dir', str(log_dir),
-           '--wait-for', PROBE]
+           '--wait-for', PROBE, *(['--record', str(log_dir / 'bag')] if RECORD else [])]
     trace = log_dir / 'trace'
     trace.mkdir(parents=True, exist_ok=True)
     env = _env(domain, **extra_env, AUV_STARTUP_TRACE=str(trace))
@@ -347,7 +348,7 @@ def _run_child(kind: str, domain: int, extra: dict[str, str], log_dir: Path,
                root: Path | None = None) -> tuple[float, float]:
     """One start in a child process (rclpy can be initialised once per process cleanly)."""
     import json
-    cmd = [sys.executable, __file__, '--root', str(root or ROOT), '--child',
+    cmd = [sys.executable, __file__, '--root', str(root or ROOT), *(['--record'] if RECORD else []), '--child',
            json.dumps({'domain': domain, 'env': extra, 'log_dir': str(log_dir)})]
     res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=1800, check=False)
     if res.returncode != 0:
@@ -380,7 +381,7 @@ def warmup(domain: int) -> dict:
 
 
 def main() -> None:
-    global ROOT
+    global ROOT, RECORD
     ap = parser(__doc__)
     ap.add_argument('--only', nargs='+', choices=('launch', 'imports', 'warm', 'cold', 'warmup'),
                     default=['launch', 'imports', 'warm', 'cold', 'warmup'])
@@ -393,9 +394,11 @@ def main() -> None:
                     'uncounted start) instead of the checkout cache that the warm-up fills')
     ap.add_argument('--baseline-cache', default='', help="the baseline's warm NUMBA_CACHE_DIR (default: a new "
                     'one; a warm-up stamp in it skips the fill when it already holds that checkout\'s kernels)')
+    ap.add_argument('--record', action='store_true', help='warm and cold starts with the recorder (bringup --record)')
     ap.add_argument('--child', default='', help=argparse_hidden())
     args = ap.parse_args()
     ROOT = Path(args.root).resolve()
+    RECORD = args.record
     if args.child:
         import json
         c = json.loads(args.child)

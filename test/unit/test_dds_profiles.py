@@ -32,6 +32,16 @@ def test_the_early_observer_profile_announces_its_participant_every_0_2_s():
     assert _seconds(period) == pytest.approx(0.2)
 
 
+def test_the_recorder_profile_announces_its_participant_every_0_2_s_for_its_first_30_s():
+    root = ET.parse(config_dir() / 'dds' / 'recorder.xml').getroot()
+    part = root.find('f:participant', NS)
+    assert part.get('is_default_profile') == 'true'
+    initial = part.find('f:rtps/f:builtin/f:discovery_config/f:initialAnnouncements', NS)
+    period, count = _seconds(initial.find('f:period', NS)), int(initial.find('f:count', NS).text)
+    assert period == pytest.approx(0.2) and count * period == pytest.approx(30.0)
+    assert part.find('f:rtps/f:builtin/f:discovery_config/f:leaseAnnouncement', NS) is None  # then 3 s
+
+
 def test_use_dds_profile_sets_the_packaged_file_unless_one_is_chosen(monkeypatch, tmp_path):
     monkeypatch.delenv(DDS_PROFILE_ENV, raising=False)
     use_dds_profile('simulator')
