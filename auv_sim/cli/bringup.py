@@ -176,9 +176,8 @@ def run(args: argparse.Namespace) -> int:
     previous = {signal.SIGINT: signal.getsignal(signal.SIGINT),
                 signal.SIGTERM: signal.signal(signal.SIGTERM, _interrupt)}
     try:
-        for exe in order:
-            module = NODES[exe][0]
-            cmd = [sys.executable, '-m', module, '--ros-args', *p.ros_args[exe]]
+        for exe in order:  # the entry points: signals handled from the first instruction, no finalisation
+            cmd = [sys.executable, '-m', 'auv_sim.entry', exe, '--ros-args', *p.ros_args[exe]]
             out = open(log_dir / f'{exe}.log', 'w')
             procs[exe] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env)
             if args.mode == 'realtime' and exe in LOOP_NODES:
