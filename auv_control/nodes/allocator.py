@@ -12,7 +12,6 @@ reached the run length (`duration`), no wrench is the end of the run, not a time
 """
 from __future__ import annotations
 
-import sys
 import time
 
 import numpy as np
@@ -24,13 +23,7 @@ from sensor_msgs.msg import JointState
 
 from auv_control.allocation import Allocator
 from auv_control.node_params import AllocatorNodeParams
-from auv_control.nodes.common import (
-    QOS_DATA,
-    QOS_DATA_IN,
-    QOS_DIAGNOSTICS,
-    run_node,
-    stamp_to_ns,
-)
+from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, exit_node, run_node, stamp_to_ns
 from auv_control.nodes.convert import joint_state, wrench_stamped, wrench_to_array
 from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.match_report import MatchReport, subscribers_matched
@@ -177,4 +170,4 @@ def main(args=None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    exit_node(main())

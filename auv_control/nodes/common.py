@@ -5,7 +5,7 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Callable
+from typing import Callable, NoReturn
 
 import rclpy
 from rclpy.duration import Duration
@@ -259,6 +259,16 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
         rclpy.try_shutdown()
         STOP.closing()
     return code
+
+
+
+def exit_node(code: int) -> NoReturn:
+    """End a node process run as ``python -m MODULE`` with ``code``: once `run_node` has
+    closed its node, without the interpreter's finalisation, as the entry points do
+    (`auv_control.entry`; docs/runtime.md)."""
+    if STOP.spinning:
+        STOP.leave(code)
+    sys.exit(code)
 
 
 DDS_PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'

@@ -27,7 +27,6 @@ the run, not a failsafe.
 from __future__ import annotations
 
 import math
-import sys
 import time
 
 import numpy as np
@@ -45,7 +44,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from auv_control.law import GainTable, initial_state
 from auv_control.model_kernels import P_ATM
 from auv_control.node_params import ControllerNodeParams
-from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, QOS_LATCHED, run_node
+from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, QOS_LATCHED, exit_node, run_node
 from auv_control.nodes.convert import joint_state, reference_window, window_to_arrays, wrench_stamped
 from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.match_report import MatchReport, subscribers_matched
@@ -396,4 +395,4 @@ def main(args=None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    exit_node(main())

@@ -25,7 +25,6 @@ from __future__ import annotations
 import functools
 import inspect
 import json
-import sys
 import threading
 import time
 from collections import deque
@@ -47,7 +46,7 @@ from auv_control.analysis.sequence import SequenceTracker
 from auv_control.errors import BagError, ConfigError
 from auv_control.node_params import RecorderParams
 from auv_control.nodes import bag_io
-from auv_control.nodes.common import QOS_DATA, QOS_LATCHED, run_node
+from auv_control.nodes.common import QOS_DATA, QOS_LATCHED, exit_node, run_node
 from auv_control.nodes.match_report import MatchReport
 from auv_control.nodes.params_bridge import NodeParams
 
@@ -383,4 +382,4 @@ def main(args: list[str] | None = None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    exit_node(main())

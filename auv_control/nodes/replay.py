@@ -44,7 +44,7 @@ from auv_control.analysis.bag import BagMessage, provenance_of, read_messages
 from auv_control.bag_format import PROVENANCE_TOPIC
 from auv_control.errors import BagError, ConfigError
 from auv_control.nodes.bag_io import message_class
-from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_LATCHED, stamp_to_ns
+from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_LATCHED, exit_node, stamp_to_ns
 from auv_control.params import CONTROLLER_TYPES
 
 PROG = 'replay'
@@ -383,4 +383,4 @@ def _play_main(args: argparse.Namespace, chosen: list[BagMessage]) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    exit_node(main())

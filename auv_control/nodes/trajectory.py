@@ -17,8 +17,6 @@ viewers (docs/visualisation.md); the controller does not read it.
 """
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 from nav_msgs.msg import Path
 from rclpy.node import Node
@@ -26,7 +24,7 @@ from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_control.node_params import TrajectoryParams
-from auv_control.nodes.common import NS, QOS_LATCHED, run_node, stamp_to_ns
+from auv_control.nodes.common import NS, QOS_LATCHED, exit_node, run_node, stamp_to_ns
 from auv_control.nodes.convert import reference_window
 from auv_control.nodes.params_bridge import NodeParams
 from auv_control.nodes.viz import PathMessage
@@ -109,4 +107,4 @@ def main(args: list[str] | None = None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    exit_node(main())

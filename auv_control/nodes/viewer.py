@@ -11,7 +11,6 @@ re-sent to a client that subscribes after they came. Binds `host` (default 127.0
 """
 from __future__ import annotations
 
-import sys
 import threading
 
 import foxglove
@@ -23,7 +22,7 @@ from std_msgs.msg import String
 from auv_control.errors import ConfigError
 from auv_control.node_params import ViewerParams
 from auv_control.nodes.bag_io import message_class
-from auv_control.nodes.common import QOS_LATCHED, run_node
+from auv_control.nodes.common import QOS_LATCHED, exit_node, run_node
 from auv_control.nodes.params_bridge import NodeParams
 from auv_control.nodes.viz import TFMessage
 from auv_control.viewer_core import (
@@ -137,4 +136,4 @@ def main(args: list[str] | None = None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    exit_node(main())

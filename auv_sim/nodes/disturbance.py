@@ -11,7 +11,6 @@ step k. Outputs leave in stamp order. Nothing here blocks the executor.
 from __future__ import annotations
 
 import math
-import sys
 from collections import deque
 from dataclasses import dataclass
 from typing import Any
@@ -26,7 +25,7 @@ from rclpy.parameter import Parameter
 from rclpy.task import Future
 
 from auv_control.kinematics import rotation_from_quat
-from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, ns_to_stamp, run_node, stamp_to_ns
+from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, exit_node, ns_to_stamp, run_node, stamp_to_ns
 from auv_control.nodes.convert import WORLD_FRAME, quat_msg_to_array, to_vector3, wrench_stamped
 from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.match_report import MatchReport, subscribers_matched
@@ -190,4 +189,4 @@ def main(args: list[str] | None = None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    exit_node(main())

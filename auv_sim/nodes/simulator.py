@@ -21,7 +21,6 @@ stream, so a lockstep run and `auv_sim.closed_loop.simulate` agree on the same i
 from __future__ import annotations
 
 import json
-import sys
 import time
 
 import numpy as np
@@ -41,6 +40,7 @@ from auv_control.nodes.common import (
     QOS_DATA_IN,
     QOS_DIAGNOSTICS,
     QOS_LATCHED,
+    exit_node,
     ns_to_stamp,
     run_node,
     stamp_to_ns,
@@ -397,4 +397,4 @@ def main(args=None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    exit_node(main())
