@@ -202,7 +202,7 @@ def close_nodes(nodes: list[Node]) -> None:
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defer_signals: bool = False,
-             dds_profile: str = '') -> int:
+             dds_profile: str = 'node') -> int:
     """Standard entry point: init, spin, clean exit 0 on SIGINT/SIGTERM at any moment (no
     traceback), one clear line and exit code 2 for configuration errors (parameters, params
     files, presets, scenarios, bag paths). A node ends the loop itself with ``done = True``
@@ -210,7 +210,8 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
 
     ``defer_signals``: a signal while ``factory`` runs does not interrupt it; the node is
     built, then closed at once (the recorder: its bag is always complete). ``dds_profile``:
-    config/dds/NAME.xml for this process unless one is chosen (`use_dds_profile`)."""
+    config/dds/NAME.xml for this process unless one is chosen (`use_dds_profile`; node.xml: a
+    participant announced every 0.2 s for its first 30 s, docs/runtime.md)."""
     STOP.defer = defer_signals
     STOP.install()
     if STOP.requested:  # signalled while the node's modules were imported

@@ -378,7 +378,7 @@ class Recorder(Node):
 def main(args: list[str] | None = None) -> int:
     """Entry point ``recorder``: record until SIGINT/SIGTERM; exit code 2 on a bad parameter.
     A signal during start-up still leaves a complete (empty) bag."""
-    return run_node(Recorder, args, defer_signals=True, dds_profile='recorder')  # announced often at start
+    return run_node(Recorder, args, defer_signals=True)
 
 
 if __name__ == '__main__':

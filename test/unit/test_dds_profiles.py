@@ -21,7 +21,6 @@ def test_the_simulator_profile_sets_the_default_writers_heartbeat_to_0_2_s():
     writer = root.find('f:data_writer', NS)
     assert writer.get('is_default_profile') == 'true'
     assert _seconds(writer.find('f:times/f:heartbeatPeriod', NS)) == pytest.approx(0.2)
-    assert root.find('f:participant', NS) is None  # discovery stays Fast DDS's
 
 
 def test_the_early_observer_profile_announces_its_participant_every_0_2_s():
@@ -32,8 +31,9 @@ def test_the_early_observer_profile_announces_its_participant_every_0_2_s():
     assert _seconds(period) == pytest.approx(0.2)
 
 
-def test_the_recorder_profile_announces_its_participant_every_0_2_s_for_its_first_30_s():
-    root = ET.parse(config_dir() / 'dds' / 'recorder.xml').getroot()
+@pytest.mark.parametrize('name', ['node', 'simulator'])
+def test_node_profiles_announce_the_participant_every_0_2_s_for_its_first_30_s(name):
+    root = ET.parse(config_dir() / 'dds' / f'{name}.xml').getroot()
     part = root.find('f:participant', NS)
     assert part.get('is_default_profile') == 'true'
     initial = part.find('f:rtps/f:builtin/f:discovery_config/f:initialAnnouncements', NS)
