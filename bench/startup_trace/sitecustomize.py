@@ -52,11 +52,14 @@ def _process_start() -> float:
 
 def _process_name() -> str:
     """The module a ``python -m MODULE`` process runs (its last component: controller,
-    simulator, bringup ...), else its script's name (sys.argv is not set up yet here)."""
+    simulator, bringup ...; the executable of ``-m auv_sim.entry NAME``), else its script's name (sys.argv is not set up yet here)."""
     with open('/proc/self/cmdline', 'rb') as f:
         args = [a.decode(errors='replace') for a in f.read().split(b'\0') if a]
     if '-m' in args[:-1]:
-        return args[args.index('-m') + 1].rsplit('.', 1)[-1]
+        module = args[args.index('-m') + 1]
+        if module.endswith('.entry') and args.index('-m') + 2 < len(args):  # python -m auv_sim.entry NAME
+            return args[args.index('-m') + 2]
+        return module.rsplit('.', 1)[-1]
     script = next((a for a in args[1:] if not a.startswith('-')), 'python')
     return os.path.splitext(os.path.basename(script))[0]
 
