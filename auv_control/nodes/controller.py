@@ -44,6 +44,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from auv_control.law import GainTable, initial_state
 from auv_control.model_kernels import P_ATM
 from auv_control.node_params import ControllerNodeParams
+from auv_control.nodes.clock_sub import subscribe_clock
 from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, QOS_LATCHED, exit_node, run_node
 from auv_control.nodes.convert import joint_state, reference_window, window_to_arrays, wrench_stamped
 from auv_control.nodes.kernel_load import load_kernels
@@ -106,7 +107,7 @@ class ControllerNode(Node):
         self.sub_pressure = self.create_subscription(FluidPressure, 'sensors/pressure', self._on_pressure, QOS_DATA_IN)
         self.sub_imu = self.create_subscription(Imu, 'sensors/imu', self._on_imu, QOS_DATA_IN)
         # the newest /clock the middleware holds (taken in every sensor callback): how late a sample is
-        self.sub_clock = self.create_subscription(ClockMsg, '/clock', self._on_clock, QOS_NEWEST)
+        self.sub_clock = subscribe_clock(self, self._on_clock, QOS_NEWEST)  # and the node's clock
         self.create_subscription(MultiDOFJointTrajectory, 'reference', self._on_reference, QOS_LATCHED, raw=True)
         self.create_timer(WATCHDOG_PERIOD, self._on_watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         load_kernels(self, 'the controller step', self._warm_kernels)  # while discovery runs
@@ -187,7 +188,7 @@ class ControllerNode(Node):
         step works on the newest pair; the executor finds the queues empty afterwards) and
         the newest /clock (the sim time now, however long the executor's backlog)."""
         for sub, take in ((self.sub_pressure, self._take_pressure), (self.sub_imu, self._take_imu),
-                          (self.sub_clock, self._on_clock)):
+                          (self.sub_clock, self.sub_clock.callback)):
             for _ in range(MAX_DRAIN):
                 try:
                     with sub.handle:

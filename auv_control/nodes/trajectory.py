@@ -24,6 +24,7 @@ from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_control.node_params import TrajectoryParams
+from auv_control.nodes.clock_sub import subscribe_clock
 from auv_control.nodes.common import NS, QOS_LATCHED, exit_node, run_node, stamp_to_ns
 from auv_control.nodes.convert import reference_window
 from auv_control.nodes.params_bridge import NodeParams
@@ -60,7 +61,7 @@ class TrajectoryGenerator(Node):
         self._pub_path = self.create_publisher(Path, 'reference/path', QOS_LATCHED) if path_horizon > 0 else None
         self._path = PathMessage()
         self._publish(0)
-        self._sub = self.create_subscription(Clock, '/clock', self._on_clock, QOS_CLOCK)
+        self._sub = subscribe_clock(self, self._on_clock, QOS_CLOCK)  # and the node's clock
         until = 'forever' if self._end_ns is None else f'until t = {self._end_ns / NS} s'
         hold = f'; after t = {sc.duration:g} s its last point is held' if run <= 0 or run > sc.duration else ''
         self.get_logger().info(

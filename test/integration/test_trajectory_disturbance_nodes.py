@@ -200,8 +200,8 @@ def test_trajectory_publishes_a_new_window_once_the_clock_passes_half_the_window
         windows: list[MultiDOFJointTrajectory] = []
         node.create_subscription(MultiDOFJointTrajectory, 'reference', windows.append, REFERENCE_QOS)
         clock = node.create_publisher(Clock, '/clock', 10)
-        # the node's own /clock subscription and its TimeSource's (use_sim_time)
-        spin_until(ex, lambda: windows and clock.get_subscription_count() >= 2, what='discovery')
+        # the node has one /clock subscription, which also drives its clock (auv_control.nodes.clock_sub)
+        spin_until(ex, lambda: windows and clock.get_subscription_count() >= 1, what='discovery')
 
         def tick(t_ns: int) -> None:
             clock.publish(Clock(clock=ns_to_stamp(t_ns)))
@@ -227,7 +227,7 @@ def test_trajectory_holds_the_last_point_past_the_scenario_end_until_the_run_len
         windows: list[MultiDOFJointTrajectory] = []
         node.create_subscription(MultiDOFJointTrajectory, 'reference', windows.append, REFERENCE_QOS)
         clock = node.create_publisher(Clock, '/clock', 10)
-        spin_until(ex, lambda: windows and clock.get_subscription_count() >= 2, what='discovery')
+        spin_until(ex, lambda: windows and clock.get_subscription_count() >= 1, what='discovery')
         for t_ns in (59_500_000_000, 65_000_000_000, 71_500_000_000, 72_000_000_001, 80_000_000_000):
             clock.publish(Clock(clock=ns_to_stamp(t_ns)))
         spin_until(ex, lambda: len(windows) >= 4, what='the windows past the scenario end')

@@ -1,0 +1,43 @@
+"""One /clock subscription per node: the node's own, which also drives its ROS clock.
+
+With ``use_sim_time`` rclpy's TimeSource subscribes to /clock for the node's clock, and a node
+that reads /clock itself (the controller: how late a sample is; the trajectory generator:
+when to publish the next window) had a second subscription: two deliveries of every /clock
+message, each an executor wake-up, at every step. `subscribe_clock` replaces the TimeSource's
+subscription with the node's own, whose callback sets the node's clock first (as the
+TimeSource's does) and then runs the node's. The TimeSource keeps its role otherwise: a
+``use_sim_time`` switched on later subscribes it again, and the node's clock stays right.
+
+rclpy has no public API for this: the TimeSource is ``Node._time_source`` and its subscription
+``_clock_sub`` (rclpy is pinned, requirements.txt; test_clock_sub checks both). Without them
+the node keeps two subscriptions, as before.
+"""
+from __future__ import annotations
+
+from typing import Any, Callable
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.subscription import Subscription
+from rosgraph_msgs.msg import Clock
+
+__all__ = ['subscribe_clock']
+
+
+def subscribe_clock(node: Node, callback: Callable[[Clock], None], qos: QoSProfile | int) -> Subscription:
+    """Subscribe ``callback`` to /clock; the same messages set the node's ROS clock (when
+    ``use_sim_time`` is on), and the TimeSource's own subscription is removed."""
+    source: Any = getattr(node, '_time_source', None)
+    own = getattr(source, '_clock_sub', None)
+    if source is None or not hasattr(source, 'clock_callback'):
+        return node.create_subscription(Clock, '/clock', callback, qos)
+    if own is not None:
+        node.destroy_subscription(own)
+        source._clock_sub = None
+
+    def both(msg: Clock) -> None:
+        if source.ros_time_is_active and source._clock_sub is None:  # else its own subscription does it
+            source.clock_callback(msg)
+        callback(msg)
+
+    return node.create_subscription(Clock, '/clock', both, qos)
