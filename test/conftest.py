@@ -32,13 +32,13 @@ ROOT = Path(__file__).resolve().parents[1]
 # the tests that run auv_sim.batch (the headless loop `closed_loop.simulate` is the batch core)
 BATCH_TESTS = ('test_batch', 'test_campaign', 'test_closed_loop', 'test_chatter', 'test_tuning', 'test_ideal_unchanged',
                'test_node_batch')  # file-name prefixes
-# the files that took longest in a serial `./dev test` (2026-12-16, docs/performance.md), longest
-# first; every other file follows in collection order
-SLOW_FIRST = ('test_paper.py', 'test_suite.py', 'test_signals.py', 'test_node_twins.py', 'test_reliability.py',
-              'test_lockstep.py', 'test_realtime_load.py', 'test_bad_files.py', 'test_replay.py',
-              'test_trajectory_disturbance_nodes.py', 'test_campaign_ray.py', 'test_viewer.py', 'test_recorder.py',
-              'test_params_roundtrip.py', 'test_bag.py', 'test_batch.py', 'test_properties.py', 'test_campaign.py',
-              'test_jit_cache.py')
+# the files that took longest in `./dev test --durations=0` (2026-12-17, the sum of their tests'
+# times, idle; docs/performance.md), longest first; every other file follows in collection order
+SLOW_FIRST = ('test_paper.py', 'test_reliability.py', 'test_suite.py', 'test_signals.py', 'test_lockstep.py',
+              'test_node_batch_agreement.py', 'test_realtime_load.py', 'test_replay.py', 'test_campaign_ray.py',
+              'test_batch_montecarlo.py', 'test_recorder.py', 'test_trajectory_disturbance_nodes.py',
+              'test_bag_compat.py', 'test_bad_files.py', 'test_recorder_handshake.py', 'test_properties.py',
+              'test_jit_cache.py', 'test_params_roundtrip.py', 'test_viewer.py', 'test_bag.py')
 #: cross-process locks of this checkout's test sessions (the numba cache is per checkout too)
 LOCKS = Path(tempfile.gettempdir()) / f'auv-tests-{hashlib.sha1(str(ROOT).encode()).hexdigest()[:12]}'
 
