@@ -39,10 +39,7 @@ def run_module(module_name: str, args: list[str] | None = None) -> int:
         if STOP.requested:  # the signal's SystemExit, wrapped by an extension module's init
             return 0
         raise
-    code = module.main(args)
-    if STOP.spinning:  # the node ran and closed (run_node): skip the interpreter's finalisation
-        STOP.leave(code)
-    return code
+    return STOP.finish(module.main(args))  # the node ran and closed: no interpreter finalisation
 
 
 def run(executable: str, args: list[str] | None = None) -> int:

@@ -67,6 +67,13 @@ class Stop:
                 pass
         os._exit(code)
 
+    def finish(self, code: int) -> int:
+        """A node process's end: `leave` at once if its node ran and closed (run_node), else
+        return ``code`` (a configuration error, a signal before the spin)."""
+        if self.spinning:
+            self.leave(code)
+        return code
+
     def _on_signal(self, _signum: int, _frame: Any) -> None:
         self.requested = True
         if not (self.spinning or self.defer):

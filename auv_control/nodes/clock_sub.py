@@ -28,11 +28,10 @@ def subscribe_clock(node: Node, callback: Callable[[Clock], None], qos: QoSProfi
     """Subscribe ``callback`` to /clock; the same messages set the node's ROS clock (when
     ``use_sim_time`` is on), and the TimeSource's own subscription is removed."""
     source: Any = getattr(node, '_time_source', None)
-    own = getattr(source, '_clock_sub', None)
-    if source is None or not hasattr(source, 'clock_callback'):
-        return node.create_subscription(Clock, '/clock', callback, qos)
-    if own is not None:
-        node.destroy_subscription(own)
+    if not (hasattr(source, '_clock_sub') and hasattr(source, 'clock_callback')):
+        return node.create_subscription(Clock, '/clock', callback, qos)  # another rclpy: two subscriptions
+    if source._clock_sub is not None:
+        node.destroy_subscription(source._clock_sub)
         source._clock_sub = None
 
     def both(msg: Clock) -> None:

@@ -267,9 +267,7 @@ def exit_node(code: int) -> NoReturn:
     """End a node process run as ``python -m MODULE`` with ``code``: once `run_node` has
     closed its node, without the interpreter's finalisation, as the entry points do
     (`auv_control.entry`; docs/runtime.md)."""
-    if STOP.spinning:
-        STOP.leave(code)
-    sys.exit(code)
+    sys.exit(STOP.finish(code))
 
 
 DDS_PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'

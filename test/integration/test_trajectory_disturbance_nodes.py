@@ -119,11 +119,18 @@ def ros_node(name: str = 'tester', **kwargs):
         rclpy.try_shutdown(context=ctx)
 
 
-def spin_until(executor, predicate, timeout: float = DEADLINE, what: str = 'condition') -> None:
+def spin_until(executor, predicate, timeout: float = DEADLINE, what: str = 'condition', resend=None) -> None:
+    """Spin until ``predicate()``; ``resend()`` (if given) every 0.1 s meanwhile: the first
+    message to a node that the test's publisher has matched can still be lost while the
+    node's subscription has not matched the publisher yet (matching is not symmetric)."""
     deadline = time.monotonic() + timeout
+    sent = time.monotonic()
     while not predicate():
         assert time.monotonic() < deadline, f'timed out after {timeout} s waiting for {what}'
         executor.spin_once(timeout_sec=0.02)
+        if resend is not None and time.monotonic() - sent >= 0.1:
+            resend()
+            sent = time.monotonic()
 
 
 def spin_for(executor, seconds: float) -> None:
@@ -208,7 +215,8 @@ def test_trajectory_publishes_a_new_window_once_the_clock_passes_half_the_window
 
         tick(1_000_000_000)            # exactly half the window: no new window
         tick(1_234_567_891)            # past half: a window from floor(t / period) = 123
-        spin_until(ex, lambda: len(windows) >= 2, what='the second window')
+        # re-sent until that window came (the same clock again changes nothing)
+        spin_until(ex, lambda: len(windows) >= 2, what='the second window', resend=lambda: tick(1_234_567_891))
         assert_window_matches_reference(windows[1], 123, reference)
         tick(61_500_000_000)           # still within duration + window (62 s)
         tick(62_000_000_001)           # past it: nothing more ...
@@ -228,7 +236,10 @@ def test_trajectory_holds_the_last_point_past_the_scenario_end_until_the_run_len
         node.create_subscription(MultiDOFJointTrajectory, 'reference', windows.append, REFERENCE_QOS)
         clock = node.create_publisher(Clock, '/clock', 10)
         spin_until(ex, lambda: windows and clock.get_subscription_count() >= 1, what='discovery')
-        for t_ns in (59_500_000_000, 65_000_000_000, 71_500_000_000, 72_000_000_001, 80_000_000_000):
+        first = Clock(clock=ns_to_stamp(59_500_000_000))
+        clock.publish(first)  # re-sent until its window came (the same clock again changes nothing)
+        spin_until(ex, lambda: len(windows) >= 2, what='the first window', resend=lambda: clock.publish(first))
+        for t_ns in (65_000_000_000, 71_500_000_000, 72_000_000_001, 80_000_000_000):
             clock.publish(Clock(clock=ns_to_stamp(t_ns)))
         spin_until(ex, lambda: len(windows) >= 4, what='the windows past the scenario end')
         spin_for(ex, 0.5)
