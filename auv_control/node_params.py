@@ -18,6 +18,12 @@ def duration_spec(meaning: str) -> float:
     return spec(-1.0, f'Run length shared by every node; {meaning}', lo=-1.0, hi=1e6, units='s', read_only=True)
 
 
+def priority_spec() -> int:
+    """SCHED_FIFO priority of a node of the sensor-to-thrust chain (auv_control.nodes.priority)."""
+    return spec(0, "SCHED_FIFO priority of the process's threads (1-99; needs CAP_SYS_NICE or an rtprio "
+                'limit); 0: the normal scheduler', lo=0, hi=99, read_only=True)
+
+
 @dataclass(frozen=True)
 class ControllerNodeParams:
     """The controller node: nominal model, timing, estimator, sample checks, failsafe, law."""
@@ -28,6 +34,7 @@ class ControllerNodeParams:
     duration: float = duration_spec('<= 0: unknown or forever')
     sensor_timeout: float = spec(1.0, 'Pressure/IMU older than this (ROS clock, or no data on the steady clock) '
                                  '-> failsafe', lo=0.01, hi=60.0, units='s', read_only=True)
+    thread_priority: int = priority_spec()
     failsafe_mode: str = spec('zero', 'Failsafe wrench: zero | hold (nominal buoyancy compensation)',
                               read_only=True, choices=FAILSAFE_MODES)
     estimator: EstimatorParams = group(EstimatorParams)
@@ -51,6 +58,7 @@ class AllocatorNodeParams:
     wrench_timeout: float = spec(0.5, 'No wrench for this long (steady clock) -> all thrusters 0', lo=0.01,
                                  hi=60.0, units='s', read_only=True)
     duration: float = duration_spec('<= 0: unknown or forever')
+    thread_priority: int = priority_spec()
 
     def __post_init__(self) -> None:
         check_bounds(self)

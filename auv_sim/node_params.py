@@ -13,6 +13,7 @@ from auv_control.node_params import (
     TrajectoryParams,
     ViewerParams,
     duration_spec,
+    priority_spec,
 )
 from auv_control.schema import Param, check_bounds, group, params_of, spec
 from auv_sim.sensors import SensorNoise
@@ -32,6 +33,7 @@ class SimulatorParams:
     substeps: int = spec(2, 'RK4 steps per period', lo=1, hi=1000, read_only=True)
     mode: str = spec('lockstep', 'lockstep | realtime', read_only=True, choices=SIM_MODES)
     duration: float = duration_spec("-1: the scenario's; 0: forever")
+    thread_priority: int = priority_spec()
     watchdog_timeout: float = spec(10.0, 'Lockstep: no command at all for this long (wall time) -> a zero-thrust '
                                    'step, a fault', lo=0.01, hi=600.0, units='s', read_only=True)
     fault_timeout: float = spec(10.0, 'Lockstep: only failsafe commands for this long (wall time) -> the failsafe '

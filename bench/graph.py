@@ -21,7 +21,10 @@ Figures (each run `--repeat` times, median reported with every run's value):
   3-process lockstep graph can exceed here (each real step sends 9 messages, not 3);
 * sensor-to-thrust latency p50/p99 in real-time mode: a listener node here records the wall
   receive time of each sensors/imu sample and of the thrusters/command with the same header
-  stamp (both carry the sensor time); latency = command receive - sample receive.
+  stamp (both carry the sensor time); latency = command receive - sample receive. With the
+  chain on SCHED_FIFO (bringup's `--rt-priority`, `--rt-priority` here, default 50; the
+  listener's threads at the same priority, so that the probe is not the slowest link) and, as
+  the baseline in the same run, on the normal scheduler (`--rt-priority 0`), interleaved.
 
 Runs on its own ROS domain (100-119) with localhost discovery. `--cases` runs a subset (the
 viewer ratio needs `separate` too; default: all).
@@ -194,8 +197,9 @@ def lockstep_rtf(duration: float, domain: int, compose: bool) -> dict:
     return _bringup([str(duration)], domain, compose)
 
 
-def realtime_latency(duration: float, domain: int) -> dict:
-    """One real-time run with a listener node in this process; latencies in ms."""
+def realtime_latency(duration: float, domain: int, priority: int) -> dict:
+    """One real-time run with a listener node in this process, the chain and the listener on
+    SCHED_FIFO at `priority` (0: the normal scheduler); latencies in ms."""
     os.environ.update(ros_env(domain))
     import rclpy
     from rclpy.node import Node
@@ -221,8 +225,13 @@ def realtime_latency(duration: float, domain: int) -> dict:
 
     th = threading.Thread(target=spin, daemon=True)
     th.start()
+    fifo = ''
+    if priority > 0:  # the listener's threads, not this one: bringup and its other nodes keep the normal scheduler
+        from auv_control.nodes.priority import process_threads, set_fifo
+        fifo = set_fifo(priority, [t for t in process_threads() if t != threading.get_native_id()]) or 'SCHED_FIFO'
     try:
-        run = _bringup([str(duration), '--mode', 'realtime', '--wait-for', LISTENER], domain)
+        run = _bringup([str(duration), '--mode', 'realtime', '--wait-for', LISTENER, '--rt-priority', str(priority)],
+                       domain)
         time.sleep(0.3)
     finally:
         stop.set()
@@ -234,7 +243,7 @@ def realtime_latency(duration: float, domain: int) -> dict:
         raise RuntimeError('no sensor sample/command pair with the same stamp was received')
     return {'p50_ms': float(np.percentile(lat, 50)), 'p99_ms': float(np.percentile(lat, 99)),
             'max_ms': float(lat.max()), 'pairs': int(lat.size), 'samples': len(sample_t),
-            'achieved_rtf': run['rtf'], 'unclean_exit': run['unclean_exit']}
+            'achieved_rtf': run['rtf'], 'unclean_exit': run['unclean_exit'], 'listener': fifo or 'normal'}
 
 
 def main() -> None:
@@ -245,10 +254,12 @@ def main() -> None:
     ap.add_argument('--duration', type=float, default=20.0, help='simulated seconds per run')
     ap.add_argument('--repeat', type=int, default=3)
     ap.add_argument('--domain', type=int, default=100 + os.getpid() % 20, help='ROS_DOMAIN_ID (100-119)')
+    ap.add_argument('--rt-priority', type=int, default=50, help='latency: SCHED_FIFO priority of the chain (1-99)')
     ap.add_argument('--cases', nargs='+', choices=CASES, default=list(CASES), help='what to measure (default: all)')
     args = ap.parse_args()
     cases = set(args.cases) | ({'separate'} if 'viewer' in args.cases else set())
-    runs: dict[str, list[dict]] = {k: [] for k in ('separate', 'single', 'compose', 'viewer', 'latency')}
+    runs: dict[str, list[dict]] = {k: [] for k in ('separate', 'single', 'compose', 'viewer', 'latency',
+                                                   'latency_normal')}
     cpu: list[dict[str, float]] = []
     ring: list[float] = []
     for _ in range(args.repeat):  # interleaved, so machine load hits the figures alike
@@ -263,7 +274,8 @@ def main() -> None:
         if 'compose' in cases:
             runs['compose'].append(lockstep_rtf(args.duration, args.domain, compose=True))
         if 'latency' in cases:
-            runs['latency'].append(realtime_latency(args.duration, args.domain))
+            runs['latency'].append(realtime_latency(args.duration, args.domain, args.rt_priority))
+            runs['latency_normal'].append(realtime_latency(args.duration, args.domain, 0))
         if 'cpu' in cases:
             cpu.append(cpu_per_sim_second(args.duration, args.domain))
     figs: dict[str, dict] = {}
@@ -293,15 +305,17 @@ def main() -> None:
     if cpu:
         figs['CPU s per simulated s, separate processes (median)'] = {
             exe: float(np.median([c[exe] for c in cpu])) for exe in cpu[0]}
-    lat = runs['latency']
-    if lat:
-        figs['sensor-to-thrust latency, realtime mode'] = {
-            'median_p50_ms': float(np.median([r['p50_ms'] for r in lat])),
-            'median_p99_ms': float(np.median([r['p99_ms'] for r in lat])),
-            'p50_runs': [round(r['p50_ms'], 3) for r in lat], 'p99_runs': [round(r['p99_ms'], 3) for r in lat],
-            'pairs': sum(r['pairs'] for r in lat), 'samples': sum(r['samples'] for r in lat),
-            'achieved_rtf_runs': [r['achieved_rtf'] for r in lat],
-            'unclean_exits': sum(r['unclean_exit'] for r in lat)}
+    for key, name in (('latency', f'sensor-to-thrust latency, realtime mode, SCHED_FIFO {args.rt_priority}'),
+                      ('latency_normal', 'baseline: the same on the normal scheduler')):
+        lat = runs[key]
+        if lat:
+            figs[name] = {
+                'median_p50_ms': float(np.median([r['p50_ms'] for r in lat])),
+                'median_p99_ms': float(np.median([r['p99_ms'] for r in lat])),
+                'p50_runs': [round(r['p50_ms'], 3) for r in lat], 'p99_runs': [round(r['p99_ms'], 3) for r in lat],
+                'pairs': sum(r['pairs'] for r in lat), 'samples': sum(r['samples'] for r in lat),
+                'achieved_rtf_runs': [r['achieved_rtf'] for r in lat],
+                'unclean_exits': sum(r['unclean_exit'] for r in lat), 'listener': lat[0]['listener']}
     report(figs, args.json)
 
 

@@ -1,6 +1,7 @@
 """ros2 launch auv_control suite.launch.py [scenario:=nominal] [controller:=iagsta]
                                           [vehicle:=NAME] [record:=BAG_DIR]
-                                          [mode:=lockstep] [duration:=S] [namespace:=/NS]
+                                          [mode:=lockstep] [rt_priority:=50] [duration:=S]
+                                          [namespace:=/NS]
                                           [viewer:=PORT]
 
 The same nodes with the same ROS arguments as `bringup` (it calls bringup's plan(), so
@@ -27,12 +28,13 @@ ARGUMENTS = {
     'vehicle': ('--vehicle', "override the scenario's vehicle preset"),
     'record': ('--record', 'record an MCAP bag into this (new) directory'),
     'mode': ('--mode', 'lockstep or realtime'),
+    'rt_priority': ('--rt-priority', 'realtime mode: SCHED_FIFO priority of the sensor-to-thrust chain; 0: none'),
     'duration': ('--duration', 'override the scenario duration (s)'),
     'namespace': ('--namespace', 'e.g. /leonard'),
     'viewer': ('--viewer', 'serve the run to Foxglove on this port of localhost (e.g. 8765); empty: no viewer'),
 }
 # bringup's defaults of the options above that have one (the others default to empty)
-DEFAULTS = {'scenario': 'nominal', 'controller': 'iagsta', 'mode': 'lockstep'}
+DEFAULTS = {'scenario': 'nominal', 'controller': 'iagsta', 'mode': 'lockstep', 'rt_priority': '50'}
 # bringup's start order (the simulator waits for the others through its wait_for parameter)
 ORDER = ('recorder', 'viewer', 'trajectory', 'disturbance', 'controller', 'allocator', 'simulator')
 RECORDER_SIGTERM_TIMEOUT = '20'  # the recorder finishes the bag after SIGINT (bringup waits 20 s)

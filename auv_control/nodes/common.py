@@ -16,6 +16,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 
 from auv_control.errors import ConfigError
+from auv_control.nodes import priority
 from auv_control.nodes.kernel_load import CompileReport
 from auv_control.paths import config_dir, yaml_error_line  # noqa: F401 (config_dir re-exported)
 from auv_control.stop import STOP
@@ -241,6 +242,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
             node = factory()
         report.done(node.get_logger())
         _warn_unknown(node, files)
+        priority.apply(node)  # after the build: the kernels are loaded on the normal scheduler
         executor = make_executor()
         spin(executor, [node], lambda: getattr(node, 'done', False))
         code = getattr(node, 'exit_code', 0)

@@ -38,21 +38,10 @@ NODES = {  # executable -> (module, node name, node class)
 }
 
 
-#: Real time: the nodes of the control loop run at this nice value when the user may set it
-#: (CAP_SYS_NICE, or an RLIMIT_NICE that allows it), so that other load on the machine does not
-#: delay the loop; otherwise at the normal priority, with a note.
-REALTIME_NICE = -10
+#: Real time: the nodes of the control loop get ``--rt-priority`` as their ``thread_priority``
+#: (SCHED_FIFO where permitted, auv_control.nodes.priority), so that other load on the machine
+#: does not delay the loop.
 LOOP_NODES = ('simulator', 'controller', 'allocator')
-
-
-def _raise_priority(exe: str, pid: int) -> bool:
-    try:
-        os.setpriority(os.PRIO_PROCESS, pid, REALTIME_NICE)
-        return True
-    except OSError as err:
-        print(f'bringup: {exe} runs at the normal priority (nice {REALTIME_NICE} not permitted: {err.strerror}); '
-              'other load may delay the real-time loop', file=sys.stderr)
-        return False
 
 
 @dataclass
@@ -122,6 +111,9 @@ def plan(args: argparse.Namespace) -> Plan:
     for k, v in sc.controller.items():
         ros['controller'] += _p(k, v)
     ros['allocator'] += _p('vehicle', vehicle) + common
+    if args.mode == 'realtime' and args.rt_priority > 0:
+        for exe in LOOP_NODES:
+            ros[exe] += _p('thread_priority', args.rt_priority)
     if sc.failed_thrusters:
         ros['allocator'] += _p('failed_thrusters', list(sc.failed_thrusters))
     if args.namespace:
@@ -180,8 +172,6 @@ def run(args: argparse.Namespace) -> int:
             cmd = [sys.executable, '-m', 'auv_sim.entry', exe, '--ros-args', *p.ros_args[exe]]
             out = open(log_dir / f'{exe}.log', 'w')
             procs[exe] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env)
-            if args.mode == 'realtime' and exe in LOOP_NODES:
-                _raise_priority(exe, procs[exe].pid)
         code = procs['simulator'].wait(timeout=args.timeout)
     except subprocess.TimeoutExpired:
         print(f'bringup: simulator did not finish within {args.timeout} s; stopping', file=sys.stderr)
@@ -242,6 +232,13 @@ def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
     return code
 
 
+def _priority(text: str) -> int:
+    value = int(text)
+    if not 0 <= value <= 99:
+        raise argparse.ArgumentTypeError(f'{value} is outside 0-99')
+    return value
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description='Run the auv_control suite for one scenario.')
     ap.add_argument('--scenario', default='nominal', help='name in config/scenarios or a path')
@@ -251,6 +248,9 @@ def parser() -> argparse.ArgumentParser:
                     '(config/profiles) or a path (docs/realism.md)')
     ap.add_argument('--duration', type=float, default=None, help='override the scenario duration (s)')
     ap.add_argument('--mode', default='lockstep', choices=('lockstep', 'realtime'))
+    ap.add_argument('--rt-priority', type=_priority, default=50, metavar='0-99',
+                    help='realtime mode: SCHED_FIFO priority of the simulator, controller and allocator '
+                         '(0: the normal scheduler; default 50)')
     ap.add_argument('--record', default='', help='record an MCAP bag into this (new) directory')
     ap.add_argument('--params-file', action='append', default=[], help='extra ROS params file(s)')
     ap.add_argument('--namespace', default='', help='e.g. /leonard')

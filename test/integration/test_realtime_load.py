@@ -1,6 +1,8 @@
 """Real time under load: with two CPU burners beside the suite the depth RMSE stays within
 3x that of a run without them (the controller steps on the newest sample and pauses
-adaptation on late ones, so load degrades tracking instead of winding up the gains).
+adaptation on late ones, so load degrades tracking instead of winding up the gains). The chain
+runs on the normal scheduler here (`--rt-priority 0`), where the burners do delay its samples:
+on SCHED_FIFO (bringup's real-time default where permitted) they delay it far less.
 
 Domain 89. Two 20 s real-time runs; the figures are printed (-s).
 """
@@ -27,7 +29,8 @@ def _run(tmp_path, name: str) -> tuple[float, float, dict, list[float]]:
     use_domain(89)
     lis = Listener({**TOPICS, 'diagnostics': DiagnosticArray})
     try:
-        res = bringup('--scenario', 'nominal', '--mode', 'realtime', '--duration', '20.0', domain_id=89,
+        res = bringup('--scenario', 'nominal', '--mode', 'realtime', '--rt-priority', '0', '--duration', '20.0',
+                      domain_id=89,
                       log_dir=tmp_path / name)
         time.sleep(0.5)
     finally:

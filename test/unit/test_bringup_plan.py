@@ -40,3 +40,22 @@ def test_plant_profile_goes_to_the_simulator_and_a_bad_one_fails_in_the_plan(tmp
     f.write_text('name: tank\ndeadband: 0.05\n')
     plan = bringup.plan(bringup.parser().parse_args(['--scenario', 'nominal', '--plant-profile', str(f)]))
     assert f'plant_profile:={f.resolve()}' in plan.ros_args['simulator']
+
+
+@pytest.mark.parametrize('argv, expected', [([], None), (['--mode', 'realtime'], 50),
+                                            (['--mode', 'realtime', '--rt-priority', '7'], 7),
+                                            (['--mode', 'realtime', '--rt-priority', '0'], None),
+                                            (['--rt-priority', '7'], None)])
+def test_realtime_mode_puts_the_sensor_to_thrust_chain_alone_on_sched_fifo(argv, expected):
+    plan = bringup.plan(bringup.parser().parse_args(['--scenario', 'pushes', *argv]))
+    for exe, args in plan.ros_args.items():
+        got = [int(a.split(':=')[1]) for a in args if a.startswith('thread_priority:=')]
+        chain = exe in ('simulator', 'controller', 'allocator')
+        assert got == ([expected] if chain and expected is not None else []), exe
+
+
+@pytest.mark.parametrize('value', ['-1', '100', 'high'])
+def test_an_rt_priority_outside_0_99_is_refused(value, capsys):
+    with pytest.raises(SystemExit):
+        bringup.parser().parse_args(['--rt-priority', value])
+    assert '--rt-priority' in capsys.readouterr().err
