@@ -13,7 +13,9 @@ node-like inputs (the controller's, `auv_control.warmup.warm_api`, and the plant
 over DDS (a private domain, localhost only), which takes the nodes' own code paths with
 their own argument types. The batch core, the longest compile, runs in a second process
 beside the other passes (the machine's second core). A stamp (a hash of the sources of both packages, Python and numba
-versions) next to the cache skips the whole warm-up when nothing changed since the last one.
+versions) next to the cache skips the whole warm-up when nothing changed since the last one,
+and the parts an earlier run did (``./dev`` runs the node path and the batch core beside the
+rest of a first install, which they do not need, and the suite pass after it).
 
 It prints what it does: one line at the start, then one line per kernel group with the
 number of kernels compiled and their compile seconds (`auv_control.jit.compile_log`), so that
@@ -176,14 +178,17 @@ def main() -> int:
     parts = {'batch'} if batch else set()
     parts |= {'suite'} if suite else set()
     stamp = Stamp(ROOT / 'auv_sim', PACKAGES)
-    if stamp.covers(parts) and '--force' not in sys.argv:
+    force = '--force' in sys.argv
+    if stamp.covers(parts) and not force:
         return 0  # this cache holds every kernel already
+    done = set() if force or stamp.done is None else stamp.done | {'node'}  # a part of an earlier run is kept
     t0 = announce(ROOT)
-    core = start_batch_core() if batch else None
-    warm()
-    with Phase('public core functions on node argument types'):
-        warm_api()
-    if suite:
+    core = start_batch_core() if batch and 'batch' not in done else None
+    if 'node' not in done:
+        warm()
+        with Phase('public core functions on node argument types'):
+            warm_api()
+    if suite and 'suite' not in done:
         with Phase('one short composed suite run per scenario over DDS'):
             warm_suite()
     if core is not None and core.wait() != 0:
