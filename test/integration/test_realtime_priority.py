@@ -4,7 +4,7 @@ process may: root or an rtprio limit), each says so in its log, and no other nod
 scheduler (auv_control.nodes.priority). Without the right, the same three say so and every
 thread keeps the normal scheduler.
 
-Domain 93. One real-time run, stopped once its nodes run.
+Domain 79. One real-time run, stopped once its nodes run.
 """
 from __future__ import annotations
 
@@ -45,7 +45,7 @@ def _policies(pid: int) -> set[tuple[int, int]]:
 def test_realtime_bringup_puts_the_chain_alone_on_sched_fifo(tmp_path):
     prio = 17
     proc = start_bringup('--scenario', 'nominal', '--mode', 'realtime', '--duration', '600.0', '--rt-priority',
-                         str(prio), domain_id=93, log_dir=tmp_path)
+                         str(prio), domain_id=79, log_dir=tmp_path)
     lines: dict[str, str] = {}
     try:
         deadline = time.monotonic() + 240.0  # wall: node start-up (a cold cache compiles)
