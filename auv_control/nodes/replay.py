@@ -332,8 +332,9 @@ def parser() -> argparse.ArgumentParser:
                     help='(--through-controller) controller parameter override, e.g. psi.mu:=0.05')
     ap.add_argument('--params-file', action='append', default=[], help='(--through-controller) ROS params file')
     ap.add_argument('--namespace', default='/replay', help='(--through-controller) namespace of its nodes')
-    ap.add_argument('--step-timeout', type=float, default=2.0,
-                    help='(--through-controller) wall seconds to wait for each answer')
+    ap.add_argument('--step-timeout', type=float, default=10.0,
+                    help='(--through-controller) wall seconds to wait for each answer (longer than any '
+                         'scheduling hiccup: an unanswered step changes the result)')
     ap.add_argument('--progress', action='store_true', help='print progress every 500 steps')
     return ap
 

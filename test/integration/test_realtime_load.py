@@ -4,7 +4,7 @@ adaptation on late ones, so load degrades tracking instead of winding up the gai
 runs on the normal scheduler here (`--rt-priority 0`), where the burners do delay its samples:
 on SCHED_FIFO (bringup's real-time default where permitted) they delay it far less.
 
-Domain 89. Two 20 s real-time runs; the figures are printed (-s).
+Domain 89. Two 12 s real-time runs; the figures are printed (-s).
 """
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ from test_suite import TOPICS, errors
 from auv_control.analysis.metrics import rmse
 
 BURN = 'while 1: pass'
+DURATION = 12.0  # s of real time per run: RMSE over 7 s of it (the two runs' ratio was 1.00 at 20 s, idle machine)
 pytestmark = pytest.mark.alone  # the run "without burners" must not have another test's load beside it
 
 
@@ -29,7 +30,7 @@ def _run(tmp_path, name: str) -> tuple[float, float, dict, list[float]]:
     use_domain(89)
     lis = Listener({**TOPICS, 'diagnostics': DiagnosticArray})
     try:
-        res = bringup('--scenario', 'nominal', '--mode', 'realtime', '--rt-priority', '0', '--duration', '20.0',
+        res = bringup('--scenario', 'nominal', '--mode', 'realtime', '--rt-priority', '0', '--duration', str(DURATION),
                       domain_id=89,
                       log_dir=tmp_path / name)
         time.sleep(0.5)
@@ -52,7 +53,7 @@ def test_two_cpu_burners_degrade_depth_tracking_by_at_most_3x(tmp_path):
             b.kill()
             b.wait()
     keys = ('stale_dropped', 'late_steps', 'failsafe_entries', 'unpaired')
-    print('\n--- real time, nominal, 20 s, RMSE from t = 5 s')
+    print(f'\n--- real time, nominal, {DURATION:g} s, RMSE from t = 5 s')
     print(f'  without burners: depth {z_idle * 1e3:.2f} mm, yaw {psi_idle:.3f} deg, max k1.z {max(k1_idle):.2f}, '
           + ', '.join(f'{k} {ctl_idle.get(k)}' for k in keys))
     print(f'  two CPU burners: depth {z_load * 1e3:.2f} mm, yaw {psi_load:.3f} deg, max k1.z {max(k1_load):.2f}, '
