@@ -5,9 +5,9 @@ scenario.seed + i for both laws, so both see the same plant draw
 (`auv_sim.realism.draw_plant(vehicle, profile, seed)`), the same sensor noise and the same
 disturbance schedule. Seed index 0 is the scenario's own seed: the node-suite run (the bag)
 of that case. The cases are campaign cases (`auv_sim.cli.campaign_task`, which builds and
-runs them and computes the campaign metrics); this module adds, per case, the chatter (rms
-of tau above 1 Hz), the gain claims' inputs (k1 drift over the tail, k1 around each push)
-and the k1 trajectories, kept every GAIN_STEP control steps for the bands.
+runs them and computes the campaign metrics, the chatter among them); this module adds, per
+case, the gain claims' inputs (k1 drift over the tail, k1 around each push) and the k1
+trajectories, kept every GAIN_STEP control steps for the bands.
 
 Gains per law: the defaults, or a ROS params file (`gains_from_params_file`, e.g.
 config/params/controller_<law>_tuned.yaml), validated by the controller node's schema.
@@ -21,7 +21,6 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from auv_control.analysis.spectrum import spectral_summary
 from auv_control.analysis.statistics import gain_drift, push_response
 from auv_control.errors import ConfigError
 from auv_control.params import params_to_flat
@@ -33,6 +32,9 @@ LAWS = ('iagsta', 'agsta')
 GAIN_STEP = 10  # k1 trajectories for the bands: every 10th control step (10 Hz at dt = 0.01 s)
 CHUNK = 32      # cases per batch-core call: 2 tiles; the logs of a call are ~130 MB at 60 s
 AXES_IDX = {'z': 2, 'psi': 5}
+#: a bag metric's name (auv_control.analysis.metrics) -> the campaign column holding the same
+#: value: the chatter, rms of tau above 1 Hz, is the campaign's ``chatter_<axis>``
+COLUMN_OF = {'rms_above_1hz': 'chatter'}
 
 
 def gains_from_params_file(path: str | Path, law: str) -> dict[str, Any]:
@@ -93,7 +95,10 @@ class MonteCarlo:
     k1: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)
 
     def metric(self, scenario: str, law: str, name: str) -> np.ndarray:
-        """One metric column of (scenario, law) in seed order (nan where the case failed)."""
+        """One metric column of (scenario, law) in seed order (nan where the case failed);
+        ``name`` is a row column or a bag metric's name with its axis (`COLUMN_OF`)."""
+        base, _, axis = name.rpartition('_')
+        name = f'{COLUMN_OF[base]}_{axis}' if base in COLUMN_OF else name
         by_seed = {r['seed']: r for r in self.rows if r['scenario'] == scenario and r['controller'] == law}
         return np.array([float(by_seed[s].get(name, np.nan)) if by_seed[s]['status'] == 'ok' else np.nan
                          for s in self.seeds[scenario]])
@@ -130,8 +135,7 @@ def mc_cases(n_seeds: int, profile: str = 'ideal', gains: Mapping[str, Mapping[s
 def _extra(pushes: Mapping[str, list[float]]):
     def extra(c: dict[str, Any], r) -> dict[str, Any]:
         out: dict[str, Any] = {}
-        for axis, j in AXES_IDX.items():
-            out[f'rms_above_1hz_{axis}'] = spectral_summary(r.t, r.tau[:, j])['rms_above_1hz']
+        for axis, j in AXES_IDX.items():  # the chatter is the campaign row's chatter_<axis>
             out[f'k1_drift_{axis}'] = gain_drift(r.t, r.k1[:, j])
         out['push_k1'] = [push_response(r.t, r.k1[:, 2], t0) for t0 in pushes.get(c['scenario'], [])]
         out['_k1'] = r.k1[::GAIN_STEP][:, [AXES_IDX['z'], AXES_IDX['psi']]].copy()
