@@ -18,10 +18,14 @@ def duration_spec(meaning: str) -> float:
     return spec(-1.0, f'Run length shared by every node; {meaning}', lo=-1.0, hi=1e6, units='s', read_only=True)
 
 
+#: ``thread_priority``: 0 (the normal scheduler) or a SCHED_FIFO priority (bringup's --rt-priority too)
+PRIORITY_RANGE = (0, 99)
+
+
 def priority_spec() -> int:
     """SCHED_FIFO priority of a node of the sensor-to-thrust chain (auv_control.nodes.priority)."""
     return spec(0, "SCHED_FIFO priority of the process's threads (1-99; needs CAP_SYS_NICE or an rtprio "
-                'limit); 0: the normal scheduler', lo=0, hi=99, read_only=True)
+                'limit); 0: the normal scheduler', lo=PRIORITY_RANGE[0], hi=PRIORITY_RANGE[1], read_only=True)
 
 
 @dataclass(frozen=True)

@@ -225,10 +225,11 @@ def realtime_latency(duration: float, domain: int, priority: int) -> dict:
 
     th = threading.Thread(target=spin, daemon=True)
     th.start()
-    fifo = ''
+    listener = 'normal'
     if priority > 0:  # the listener's threads, not this one: bringup and its other nodes keep the normal scheduler
         from auv_control.nodes.priority import process_threads, set_fifo
-        fifo = set_fifo(priority, [t for t in process_threads() if t != threading.get_native_id()]) or 'SCHED_FIFO'
+        why = set_fifo(priority, [t for t in process_threads() if t != threading.get_native_id()])
+        listener = why or 'SCHED_FIFO'
     try:
         run = _bringup([str(duration), '--mode', 'realtime', '--wait-for', LISTENER, '--rt-priority', str(priority)],
                        domain)
@@ -243,7 +244,7 @@ def realtime_latency(duration: float, domain: int, priority: int) -> dict:
         raise RuntimeError('no sensor sample/command pair with the same stamp was received')
     return {'p50_ms': float(np.percentile(lat, 50)), 'p99_ms': float(np.percentile(lat, 99)),
             'max_ms': float(lat.max()), 'pairs': int(lat.size), 'samples': len(sample_t),
-            'achieved_rtf': run['rtf'], 'unclean_exit': run['unclean_exit'], 'listener': fifo or 'normal'}
+            'achieved_rtf': run['rtf'], 'unclean_exit': run['unclean_exit'], 'listener': listener}
 
 
 def main() -> None:

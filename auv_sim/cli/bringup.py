@@ -233,9 +233,10 @@ def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
 
 
 def _priority(text: str) -> int:
-    value = int(text)
-    if not 0 <= value <= 99:
-        raise argparse.ArgumentTypeError(f'{value} is outside 0-99')
+    from auv_control.node_params import PRIORITY_RANGE  # the nodes' thread_priority bounds
+    value, (lo, hi) = int(text), PRIORITY_RANGE
+    if not lo <= value <= hi:
+        raise argparse.ArgumentTypeError(f'{value} is outside {lo}-{hi}')
     return value
 
 
