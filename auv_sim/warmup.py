@@ -37,15 +37,27 @@ from auv_sim.batch_cache import COMPILING_ENV, compile_lock
 
 PACKAGES = ('auv_sim', 'auv_control')
 
-def warm(batch: bool = False) -> float:
+def warm(batch_beside: bool = False) -> float:
     """Run every kernel path once on tiny inputs (all scenarios, controllers and estimators);
-    returns the wall seconds taken."""
+    returns the wall seconds taken. With a batch core process beside this one, allocation first
+    (`warm_allocation`)."""
     t0 = time.monotonic()
+    if batch_beside:
+        with Phase('allocation, first: the batch core process loads it from the cache'):
+            warm_allocation()
     with Phase('node path (closed loop over every scenario, controller and estimator)'):
         warm_closed_loop()
-    if batch:
-        warm_batch()
     return time.monotonic() - t0
+
+
+def warm_allocation() -> None:
+    """Both allocation paths. The batch core calls the bounded path with the node's argument
+    types and reaches it about a third into its compile, by when this process has put it in the
+    cache; compiled in both processes, it was a fifth of the batch core process's time."""
+    from auv_control.allocation import Allocator
+    from auv_control.vehicle import load_vehicle
+    th = load_vehicle('leonard').thrusters
+    Allocator(th.positions, th.directions, th.f_min, th.f_max).allocate(np.full(6, 1e3))
 
 
 def warm_closed_loop() -> None:
@@ -185,7 +197,7 @@ def main() -> int:
     t0 = announce(ROOT)
     core = start_batch_core() if batch and 'batch' not in done else None
     if 'node' not in done:
-        warm()
+        warm(batch_beside=core is not None)
         with Phase('public core functions on node argument types'):
             warm_api()
     if suite and 'suite' not in done:
