@@ -32,8 +32,9 @@ seconds.
 * the machine's speed: beside every round of starts, a fresh interpreter starting one plain
   rclpy node (import, init, a node with a publisher, shutdown); each start figure is also
   given as a ratio to it (this machine is shared: compare ratios across runs, not seconds).
-* warm-up: `python -m auv_sim.warmup --batch --suite` into an empty cache, with its
-  per-group compile times.
+* warm-up: `python -m auv_sim.warmup --batch --suite --force`, each run into an empty cache,
+  wall and CPU seconds, with the first run's per-group compile times; with --baseline that
+  checkout's runs alternate with these and the ratio is printed.
 
 Usage: .venv/bin/python bench/startup.py [--only launch imports warm cold warmup] [--repeat 3]
                                          [--domain 180] [--root CHECKOUT] [--baseline CHECKOUT]
@@ -123,9 +124,9 @@ def _env(domain: int, root: Path | None = None, **extra: str) -> dict[str, str]:
     return env
 
 
-def _wall(cmd: list[str], env: dict[str, str]) -> tuple[float, subprocess.CompletedProcess]:
+def _wall(cmd: list[str], env: dict[str, str], cwd: Path | None = None) -> tuple[float, subprocess.CompletedProcess]:
     t0 = time.monotonic()
-    res = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True, timeout=3600, check=False)
+    res = subprocess.run(cmd, env=env, cwd=cwd or ROOT, capture_output=True, text=True, timeout=3600, check=False)
     return time.monotonic() - t0, res
 
 
@@ -368,16 +369,38 @@ def _fill_cache(root: Path, cache: str, domain: int) -> None:
         raise RuntimeError(f'warmup of {root} failed: {res.stderr.strip()[-600:]}')
 
 
-def warmup(domain: int) -> dict:
-    """The whole warm-up into an empty cache."""
-    with tempfile.TemporaryDirectory(prefix='auv_bench_warmup_') as tmp:
-        env = _env(domain, NUMBA_CACHE_DIR=tmp)
-        wall, res = _wall([sys.executable, '-m', 'auv_sim.warmup', '--batch', '--suite'], env)
-    if res.returncode != 0:
-        raise RuntimeError(f'warmup failed: {res.stderr.strip()[-600:]}')
-    for ln in res.stderr.strip().splitlines():
-        print(f'  {ln}')
-    return {'wall_s': wall, 'target_s': TARGETS['warmup']}
+def warmup(domain: int, repeat: int, base: Path | None) -> dict[str, dict]:
+    """The whole warm-up (``--batch --suite --force``), each run into an empty cache: wall and
+    CPU seconds (its processes'), medians of `repeat`; with a baseline checkout, its runs
+    alternate with these and the ratio of the medians is given. The first run's per-group
+    compile lines are printed."""
+    import resource
+    roots = [('', ROOT)] + ([('baseline ', base)] if base is not None else [])
+    runs: dict[str, list[tuple[float, float]]] = {tag: [] for tag, _ in roots}
+    for i in range(repeat):
+        for tag, root in roots:
+            with tempfile.TemporaryDirectory(prefix='auv_bench_warmup_') as tmp:
+                cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+                wall, res = _wall([sys.executable, '-m', 'auv_sim.warmup', '--batch', '--suite', '--force'],
+                                  _env(domain, root, NUMBA_CACHE_DIR=tmp), cwd=root)
+                cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            if res.returncode != 0:
+                raise RuntimeError(f'warmup of {root} failed: {res.stderr.strip()[-600:]}')
+            cpu = cpu1.ru_utime - cpu0.ru_utime + cpu1.ru_stime - cpu0.ru_stime
+            runs[tag].append((wall, cpu))
+            print(f'  {tag or "this "}run {i + 1}: {wall:.1f} s wall, {cpu:.1f} CPU s', flush=True)
+            if i == 0 and not tag:
+                for ln in res.stderr.strip().splitlines():
+                    print(f'    {ln}')
+    figs = {}
+    for tag, _root in roots:
+        wall, cpu = (float(np.median([r[k] for r in runs[tag]])) for k in (0, 1))
+        figs[f'{tag}warmup --batch --suite, empty cache'] = {'wall_s': wall, 'cpu_s': cpu,
+                                                             'target_s': TARGETS['warmup']}
+    if base is not None:
+        this, other = figs['warmup --batch --suite, empty cache'], figs['baseline warmup --batch --suite, empty cache']
+        this['ratio_to_baseline'] = this['wall_s'] / other['wall_s']
+    return figs
 
 
 def main() -> None:
@@ -385,8 +408,8 @@ def main() -> None:
     ap = parser(__doc__)
     ap.add_argument('--only', nargs='+', choices=('launch', 'imports', 'warm', 'cold', 'warmup'),
                     default=['launch', 'imports', 'warm', 'cold', 'warmup'])
-    ap.add_argument('--baseline', default='', help='checkout measured alternately for the node imports and the '
-                    'warm start (e.g. main)')
+    ap.add_argument('--baseline', default='', help='checkout measured alternately for the node imports, the '
+                    'warm and cold starts and the warm-up (e.g. main)')
     ap.add_argument('--repeat', type=int, default=3, help='runs per start figure (median)')
     ap.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0')))
     ap.add_argument('--root', default=str(ROOT), help='checkout whose code is measured (default: this one)')
@@ -434,7 +457,7 @@ def main() -> None:
         for tag, fig in start('cold', max(1, args.repeat // 2), args.domain, roots=roots).items():
             figs[f'{tag}cold start (empty cache) to first control step'] = fig
     if 'warmup' in args.only:
-        figs['warmup --batch --suite, empty cache'] = warmup(args.domain)
+        figs.update(warmup(args.domain, args.repeat, base))
     print(f'load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}')
     report(figs, args.json)
 

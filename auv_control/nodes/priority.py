@@ -49,17 +49,19 @@ def set_fifo(priority: int, tids: list[int] | None = None) -> str:
     return ''
 
 
-def apply(node) -> None:
-    """The node's ``thread_priority`` (if it declares one and it is > 0) on every thread of its
-    process; one log line either way."""
-    if not node.has_parameter(PARAMETER):
+def apply(*nodes) -> None:
+    """The highest ``thread_priority`` of `nodes` (those that declare one and set it > 0) on
+    every thread of their process: one node per process, or a composed suite's (`bringup
+    --compose`), which the chain's priority covers as a whole. One log line per such node."""
+    asking = [(int(n.get_parameter(PARAMETER).value), n) for n in nodes if n.has_parameter(PARAMETER)]
+    asking = [(p, n) for p, n in asking if p > 0]
+    if not asking:
         return
-    priority = int(node.get_parameter(PARAMETER).value)
-    if priority <= 0:
-        return
+    priority = max(p for p, _ in asking)
     why = set_fifo(priority)
-    log = node.get_logger()
-    if why:
-        log.info(f'{PARAMETER} {priority}: {why}; running on the normal scheduler')
-    else:
-        log.info(f'threads on SCHED_FIFO, priority {priority} ({PARAMETER})')
+    for p, node in asking:
+        log = node.get_logger()
+        if why:
+            log.info(f'{PARAMETER} {p}: {why}; running on the normal scheduler')
+        else:
+            log.info(f'threads on SCHED_FIFO, priority {priority} ({PARAMETER})')

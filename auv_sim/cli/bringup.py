@@ -202,6 +202,7 @@ def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 
+    from auv_control.nodes import priority
     from auv_control.nodes.common import close_nodes, make_executor, spin
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     nodes: list = []
@@ -213,6 +214,7 @@ def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
             node_cls = getattr(importlib.import_module(module), cls)
             nodes.append(node_cls(cli_args=['--ros-args', *ros_args[exe]]))
         sim = nodes[order.index('simulator')]
+        priority.apply(*nodes)  # realtime: the chain's thread_priority for the whole process
         executor = make_executor()
         spin(executor, nodes, lambda: sim.done)
         code = 130 if STOP.requested else sim.exit_code

@@ -2,9 +2,10 @@
 thread of the simulator, controller and allocator processes on SCHED_FIFO at P (where the
 process may: root or an rtprio limit), each says so in its log, and no other node changes its
 scheduler (auv_control.nodes.priority). Without the right, the same three say so and every
-thread keeps the normal scheduler.
+thread keeps the normal scheduler. A composed real-time run puts its one process on the chain's
+priority.
 
-Domain 79. One real-time run, stopped once its nodes run.
+Domain 79. One real-time run, stopped once its nodes run; one composed run of 3 s.
 """
 from __future__ import annotations
 
@@ -74,3 +75,27 @@ def test_realtime_bringup_puts_the_chain_alone_on_sched_fifo(tmp_path):
             assert policies[exe] == {(os.SCHED_OTHER, 0)}, exe
     for exe in set(nodes) - set(CHAIN):
         assert {p for p, _ in policies[exe]} == {os.SCHED_OTHER}, exe
+
+
+def test_a_composed_realtime_run_puts_its_process_on_the_chains_priority(tmp_path):
+    prio = 17
+    proc = start_bringup('--compose', '--scenario', 'nominal', '--mode', 'realtime', '--duration', '3.0',
+                         '--rt-priority', str(prio), domain_id=79, log_dir=tmp_path)
+    samples = []
+    try:
+        while proc.poll() is None:
+            try:
+                samples.append(_policies(proc.pid))
+            except (FileNotFoundError, ProcessLookupError):  # a thread (or the process) ended meanwhile
+                pass
+            time.sleep(0.1)
+        _out, err = proc.communicate(timeout=60)
+    finally:
+        stop_bringup(proc)
+    assert proc.returncode == 0, err[-2000:]
+    if _permitted(prio):
+        assert err.count(f'threads on SCHED_FIFO, priority {prio}') == len(CHAIN), err[-2000:]
+        assert {(os.SCHED_FIFO, prio)} in samples
+    else:
+        assert err.count('not permitted') == len(CHAIN), err[-2000:]
+        assert all({p for p, _ in s} == {os.SCHED_OTHER} for s in samples)

@@ -59,3 +59,35 @@ def test_without_the_right_set_fifo_says_why_and_every_thread_keeps_the_normal_s
 def test_a_priority_outside_1_99_is_an_error(value):
     with pytest.raises(ValueError, match='outside 1..99'):
         priority.set_fifo(value)
+
+
+#: three fake nodes (priorities 7, 0 and 13, and one without the parameter) given to `apply`
+#: at once, as a composed suite does; prints ([(policy, prio) per thread], log lines)
+COMPOSED = """
+import os
+from auv_control.nodes.priority import apply, process_threads
+lines = []
+class Log:
+    def info(self, text): lines.append(text)
+class Node:
+    def __init__(self, prio): self.prio = prio
+    def has_parameter(self, name): return self.prio is not None
+    def get_parameter(self, name): return type('P', (), {'value': self.prio})()
+    def get_logger(self): return Log()
+apply(Node(7), Node(0), Node(None), Node(13))
+print(repr(([(os.sched_getscheduler(i), os.sched_getparam(i).sched_priority) for i in process_threads()], lines)))
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith('linux'), reason='SCHED_FIFO: Linux')
+def test_nodes_of_one_process_get_their_highest_priority_and_each_asking_node_logs_once():
+    out = subprocess.run([sys.executable, '-c', COMPOSED], capture_output=True, text=True, check=True,
+                         env=dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path)))
+    threads, lines = ast.literal_eval(out.stdout)
+    assert len(lines) == 2  # the nodes asking for a priority > 0
+    if _permitted():
+        assert threads == [(os.SCHED_FIFO, 13)] * len(threads)
+        assert lines == ['threads on SCHED_FIFO, priority 13 (thread_priority)'] * 2
+    else:
+        assert all(p == os.SCHED_OTHER for p, _ in threads)
+        assert all('not permitted' in ln for ln in lines)
