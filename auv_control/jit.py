@@ -31,6 +31,12 @@
   time: 1.0-1.3 s before, 0.5 s after, bench/startup.py). The
   ufuncs that only Python callers use (`auv_control.gsta`, never a node's control loop) are
   built at their first call instead, from the same cache entry: the same ufunc.
+* One signature per argument types (`compile_for_types`): numba compiles a kernel called
+  from another with constant arguments once per constant value (`mat_row_s` had 48
+  signatures, one per matrix and row; 122 of the 189 cached signatures were such copies).
+  A package kernel is compiled for the types of its arguments; inlined, LLVM folds the
+  constants as before (the same bits: test_ideal_unchanged, test_node_twins); the whole
+  warm-up took 0.8x the time.
 * 512-bit vectors on AVX-512 CPUs (`prefer_512_bit_vectors`).
 * Compile reports: the first kernel a process compiles (a cache miss: first run after an
   install or a kernel edit) prints one line to stderr, so a node that compiles for seconds
@@ -93,6 +99,28 @@ def prefer_512_bit_vectors() -> None:
     features = llvm.get_host_cpu_features().flatten()
     if '+avx512f' in features.split(','):
         config.CPU_FEATURES = features + ',-prefer-256-bit'
+
+
+def compile_for_types() -> None:
+    """A package kernel called from a kernel is compiled for the types of its arguments, not
+    for the constant values among them (numba's Literal types): numba's dispatcher compiles
+    the types its caller's typing passes, literal ones included, in ``get_call_template``
+    (no public option; numba is pinned and test_jit_internals checks the hook). Kernels of
+    other packages keep numba's behaviour."""
+    from numba.core import types as nbtypes
+    from numba.core.dispatcher import Dispatcher
+    original = Dispatcher.get_call_template
+    if getattr(original, 'for_types', False):
+        return
+
+    def get_call_template(self, args, kws):
+        if self.py_func.__module__.split('.')[0] in _PACKAGES:
+            args = tuple(nbtypes.unliteral(a) for a in args)
+            kws = {k: nbtypes.unliteral(v) for k, v in kws.items()}
+        return original(self, args, kws)
+
+    get_call_template.for_types = True  # type: ignore[attr-defined]
+    Dispatcher.get_call_template = get_call_template  # type: ignore[method-assign]
 
 
 def defer_blas_import() -> None:
@@ -364,5 +392,6 @@ def _kernel_name(dispatcher) -> str:
 compile_log = CompileReporter()
 numba_event.register('numba:compile', compile_log)
 prefer_512_bit_vectors()
+compile_for_types()
 defer_blas_import()
 use_package_locators()

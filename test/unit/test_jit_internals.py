@@ -9,6 +9,9 @@ pinned in requirements.txt; these tests say what to fix when a new numba changes
 * ``numba.np.arraymath`` asks ``numba.np.linalg.ensure_blas`` at its import whether BLAS is
   there (``_HAVE_BLAS``); `defer_blas_import` answers that from scipy being installed, so a
   kernel without BLAS loads without importing scipy.linalg, and a BLAS call still works.
+* ``Dispatcher.get_call_template`` compiles a kernel called from another kernel for the
+  argument types the caller's typing gives, constants as Literal types;
+  `compile_for_types` passes a package kernel the plain types instead.
 """
 from __future__ import annotations
 
@@ -82,3 +85,19 @@ def test_a_kernel_without_blas_loads_without_scipy_linalg_and_blas_still_works()
     first, second = res.stdout.split('\n')[:2]
     assert first.split() == ['True', 'True', 'False']  # BLAS known there, numba's own check back, no scipy.linalg
     assert second.split() == ['True', 'True']  # the matrix product through BLAS, scipy's BLAS imported for it
+
+
+def test_a_package_kernel_called_with_constants_is_compiled_for_their_types_once():
+    import numpy as np
+    from numba import njit
+
+    from auv_control.model_kernels import PV_LEN, damping_s
+
+    @njit
+    def caller(pv):
+        return damping_s(pv, 0, 1, 2, 0.5) + damping_s(pv, 0, 1, 3, -0.5)
+
+    pv = np.ones(PV_LEN)
+    assert caller(pv) == damping_s.py_func(pv, 0, 1, 2, 0.5) + damping_s.py_func(pv, 0, 1, 3, -0.5)
+    assert damping_s.signatures
+    assert not [s for s in damping_s.signatures if 'Literal' in str(s)], damping_s.signatures
