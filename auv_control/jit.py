@@ -36,7 +36,7 @@
   signatures, one per matrix and row; 122 of the 189 cached signatures were such copies).
   A package kernel is compiled for the types of its arguments; inlined, LLVM folds the
   constants as before (the same bits: test_ideal_unchanged, test_node_twins); the whole
-  warm-up took 0.8x the time.
+  warm-up took 0.85x the time (docs/performance.md, session 14).
 * 512-bit vectors on AVX-512 CPUs (`prefer_512_bit_vectors`).
 * Compile reports: the first kernel a process compiles (a cache miss: first run after an
   install or a kernel edit) prints one line to stderr, so a node that compiles for seconds
