@@ -6,11 +6,11 @@ then the cache holds one entry per allocation kernel, whichever process wrote it
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from auv_control import allocation_kernels as K
 from auv_control.allocation import Allocator
 from auv_control.vehicle import load_vehicle
+from auv_sim.batch_cache import ensure_cached, is_cached
 from auv_sim.batch_kernels import run_chunk_k
 
 
@@ -19,8 +19,8 @@ def _cached_signatures(dispatcher) -> list:
 
 
 def test_the_batch_core_calls_the_bounded_allocation_with_the_node_paths_types():
-    if not _cached_signatures(run_chunk_k):
-        pytest.skip('the batch core is not in the cache (./dev test warms it for the whole suite)')
+    ensure_cached(run_chunk_k)  # the batch core compiled (its own process) if the warm-up has not
+    assert is_cached(run_chunk_k)
     th = load_vehicle('leonard').thrusters
     plan = Allocator(th.positions, th.directions, th.f_min, th.f_max).plan()
     u = np.empty(th.n)  # the bounded path on the arrays the node path passes (allocate_into)
