@@ -1,4 +1,4 @@
-"""Console entry points of the lab's node executables (`auv_control.entry` has the
+"""Console entry points of the lab's node executables (`auv_control.runtime.entry` has the
 vehicle's): quiet SIGINT/SIGTERM from the first instruction, then the node module's main.
 
     python -m auv_sim.entry simulator --ros-args -p scenario:=pushes
@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import sys
 
-from auv_control.entry import EXECUTABLES as VEHICLE_EXECUTABLES
-from auv_control.entry import command_line, make_entry
+from auv_control.runtime.entry import EXECUTABLES as VEHICLE_EXECUTABLES
+from auv_control.runtime.entry import command_line, make_entry
 
 #: the lab's executable -> module whose ``main(args)`` runs it
 EXECUTABLES = {

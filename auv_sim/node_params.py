@@ -1,11 +1,11 @@
-"""Parameter schemas of the simulator and disturbance nodes (auv_control.schema), and the
+"""Parameter schemas of the simulator and disturbance nodes (auv_control.config.schema), and the
 schema of every node of the suite by node name (for the params-file check and the docs)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Any, Callable
 
-from auv_control.node_params import (
+from auv_control.config.node_params import (
     MAX_THRUSTERS,
     AllocatorNodeParams,
     ControllerNodeParams,
@@ -15,8 +15,8 @@ from auv_control.node_params import (
     duration_spec,
     priority_spec,
 )
-from auv_control.schema import Param, check_bounds, group, params_of, spec
-from auv_sim.sensors import SensorNoise
+from auv_control.config.schema import Param, check_bounds, group, params_of, spec
+from auv_sim.plant.sensors import SensorNoise
 
 SIM_MODES = ('lockstep', 'realtime')
 
@@ -160,7 +160,7 @@ def _fmt(v: Any) -> str:
 def markdown_tables() -> str:
     """docs/interfaces.md's parameter reference, from the schemas (a unit test keeps the doc
     equal to this). Per-axis gains are listed once as ``<axis>.name``."""
-    from auv_control.params import AXES
+    from auv_control.config.params import AXES
     out = []
     for node in NODE_SCHEMAS:
         rows: dict[str, list[tuple[str, Param]]] = {}

@@ -1,12 +1,12 @@
 """The lab's side of a scenario file: its disturbances and plant profile, validated and built
 for the plant.
 
-`auv_control.scenario` reads the file (vehicle, reference, duration, seed, initial pose) and
+`auv_control.guidance.scenario` reads the file (vehicle, reference, duration, seed, initial pose) and
 keeps the ``disturbance`` mapping and the ``plant_profile`` name raw; a `LabScenario` also
 checks them at load time and builds the `DisturbanceSchedule` that the simulator, the
 disturbance node and the batch core run, and the `PlantProfile` (``plant_profile: pool``, Leonard's:
 a name in config/profiles or a path; default ``ideal``, docs/realism.md). A profile that models
-another vehicle than the scenario's is refused at load (`auv_sim.realism.check_vehicle`).
+another vehicle than the scenario's is refused at load (`auv_sim.plant.realism.check_vehicle`).
 """
 from __future__ import annotations
 
@@ -14,11 +14,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from auv_control import scenario as mission
 from auv_control.errors import ConfigError
-from auv_sim.disturbance import DisturbanceSchedule
-from auv_sim.disturbance_config import schedule_from_config
-from auv_sim.realism import PlantProfile, check_vehicle, load_profile
+from auv_control.guidance import scenario as mission
+from auv_sim.disturbance.config import schedule_from_config
+from auv_sim.disturbance.schedule import DisturbanceSchedule
+from auv_sim.plant.realism import PlantProfile, check_vehicle, load_profile
 
 __all__ = ['LabScenario', 'load_scenario', 'scenario_from_config']
 
@@ -47,7 +47,7 @@ class LabScenario(mission.Scenario):
 
 
 def scenario_from_config(cfg: Any, where: str = '<config>', path: Path | None = None) -> LabScenario:
-    """`auv_control.scenario.scenario_from_config`, with the disturbances checked too."""
+    """`auv_control.guidance.scenario.scenario_from_config`, with the disturbances checked too."""
     sc = mission.scenario_from_config(cfg, where=where, path=path, cls=LabScenario)
     assert isinstance(sc, LabScenario)
     return sc

@@ -8,7 +8,7 @@ kernels instead of compiling them concurrently at start-up (a node compiling for
 misses the discovery deadlines of the tests).
 
 Passes: the headless loop over every scenario and controller; every public core function on
-node-like inputs (the controller's, `auv_control.warmup.warm_api`, and the plant's); with
+node-like inputs (the controller's, `auv_control.runtime.warmup.warm_api`, and the plant's); with
 ``--batch`` the batch core; and, with ``--suite``, one short composed suite run per scenario
 over DDS (a private domain, localhost only), which takes the nodes' own code paths with
 their own argument types. The batch core, the longest compile, runs in a second process
@@ -19,7 +19,7 @@ and the parts an earlier run did (``./dev`` runs the node path and the batch cor
 rest of a first install, which they do not need, and the suite pass after it).
 
 It prints what it does: one line at the start, then one line per kernel group with the
-number of kernels compiled and their compile seconds (`auv_control.jit.compile_log`), so that
+number of kernels compiled and their compile seconds (`auv_control.runtime.jit.compile_log`), so that
 a first `./dev test` is never minutes of silence.
 """
 from __future__ import annotations
@@ -32,9 +32,9 @@ import time
 
 import numpy as np
 
-from auv_control import warmup as vehicle_warmup
-from auv_control.warmup import ROOT, Phase, Stamp, announce, report
-from auv_sim.batch_cache import COMPILING_ENV, compile_lock
+from auv_control.runtime import warmup as vehicle_warmup
+from auv_control.runtime.warmup import ROOT, Phase, Stamp, announce, report
+from auv_sim.batch.cache import COMPILING_ENV, compile_lock
 
 PACKAGES = ('auv_sim', 'auv_control')
 
@@ -55,26 +55,26 @@ def warm_allocation() -> None:
     """Both allocation paths. The batch core calls the bounded path with the node's argument
     types and reaches it about a third into its compile, by when this process has put it in the
     cache; compiled in both processes, it was a fifth of the batch core process's time."""
-    from auv_control.allocation import Allocator
-    from auv_control.vehicle import load_vehicle
+    from auv_control.allocation.allocator import Allocator
+    from auv_control.model.vehicle import load_vehicle
     th = load_vehicle('leonard').thrusters
     Allocator(th.positions, th.directions, th.f_min, th.f_max).allocate(np.full(6, 1e3))
 
 
 def warm_closed_loop() -> None:
     """The nodes' step functions over every scenario's vehicle, controller and estimator: the
-    controller step (`auv_control.step`), allocation (both paths), the plant and sensors (the
+    controller step (`auv_control.control.step`), allocation (both paths), the plant and sensors (the
     headless loop `simulate` is the batch core: `warm_batch`)."""
-    from auv_control.allocation import Allocator
-    from auv_control.estimation import depth_from_pressure
-    from auv_control.law import GainTable
-    from auv_control.law import initial_state as law_initial_state
-    from auv_control.params import CONTROLLER_TYPES, EstimatorParams, params_from_flat
-    from auv_control.step import EstimatorState, Sample, controller_step
-    from auv_control.vehicle import load_vehicle
-    from auv_sim.plant import initial_state, plant_dynamics, plant_step, specific_force
+    from auv_control.allocation.allocator import Allocator
+    from auv_control.config.params import CONTROLLER_TYPES, EstimatorParams, params_from_flat
+    from auv_control.control.law import GainTable
+    from auv_control.control.law import initial_state as law_initial_state
+    from auv_control.control.step import EstimatorState, Sample, controller_step
+    from auv_control.estimation.estimator import depth_from_pressure
+    from auv_control.model.vehicle import load_vehicle
+    from auv_sim.plant.plant import initial_state, plant_dynamics, plant_step, specific_force
+    from auv_sim.plant.sensors import NoiseStream, SensorNoise, imu_reading, pressure_reading
     from auv_sim.scenario import load_scenario
-    from auv_sim.sensors import NoiseStream, SensorNoise, imu_reading, pressure_reading
     noise, rng = SensorNoise(), NoiseStream(0)
     for name in ('nominal', 'pushes', 'current', 'parametric', 'thruster_failure'):
         sc = load_scenario(name)
@@ -103,10 +103,10 @@ def warm_closed_loop() -> None:
 
 
 def _warm_hardware(th, x, rng) -> None:
-    """The simulator's plant-profile stages (`auv_sim.hardware`, one record type for every profile)."""
-    from auv_sim.hardware import Hardware
-    from auv_sim.realism import load_profile
-    from auv_sim.sensors import SensorNoise, imu_reading
+    """The simulator's plant-profile stages (`auv_sim.plant.hardware`, one record type for every profile)."""
+    from auv_sim.plant.hardware import Hardware
+    from auv_sim.plant.realism import load_profile
+    from auv_sim.plant.sensors import SensorNoise, imu_reading
     hw = Hardware(load_profile('pool'), 0.01, th)
     for k in range(3):
         hw.thrust_targets(np.zeros(th.n), k)
@@ -115,10 +115,10 @@ def _warm_hardware(th, x, rng) -> None:
 
 def warm_batch() -> None:
     """The batch core (one lane count: TILE, for every batch size)."""
-    from auv_control.params import CONTROLLER_TYPES, params_from_flat
-    from auv_control.vehicle import load_vehicle
-    from auv_sim.batch import TILE, BatchCase, simulate_batch
-    from auv_sim.closed_loop import LoopConfig
+    from auv_control.config.params import CONTROLLER_TYPES, params_from_flat
+    from auv_control.model.vehicle import load_vehicle
+    from auv_sim.batch.closed_loop import LoopConfig
+    from auv_sim.batch.core import TILE, BatchCase, simulate_batch
     from auv_sim.scenario import load_scenario
     sc = load_scenario('nominal')
     v = load_vehicle(sc.vehicle)
@@ -131,13 +131,13 @@ def warm_batch() -> None:
 def warm_api() -> None:
     """The controller's public core functions, then the plant's, on the argument types the nodes pass."""
     vehicle_warmup.warm_api()
-    from auv_control import kinematics as k
-    from auv_control.allocation import Allocator
-    from auv_control.estimation import depth_from_pressure
-    from auv_control.vehicle import load_vehicle
-    from auv_sim.plant import initial_state, plant_dynamics, plant_step, specific_force
-    from auv_sim.sensors import SensorNoise, imu_reading, pressure_reading
-    from auv_sim.thrusters import thrust_wrench, thruster_step
+    from auv_control.allocation.allocator import Allocator
+    from auv_control.estimation.estimator import depth_from_pressure
+    from auv_control.model import kinematics as k
+    from auv_control.model.vehicle import load_vehicle
+    from auv_sim.plant.plant import initial_state, plant_dynamics, plant_step, specific_force
+    from auv_sim.plant.sensors import SensorNoise, imu_reading, pressure_reading
+    from auv_sim.plant.thrusters import thrust_wrench, thruster_step
     eta = np.array([0.1, -0.2, 0.5, 0.05, -0.03, 0.7])
     nu = np.array([0.1, 0.0, 0.05, 0.01, 0.02, 0.03])
     rng = np.random.default_rng(0)
@@ -180,9 +180,9 @@ def start_batch_core() -> subprocess.Popen:
 
 def main() -> int:
     if '--batch-core' in sys.argv:  # the second process of `start_batch_core`, or of `ensure_cached`
-        from auv_sim.batch_kernels import run_chunk_k
+        from auv_sim.batch.kernels import run_chunk_k
         with compile_lock(run_chunk_k):  # a process that needs the core meanwhile waits, then loads it
-            os.environ[COMPILING_ENV] = '1'  # compiles the batch core here (auv_sim.batch_cache)
+            os.environ[COMPILING_ENV] = '1'  # compiles the batch core here (auv_sim.batch.cache)
             announce(ROOT, quiet=True)
             warm_batch()
         return 0

@@ -5,7 +5,7 @@ lag per step), each N in a fresh process so its peak RSS is its own.
 `cpu_us_per_vehicle_step` is the process CPU time (all threads) per vehicle-step: on a shared
 machine the wall figures move with the load of others, the CPU figure much less.
 
---profile NAME runs the batch under that plant profile (`auv_sim.realism.load_profile`: ideal,
+--profile NAME runs the batch under that plant profile (`auv_sim.plant.realism.load_profile`: ideal,
 pool, ...; default ideal).
 
 --baseline CHECKOUT [CHECKOUT ...] measures those checkouts' batch cores too, each N
@@ -34,12 +34,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def one(n: int, steps: int, threads: int, profile: str = 'ideal') -> dict:
-    from auv_control.params import params_from_flat
+    from auv_control.config.params import params_from_flat
     from auv_sim.scenario import load_scenario
     try:
-        from auv_control.vehicle import load_vehicle
-        from auv_sim.batch import BatchCase, simulate_batch
-        from auv_sim.closed_loop import LoopConfig
+        from auv_control.model.vehicle import load_vehicle
+        from auv_sim.batch.closed_loop import LoopConfig
+        from auv_sim.batch.core import BatchCase, simulate_batch
     except ImportError:  # a --baseline checkout from before the batch core moved to auv_sim
         from auv_control.batch import BatchCase, simulate_batch  # type: ignore[no-redef]
         from auv_control.closed_loop import LoopConfig  # type: ignore[no-redef]
@@ -52,7 +52,7 @@ def one(n: int, steps: int, threads: int, profile: str = 'ideal') -> dict:
     if profile == 'ideal':
         cfg = LoopConfig(duration=steps * 0.01)
     else:
-        from auv_sim.realism import load_profile
+        from auv_sim.plant.realism import load_profile
         cfg = LoopConfig(duration=steps * 0.01, plant_profile=load_profile(profile))
     t0, c0 = time.perf_counter(), time.process_time()
     simulate_batch(cases, sc.reference(), cfg, record=False, threads=threads)

@@ -34,7 +34,7 @@ DT_TINY = 0.02  # two control steps (the metrics need two samples): a task that 
 
 def timed_task(cases, duration, threads=1):
     """(cases, CPU s, wall s) of run_task on one chunk, timed in the worker."""
-    from auv_sim.cli.campaign_task import run_task
+    from auv_sim.campaigns.campaign_task import run_task
     c0, t0 = time.process_time(), time.perf_counter()
     run_task(cases, duration, threads)
     return len(cases), time.process_time() - c0, time.perf_counter() - t0
@@ -86,7 +86,7 @@ def ray_figures(tasks, warm, tiny, duration) -> dict[str, dict]:
     import ray
     from ray.cluster_utils import Cluster
 
-    from auv_sim.cli.campaign_ray import RayBackend
+    from auv_sim.campaigns.campaign_ray import RayBackend
     out = {}
     cluster = Cluster(initialize_head=True, head_node_args=dict(NODE, include_dashboard=False))
     try:
@@ -120,8 +120,8 @@ def main() -> None:
     ap.add_argument('--overhead-tasks', type=int, default=30)
     ap.add_argument('--skip-ray', action='store_true')
     args = ap.parse_args()
+    from auv_sim.campaigns.campaign_file import expand
     from auv_sim.cli.campaign import tasks_of
-    from auv_sim.cli.campaign_file import expand
     print(f'load average {" ".join(f"{x:.2f}" for x in os.getloadavg())}', flush=True)
     cases = expand(campaign_cfg(args.cases, args.duration))
     tasks = tasks_of(cases, args.batch)

@@ -16,13 +16,13 @@ from numba import njit
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import parser, per_call_us, report  # noqa: E402
 
-from auv_control import kernels as CK  # noqa: E402
-from auv_control.law import GainTable, control_step, initial_state  # noqa: E402
-from auv_control.params import AXES, params_from_flat  # noqa: E402
-from auv_control.vehicle import load_vehicle  # noqa: E402
-from auv_sim import plant_kernels as SK  # noqa: E402
-from auv_sim.plant import initial_state as plant_initial_state  # noqa: E402
-from auv_sim.plant import plant_step  # noqa: E402
+from auv_control.config.params import AXES, params_from_flat  # noqa: E402
+from auv_control.control import law_kernels as CK  # noqa: E402
+from auv_control.control.law import GainTable, control_step, initial_state  # noqa: E402
+from auv_control.model.vehicle import load_vehicle  # noqa: E402
+from auv_sim.plant import kernels as SK  # noqa: E402
+from auv_sim.plant.plant import initial_state as plant_initial_state  # noqa: E402
+from auv_sim.plant.plant import plant_step  # noqa: E402
 
 
 @njit  # not cached: a cache here would not see edits of the kernels it calls

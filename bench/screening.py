@@ -1,6 +1,6 @@
 """Factor screening throughput: the wall time and cases/s of the screening (auv_sim.cli.screen,
 the default factor file unless told) against the plain Monte Carlo at the same case count in
-the same run (auv_sim.cli.montecarlo.run_montecarlo: the pool profile, the same scenarios, both
+the same run (auv_sim.experiment.montecarlo.run_montecarlo: the pool profile, the same scenarios, both
 laws, in this process on the numba threads), and the load average (`uptime`) before, between
 and after.
 
@@ -43,7 +43,7 @@ def main() -> None:
     ap.add_argument('--skip-baseline', action='store_true')
     args = ap.parse_args()
     from auv_sim.cli.screen import run_screening, write_outputs
-    from auv_sim.cli.screen_design import load_screening
+    from auv_sim.experiment.screen_design import load_screening
     s = load_screening(args.factors, trajectories=args.trajectories, seeds=args.seeds, duration=args.duration)
     figures: dict[str, dict] = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -61,7 +61,7 @@ def main() -> None:
                                 'cases_per_s': run.ran / t_run if run.ran else float('nan'),
                                 'load_before': l0, 'load_after': load1()}
     if not args.skip_baseline:
-        from auv_sim.cli.montecarlo import run_montecarlo
+        from auv_sim.experiment.montecarlo import run_montecarlo
         per = len(s.scenarios) * 2
         n = max(1, run.cases // per)
         l0 = load1()

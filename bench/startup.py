@@ -90,10 +90,10 @@ t0 = time.perf_counter()
 importlib.import_module(sys.argv[1])
 out = {'import_cpu_s': cpu(), 'import_s': time.perf_counter() - t0}
 if sys.argv[2] == 'loop':
-    from auv_sim.closed_loop import LoopConfig, simulate
-    from auv_control.params import params_from_flat
+    from auv_sim.batch.closed_loop import LoopConfig, simulate
+    from auv_control.config.params import params_from_flat
     from auv_sim.scenario import load_scenario
-    from auv_control.vehicle import load_vehicle
+    from auv_control.model.vehicle import load_vehicle
     sc = load_scenario('nominal')
     simulate(load_vehicle(sc.vehicle), params_from_flat(sc.controller), sc.reference(), LoopConfig(duration=0.05),
              disturbance=sc.disturbance())

@@ -11,7 +11,7 @@ Unlike `bringup`, `ros2 launch` does not return the simulator's exit code: it is
 Loading this file imports nothing of the package (bringup imports the numba kernels, about
 a second): `ros2 launch ... --show-args` stays fast, and bringup is imported when the
 launch runs. DEFAULTS repeats bringup's defaults for the shown arguments; a unit test
-(test/unit/test_launch_defaults.py) keeps the two equal.
+(test/test_launch_defaults.py) keeps the two equal.
 """
 from launch.actions import DeclareLaunchArgument, EmitEvent, LogInfo, OpaqueFunction, RegisterEventHandler
 from launch.event_handlers import OnProcessExit

@@ -29,7 +29,9 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-# the tests that run auv_sim.batch (the headless loop `closed_loop.simulate` is the batch core)
+# the independent implementations the tests compare against (test/oracles/), importable by name
+sys.path.insert(0, str(ROOT / 'test' / 'oracles'))
+# the tests that run auv_sim.batch.core (the headless loop `closed_loop.simulate` is the batch core)
 BATCH_TESTS = ('test_batch', 'test_campaign', 'test_closed_loop', 'test_chatter', 'test_tuning', 'test_ideal_unchanged',
                'test_node_batch')  # file-name prefixes
 # the files that took longest in `./dev test --durations=0` (2026-12-17, the sum of their tests'

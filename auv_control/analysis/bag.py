@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from auv_control.analysis.bag_format import COUNTS_KEY, PROVENANCE_TOPIC, RUN_STATUS_KEY, STATUS_TOPIC
 from auv_control.analysis.mcap_io import BagMessage, custom_data, decode, mcap_files, read_mcap, read_messages
 from auv_control.analysis.provenance import provenance, provenance_of
 from auv_control.analysis.run import NS, Run, Series, Stamps, Vec, Window, format_times, sample_reference
@@ -53,9 +54,8 @@ from auv_control.analysis.run_facts import (
     failsafe_stamps,
     stamp_ns,
 )
-from auv_control.bag_format import COUNTS_KEY, PROVENANCE_TOPIC, RUN_STATUS_KEY, STATUS_TOPIC
 from auv_control.errors import BagError
-from auv_control.kinematics import euler_from_quat
+from auv_control.model.kinematics import euler_from_quat
 
 # the data types (analysis.run) and the file reading (analysis.mcap_io) are re-exported here
 __all__ = ['TOPICS', 'BagMessage', 'Run', 'Series', 'Window', 'format_times', 'provenance_of', 'read_messages',

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
+from auv_control.config.paths import load_config_file
 from auv_control.errors import ConfigError
-from auv_control.paths import load_config_file
 
 __all__ = ['CLAIMS', 'CLAIM_IDS', 'ClaimSpec', 'Comparison', 'Margin', 'PaperRow', 'PaperTables',
            'comparison_from', 'load_comparison', 'load_paper_tables', 'screening_reasons']

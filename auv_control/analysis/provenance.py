@@ -10,8 +10,8 @@ from typing import Any
 
 import yaml
 
+from auv_control.analysis.bag_format import PROVENANCE_KEY, PROVENANCE_TOPIC
 from auv_control.analysis.mcap_io import BagMessage, decode
-from auv_control.bag_format import PROVENANCE_KEY, PROVENANCE_TOPIC
 
 __all__ = ['provenance', 'provenance_of']
 

@@ -24,9 +24,9 @@ from numpy.typing import NDArray
 from auv_control.analysis import metrics, plots
 from auv_control.analysis.bag import Run, sample_reference
 from auv_control.analysis.metrics import AxisMetrics, GainStats
+from auv_control.config.params import AXES
 from auv_control.errors import ConfigError
-from auv_control.kinematics import wrap_angle
-from auv_control.params import AXES
+from auv_control.model.kinematics import wrap_angle
 
 __all__ = [
     'AxisResult',
@@ -246,7 +246,7 @@ def thrust_limits(run: Run) -> tuple[Vec, Vec] | None:
     if isinstance(preset, Mapping) and isinstance(preset.get('thrusters'), list):
         items = list(preset['thrusters'])
     elif isinstance(preset, str) and preset:
-        from auv_control.vehicle import load_vehicle
+        from auv_control.model.vehicle import load_vehicle
         try:
             th = load_vehicle(preset).thrusters
         except ConfigError:

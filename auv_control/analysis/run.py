@@ -10,8 +10,8 @@ from typing import Any, TypeAlias
 import numpy as np
 from numpy.typing import NDArray
 
-from auv_control.params import AXES
-from auv_control.reference_window import ReferenceWindows
+from auv_control.config.params import AXES
+from auv_control.guidance.reference_window import ReferenceWindows
 
 __all__ = ['MAX_TIMES', 'NS', 'Run', 'Series', 'Window', 'format_times', 'sample_reference']
 
@@ -139,7 +139,7 @@ def sample_reference(windows: Iterable[Window], t_ns: Stamps | Sequence[int]) ->
 
     Each stamp takes the window with the latest start that covers it; a stamp on the
     window's grid is an exact lookup, one between grid points is Hermite-interpolated
-    (``auv_control.reference_window``).
+    (``auv_control.guidance.reference_window``).
 
     Args:
         windows: Reference windows (any order).

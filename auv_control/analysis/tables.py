@@ -24,7 +24,7 @@ from auv_control.analysis.report import (
     RunResult,
     run_labels,
 )
-from auv_control.params import AXES
+from auv_control.config.params import AXES
 
 __all__ = ['Table', 'csv_text', 'json_text', 'markdown', 'paper_tables']
 

@@ -21,15 +21,15 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from auv_control.allocation import Allocator
-from auv_control.node_params import AllocatorNodeParams
+from auv_control.allocation.allocator import Allocator
+from auv_control.config.node_params import AllocatorNodeParams
+from auv_control.estimation.validation import guard_thrust
+from auv_control.model.vehicle import load_vehicle
 from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, exit_node, run_node, stamp_to_ns
 from auv_control.nodes.convert import joint_state, wrench_stamped, wrench_to_array
 from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.match_report import MatchReport, subscribers_matched
 from auv_control.nodes.params_bridge import NodeParams
-from auv_control.validation import guard_thrust
-from auv_control.vehicle import load_vehicle
 
 TICK = 0.05  # s, steady clock
 FAILSAFE_FRAME = 'failsafe'  # header.frame_id of a failsafe wrench or command

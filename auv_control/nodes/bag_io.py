@@ -27,7 +27,7 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.storage_mcap import McapWriter, write_record, write_uint16, write_uint32, write_uint64
 
-from auv_control.bag_format import ROS_DISTRO
+from auv_control.analysis.bag_format import ROS_DISTRO
 
 DEPTH = 1000  # history depth of KEEP_LAST subscriptions (best-effort) and of transient-local ones
 

@@ -15,11 +15,11 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from auv_control.config.paths import config_dir, yaml_error_line  # noqa: F401 (config_dir re-exported)
 from auv_control.errors import ConfigError
 from auv_control.nodes import priority
 from auv_control.nodes.kernel_load import CompileReport
-from auv_control.paths import config_dir, yaml_error_line  # noqa: F401 (config_dir re-exported)
-from auv_control.stop import STOP
+from auv_control.runtime.stop import STOP
 
 # Data publishers: reliable and volatile (live data, as ROS users expect: a late
 # `ros2 topic echo` prints the next sample, not a history); keep-last 1000 so that nothing is
@@ -175,7 +175,7 @@ def make_executor(context=None):
 
 
 def spin(executor, nodes: list[Node], until: Callable[[], bool]) -> None:
-    """Spin ``nodes`` until ``until()``, SIGINT/SIGTERM (:data:`auv_control.stop.STOP`), or
+    """Spin ``nodes`` until ``until()``, SIGINT/SIGTERM (:data:`auv_control.runtime.stop.STOP`), or
     the end of the context; returns at once when a signal came before."""
     STOP.executor = executor
     STOP.spinning = True
@@ -268,7 +268,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
 def exit_node(code: int) -> NoReturn:
     """End a node process run as ``python -m MODULE`` with ``code``: once `run_node` has
     closed its node, without the interpreter's finalisation, as the entry points do
-    (`auv_control.entry`; docs/runtime.md)."""
+    (`auv_control.runtime.entry`; docs/runtime.md)."""
     sys.exit(STOP.finish(code))
 
 

@@ -1,6 +1,6 @@
 """Controller node: sensors + reference window -> body wrench (IAGSTA by default).
 
-Thin shell over auv_control.law / estimation: it pairs pressure and IMU samples by stamp,
+Thin shell over auv_control.control.law / estimation: it pairs pressure and IMU samples by stamp,
 samples the reference window at that stamp, makes one control step and publishes the wrench
 and the internals stamped with the sensor time.
 
@@ -11,7 +11,7 @@ node's ROS clock or a newer stamp) is still answered, but with adaptation paused
 integrals kept; `late_steps`), so load degrades tracking instead of winding up the gains. In
 lockstep neither happens: the plant waits for every answer.
 
-Reliability (logic in auv_control.validation): a sample that is non-finite, has a zero or
+Reliability (logic in auv_control.estimation.validation): a sample that is non-finite, has a zero or
 non-unit quaternion, an implausible depth or rate, or a stamp older than the last accepted
 one is rejected and counted (the same stamp again is the lockstep handshake: the last wrench
 is re-sent). When pressure or IMU is older than `sensor_timeout` on the node's ROS clock, or
@@ -41,20 +41,11 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import FluidPressure, Imu, JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from auv_control.law import GainTable, initial_state
-from auv_control.model_kernels import P_ATM
-from auv_control.node_params import ControllerNodeParams
-from auv_control.nodes.clock_sub import subscribe_clock
-from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, QOS_LATCHED, exit_node, run_node
-from auv_control.nodes.convert import joint_state, reference_window, window_to_arrays, wrench_stamped
-from auv_control.nodes.kernel_load import load_kernels
-from auv_control.nodes.match_report import MatchReport, subscribers_matched
-from auv_control.nodes.params_bridge import NodeParams
-from auv_control.nodes.window_cdr import window_from_cdr
-from auv_control.params import AXES
-from auv_control.reference_window import ReferenceWindows
-from auv_control.step import EstimatorState, Sample, controller_step
-from auv_control.validation import (
+from auv_control.config.node_params import ControllerNodeParams
+from auv_control.config.params import AXES
+from auv_control.control.law import GainTable, initial_state
+from auv_control.control.step import EstimatorState, Sample, controller_step
+from auv_control.estimation.validation import (
     REASONS,
     Supervisor,
     check_pressure,
@@ -62,7 +53,16 @@ from auv_control.validation import (
     hold_wrench,
     imu_reason,
 )
-from auv_control.vehicle import load_vehicle
+from auv_control.guidance.reference_window import ReferenceWindows
+from auv_control.model.dynamics_kernels import P_ATM
+from auv_control.model.vehicle import load_vehicle
+from auv_control.nodes.clock_sub import subscribe_clock
+from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, QOS_LATCHED, exit_node, run_node
+from auv_control.nodes.convert import joint_state, reference_window, window_to_arrays, wrench_stamped
+from auv_control.nodes.kernel_load import load_kernels
+from auv_control.nodes.match_report import MatchReport, subscribers_matched
+from auv_control.nodes.params_bridge import NodeParams
+from auv_control.nodes.window_cdr import window_from_cdr
 
 INTERNALS = ('e', 'sigma', 'k1', 'k2', 'lambda')
 WATCHDOG_PERIOD = 0.05  # s, steady clock

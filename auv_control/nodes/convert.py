@@ -8,7 +8,7 @@ from geometry_msgs.msg import Vector3, Wrench, WrenchStamped
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from auv_control.kinematics import euler_from_quat, quat_from_euler
+from auv_control.model.kinematics import euler_from_quat, quat_from_euler
 from auv_control.nodes.common import ns_to_stamp, stamp_to_ns
 
 BODY_FRAME = 'base_link_fsd'

@@ -15,9 +15,9 @@ the nodes that step 0 waits for (docs/performance.md, start-up).
 A node that compiles says so (`CompileReport`, around the node's construction in
 `auv_control.nodes.common.run_node` and around each `load_kernels` outside it): at the first
 compile one stderr line naming the node and the kernel group (instead of
-`auv_control.jit.CompileReporter`'s line), and when done one log line with the number of
+`auv_control.runtime.jit.CompileReporter`'s line), and when done one log line with the number of
 kernels compiled, the seconds taken and the compile seconds per kernel group
-(`auv_control.warmup.kernel_group`). A node loading from a warm cache prints nothing.
+(`auv_control.runtime.warmup.kernel_group`). A node loading from a warm cache prints nothing.
 """
 from __future__ import annotations
 
@@ -46,7 +46,7 @@ class CompileReport:
             return self
         from numba.core import event
 
-        from auv_control.jit import compile_log
+        from auv_control.runtime.jit import compile_log
         report = self
 
         class Announce(event.Listener):
@@ -71,7 +71,7 @@ class CompileReport:
     def __exit__(self, *exc) -> None:
         if self._listener is None:
             return
-        from auv_control.jit import compile_log
+        from auv_control.runtime.jit import compile_log
         self._listener.__exit__(*exc)
         _ACTIVE.remove(self)
         compile_log.announce = self.announce
@@ -82,7 +82,7 @@ class CompileReport:
         """One log line when something compiled."""
         if not self.compiled:
             return
-        from auv_control.warmup import kernel_group
+        from auv_control.runtime.warmup import kernel_group
         per: dict[str, float] = {}
         for name, sec in self.compiled:
             per[kernel_group(name)] = per.get(kernel_group(name), 0.0) + sec

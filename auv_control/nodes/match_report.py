@@ -18,7 +18,7 @@ from rclpy.node import Node
 from rclpy.publisher import Publisher
 from std_msgs.msg import String
 
-from auv_control.bag_format import MATCHED_TOPIC
+from auv_control.analysis.bag_format import MATCHED_TOPIC
 from auv_control.nodes.common import QOS_LATCHED
 
 __all__ = ['MATCHED_PERIOD', 'MatchReport', 'subscribers_matched']

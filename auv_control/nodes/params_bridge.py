@@ -1,4 +1,4 @@
-"""Schema (auv_control.schema) -> ROS parameter declarations, and ROS parameter sets ->
+"""Schema (auv_control.config.schema) -> ROS parameter declarations, and ROS parameter sets ->
 validated schema values: the one way every node of the suite declares its parameters."""
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from auv_control.config.schema import Param, from_flat, params_of
 from auv_control.errors import ConfigError
 from auv_control.nodes.common import ParameterError
-from auv_control.schema import Param, from_flat, params_of
 
 S = TypeVar('S')
 

@@ -41,10 +41,10 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import StoragePlugin
 from rosbags.typesys import Stores, get_typestore
 
-from auv_control import bag_format as fmt
+from auv_control.analysis import bag_format as fmt
 from auv_control.analysis.sequence import SequenceTracker
+from auv_control.config.node_params import RecorderParams
 from auv_control.errors import BagError, ConfigError
-from auv_control.node_params import RecorderParams
 from auv_control.nodes import bag_io
 from auv_control.nodes.common import QOS_DATA, QOS_LATCHED, exit_node, run_node
 from auv_control.nodes.match_report import MatchReport

@@ -41,11 +41,11 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from auv_control.analysis.bag import BagMessage, provenance_of, read_messages
-from auv_control.bag_format import PROVENANCE_TOPIC
+from auv_control.analysis.bag_format import PROVENANCE_TOPIC
+from auv_control.config.params import CONTROLLER_TYPES
 from auv_control.errors import BagError, ConfigError
 from auv_control.nodes.bag_io import message_class
 from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_LATCHED, exit_node, stamp_to_ns
-from auv_control.params import CONTROLLER_TYPES
 
 PROG = 'replay'
 SKIPPED_BY_DEFAULT = ('/rosout', '/parameter_events')

@@ -23,14 +23,14 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from auv_control.node_params import TrajectoryParams
+from auv_control.config.node_params import TrajectoryParams
+from auv_control.guidance.scenario import load_scenario
 from auv_control.nodes.clock_sub import subscribe_clock
 from auv_control.nodes.common import NS, QOS_LATCHED, exit_node, run_node, stamp_to_ns
 from auv_control.nodes.convert import reference_window
 from auv_control.nodes.params_bridge import NodeParams
+from auv_control.nodes.visual import path_times
 from auv_control.nodes.viz import PathMessage
-from auv_control.scenario import load_scenario
-from auv_control.visual import path_times
 
 __all__ = ['TrajectoryGenerator', 'main']
 
@@ -38,7 +38,7 @@ QOS_CLOCK = 10  # rclpy default profile: reliable, volatile, keep last 10
 
 
 class TrajectoryGenerator(Node):
-    """Wraps auv_control.trajectory.Reference (built from the scenario) in reference windows."""
+    """Wraps auv_control.guidance.trajectory.Reference (built from the scenario) in reference windows."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__('trajectory_generator', **kwargs)

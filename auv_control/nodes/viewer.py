@@ -1,6 +1,6 @@
 """viewer: serves the suite's topics to Foxglove over its WebSocket protocol (foxglove-sdk).
 
-Each topic of auv_control.viewer_core.VIEW_TOPICS (parameter `topics`) is subscribed raw and
+Each topic of auv_control.nodes.viewer_core.VIEW_TOPICS (parameter `topics`) is subscribed raw and
 forwarded as the CDR bytes it arrived in, on a channel with the topic's ros2msg schema, so
 Foxglove decodes it natively; the log time is the message's header stamp (sim time), else
 the last /clock. Where no node publishes /tf (tf2_msgs is not importable in a pip-only venv),
@@ -19,13 +19,12 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
+from auv_control.config.node_params import ViewerParams
 from auv_control.errors import ConfigError
-from auv_control.node_params import ViewerParams
 from auv_control.nodes.bag_io import message_class
 from auv_control.nodes.common import QOS_LATCHED, exit_node, run_node
 from auv_control.nodes.params_bridge import NodeParams
-from auv_control.nodes.viz import TFMessage
-from auv_control.viewer_core import (
+from auv_control.nodes.viewer_core import (
     LATCHED_TOPICS,
     ODOMETRY_TOPIC,
     TF_TYPE,
@@ -37,6 +36,7 @@ from auv_control.viewer_core import (
     tf_from_odometry,
     tf_static_cdr,
 )
+from auv_control.nodes.viz import TFMessage
 
 QOS_LIVE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                       durability=DurabilityPolicy.VOLATILE)

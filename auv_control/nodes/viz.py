@@ -1,5 +1,5 @@
 """Visualisation messages (TF, robot description, thrust arrows, the path ahead) and their
-publishers. The geometry is ROS-free (auv_control.frames, .urdf, .visual); this module only
+publishers. The geometry is ROS-free (auv_control.model.frames, .urdf, .visual); this module only
 fills messages.
 
 `tf2_msgs` is not part of common_interfaces and PyPI has no wheel of it, so /tf and
@@ -18,7 +18,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker, MarkerArray
 
-from auv_control.frames import (
+from auv_control.model.frames import (
     BASE_LINK_FSD,
     ODOM_NED,
     Transform,
@@ -26,11 +26,11 @@ from auv_control.frames import (
     quats_from_euler,
     static_transforms,
 )
+from auv_control.model.urdf import robot_description
+from auv_control.model.vehicle import VehicleParams
 from auv_control.nodes.common import QOS_DATA, QOS_LATCHED, ns_to_stamp
 from auv_control.nodes.convert import array_to_quat_msg, to_vector3
-from auv_control.urdf import robot_description
-from auv_control.vehicle import VehicleParams
-from auv_control.visual import thrust_arrows
+from auv_control.nodes.visual import thrust_arrows
 
 try:
     from tf2_msgs.msg import TFMessage

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from auv_control.kinematics import euler_from_quat
+from auv_control.model.kinematics import euler_from_quat
 from auv_control.nodes.common import NS
 
 __all__ = ['window_from_cdr']

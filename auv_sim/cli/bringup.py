@@ -20,11 +20,11 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from auv_control.config.params import CONTROLLER_TYPES
+from auv_control.config.paths import config_dir
 from auv_control.errors import ConfigError
-from auv_control.params import CONTROLLER_TYPES
-from auv_control.paths import config_dir
-from auv_control.stop import STOP
-from auv_control.vehicle import load_vehicle
+from auv_control.model.vehicle import load_vehicle
+from auv_control.runtime.stop import STOP
 from auv_sim.scenario import load_scenario
 
 NODES = {  # executable -> (module, node name, node class)
@@ -235,7 +235,7 @@ def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
 
 
 def _priority(text: str) -> int:
-    from auv_control.node_params import PRIORITY_RANGE  # the nodes' thread_priority bounds
+    from auv_control.config.node_params import PRIORITY_RANGE  # the nodes' thread_priority bounds
     value, (lo, hi) = int(text), PRIORITY_RANGE
     if not lo <= value <= hi:
         raise argparse.ArgumentTypeError(f'{value} is outside {lo}-{hi}')

@@ -2,9 +2,9 @@
 
 Expands the campaign file (config/campaigns/*.yaml, checked at once; format in
 docs/campaigns.md) into cases, evaluates them with the batch core in tasks of up to --batch
-cases of one scenario and plant profile (auv_sim.cli.campaign_task), on a local process pool or a Ray
-cluster (auv_sim.cli.campaign_ray: `--address`/RAY_ADDRESS connects to a running one),
-and streams one row per case to DIR/cases.csv as tasks finish (auv_sim.cli.campaign_store:
+cases of one scenario and plant profile (auv_sim.campaigns.campaign_task), on a local process pool or a Ray
+cluster (auv_sim.campaigns.campaign_ray: `--address`/RAY_ADDRESS connects to a running one),
+and streams one row per case to DIR/cases.csv as tasks finish (auv_sim.campaigns.campaign_store:
 started again on the same DIR, a killed campaign runs only its missing cases). At the end:
 DIR/cases.csv in case order, DIR/cases.parquet when pyarrow is installed, DIR/best.json (best
 gain point for the objective) and DIR/<metric>.png (distributions per controller). Rows depend
@@ -24,9 +24,9 @@ from typing import Any, Callable, Iterator, Mapping, Sequence, TextIO
 import numpy as np
 
 from auv_control.errors import ConfigError
-from auv_sim.cli.campaign_file import expand, fingerprint, load_campaign, objective_value
-from auv_sim.cli.campaign_store import CaseStore
-from auv_sim.cli.campaign_task import METRIC_COLUMNS, run_task
+from auv_sim.campaigns.campaign_file import expand, fingerprint, load_campaign, objective_value
+from auv_sim.campaigns.campaign_store import CaseStore
+from auv_sim.campaigns.campaign_task import METRIC_COLUMNS, run_task
 
 __all__ = ['CampaignRun', 'best_gains', 'load_campaign', 'main', 'run', 'write']
 
@@ -102,7 +102,7 @@ def run(cfg: Mapping[str, Any], out: str | Path, backend: str = 'local', workers
 
     backend 'local': a process pool of `workers` (default: CPU count); 'inline': this process,
     task after task (no pool to start: tests, small tunes); 'ray': see
-    auv_sim.cli.campaign_ray (address, or RAY_ADDRESS: an existing cluster, `workers`
+    auv_sim.campaigns.campaign_ray (address, or RAY_ADDRESS: an existing cluster, `workers`
     then caps the tasks in flight). `threads`: numba threads (and Ray CPUs) per task.
     """
     if backend not in ('local', 'inline', 'ray'):
@@ -121,7 +121,7 @@ def run(cfg: Mapping[str, Any], out: str | Path, backend: str = 'local', workers
         bar.update()
     try:
         if backend == 'ray':
-            from auv_sim.cli.campaign_ray import RayBackend
+            from auv_sim.campaigns.campaign_ray import RayBackend
             with RayBackend(address, workers, threads) as ray_backend:
                 for rows in ray_backend.results(tasks, duration):
                     store.append(rows)
@@ -176,7 +176,7 @@ def best_gains(rows, objective: Mapping[str, Any]) -> dict[str, Any]:
 
 def write(rows, out: Path, objective) -> None:
     """cases.parquet (with pyarrow), best.json and a box plot per metric (cases that ran);
-    cases.csv is the run's own (auv_sim.cli.campaign_store)."""
+    cases.csv is the run's own (auv_sim.campaigns.campaign_store)."""
     out.mkdir(parents=True, exist_ok=True)
     try:
         import pyarrow as pa

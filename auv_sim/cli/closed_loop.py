@@ -14,12 +14,12 @@ from pathlib import Path
 import numpy as np
 
 from auv_control.analysis import metrics, plots
+from auv_control.config.params import params_from_flat
 from auv_control.errors import ConfigError
-from auv_control.params import params_from_flat
-from auv_control.trajectory import Reference, Sinusoid, Waypoints
-from auv_control.vehicle import load_vehicle
-from auv_sim.closed_loop import LoopConfig, simulate
-from auv_sim.realism import check_vehicle, draw_plant, load_profile
+from auv_control.guidance.trajectory import Reference, Sinusoid, Waypoints
+from auv_control.model.vehicle import load_vehicle
+from auv_sim.batch.closed_loop import LoopConfig, simulate
+from auv_sim.plant.realism import check_vehicle, draw_plant, load_profile
 
 
 def paper_reference() -> Reference:

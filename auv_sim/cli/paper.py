@@ -30,11 +30,11 @@ from auv_control.analysis.statistics import (  # the gain criteria, shared with 
     push_rises_and_falls,
 )
 from auv_control.analysis.tables import csv_text, json_text, markdown, paper_tables
-from auv_control.paths import config_dir
+from auv_control.config.paths import config_dir
 
 __all__ = ['GAIN_TAIL', 'RUNS', 'beside_paper', 'claims', 'main', 'tuned_files']
 
-#: The plant profile of the Monte Carlo (auv_sim.realism): the batch core runs its
+#: The plant profile of the Monte Carlo (auv_sim.plant.realism): the batch core runs its
 #: hydrodynamic draw and its thruster and sensor hardware (LoopConfig.plant_profile).
 DEFAULT_PROFILE = 'pool'
 MAX_DOMAIN_ID = 232  # the largest ROS_DOMAIN_ID Fast DDS accepts
@@ -207,11 +207,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.mc_seeds < 0:
         ap.error('--mc-seeds must be >= 0')
     from auv_control.errors import ConfigError
-    from auv_sim.realism import load_profile
+    from auv_sim.plant.realism import load_profile
     try:
         load_profile(args.plant_profile)
-        from auv_sim.cli.montecarlo import mc_seeds
-        from auv_sim.cli.seeds import check_seeds
+        from auv_sim.experiment.montecarlo import mc_seeds
+        from auv_sim.experiment.seeds import check_seeds
         from auv_sim.scenario import load_scenario
         # every seed of the job (the bags: each scenario's own; the Monte Carlo's) is an evaluation seed
         check_seeds({load_scenario(s).seed for s, _ in RUNS}, 'evaluation', what='node-suite runs')
@@ -222,7 +222,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     walls: dict[str, float] = {}
     if args.tune and not args.report_only:
-        from auv_sim.cli.tuning_files import tune_and_write
+        from auv_sim.experiment.tuning_files import tune_and_write
         t0 = time.monotonic()
         print('paper: re-tuning IAGSTA, AGSTA, GSTA and PID (docs/tuning.md)', file=sys.stderr)
         tune_and_write(args.out / 'tune', params_dir=config_dir() / 'params', progress=True)
@@ -257,7 +257,7 @@ def _gain_files(params: dict[str, Path]) -> str:
 
 def _monte_carlo(args, params: dict[str, Path] | None, walls: dict[str, float]):
     """The Monte Carlo (tuned gains when there are, then the defaults too), or (None, None)."""
-    from auv_sim.cli.montecarlo import gains_from_params_file, run_montecarlo
+    from auv_sim.experiment.montecarlo import gains_from_params_file, run_montecarlo
     if not args.mc_seeds:
         return None, None
     runs = {}
@@ -290,7 +290,7 @@ def _write_cases(mc, path: Path) -> None:
 def write_report(out: Path, failed: list, walls: dict[str, float], compose: bool | None, args=None,
                  params: dict[str, Path] | None = None) -> int:
     """Analyse the bags in out/bags, run the Monte Carlo, write the tables, figures and report.md."""
-    from auv_sim.cli.paper_mc import mc_figures, mc_section
+    from auv_sim.experiment.paper_mc import mc_figures, mc_section
     t_start = time.monotonic()
     bad = {(f[0], f[1]) for f in failed}
     runs = [read_run(out / 'bags' / f'{s}_{c}') for s, c in RUNS

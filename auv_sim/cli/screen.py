@@ -25,7 +25,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from auv_control.errors import ConfigError
-from auv_sim.cli.screen_design import Screening, campaign_config, design, load_screening, seeds_of
+from auv_sim.experiment.screen_design import Screening, campaign_config, design, load_screening, seeds_of
 
 __all__ = ['ScreenRun', 'main', 'run_screening']
 
@@ -48,9 +48,9 @@ def run_screening(s: Screening, out: str | Path, backend: str = 'local', address
                   workers: int | None = None, threads: int = 1, batch: int = 32, restart: bool = False,
                   progress: bool = True) -> ScreenRun:
     """Run (or resume) the screening's campaign in out/campaign and analyse it."""
+    from auv_sim.campaigns.campaign_file import expand
     from auv_sim.cli import campaign
-    from auv_sim.cli.campaign_file import expand
-    from auv_sim.cli.screen_report import claim_ids, effects, indices
+    from auv_sim.experiment.screen_report import claim_ids, effects, indices
     t0 = time.monotonic()
     X, points = design(s)
     seeds = seeds_of(s)
@@ -90,7 +90,7 @@ def _rel(where: str) -> str:
 def write_outputs(run: ScreenRun, out: Path, command: str, write_summary: bool = False) -> dict[str, Any]:
     """points.csv, indices.json, summary.json, summary.md and figures/ in out (and the
     committed summary when asked); returns the summary."""
-    from auv_sim.cli.screen_report import claim_figure, musigma_figure, paper_effects, summary
+    from auv_sim.experiment.screen_report import claim_figure, musigma_figure, paper_effects, summary
     s = run.s
     out.mkdir(parents=True, exist_ok=True)
     claims = list(run.idx)
@@ -130,7 +130,7 @@ def _jsonable(v: Any) -> Any:
 
 
 def summary_md(run: ScreenRun, summ: dict[str, Any], paper: dict[str, tuple[float, str]]) -> str:
-    from auv_sim.cli.screen_report import is_share
+    from auv_sim.experiment.screen_report import is_share
     s = run.s
     d = summ['design']
     lines = [f'# Factor screening `{s.name}`', '',

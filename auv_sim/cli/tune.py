@@ -1,11 +1,11 @@
 """Tune the four laws fairly: `python -m auv_sim.cli.tune --out DIR [--widen-rounds N] [--write-params]`.
 
-The same budget, seeds, scenarios and objective for every law (auv_sim.cli.tuning; docs/tuning.md),
+The same budget, seeds, scenarios and objective for every law (auv_sim.experiment.tuning; docs/tuning.md),
 each round one campaign on the batch core (DIR/<round>/cases.csv; started again on the same
 DIR, a killed tune resumes). Writes DIR/summary.json and DIR/summary.md (training and held-out
 J per law, tuned and default, and each tuned gain's position in its box) and, with
 --write-params, config/params/controller_<law>_tuned.yaml. --widen-rounds N widens each box
-edge a winner sits on and tunes again, up to N times (auv_sim.cli.tuning_boxes.tune_widening).
+edge a winner sits on and tunes again, up to N times (auv_sim.experiment.tuning_boxes.tune_widening).
 """
 from __future__ import annotations
 
@@ -15,9 +15,9 @@ import sys
 from pathlib import Path
 
 from auv_control.errors import ConfigError
-from auv_sim.cli.tuning import Budget, TuneSpec
-from auv_sim.cli.tuning_boxes import EDGE, WIDEN_FACTOR
-from auv_sim.cli.tuning_files import tune_and_write
+from auv_sim.experiment.tuning import Budget, TuneSpec
+from auv_sim.experiment.tuning_boxes import EDGE, WIDEN_FACTOR
+from auv_sim.experiment.tuning_files import tune_and_write
 
 
 def _seeds(text: str) -> tuple[int, ...]:

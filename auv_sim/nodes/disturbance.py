@@ -24,7 +24,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.task import Future
 
-from auv_control.kinematics import rotation_from_quat
+from auv_control.model.kinematics import rotation_from_quat
 from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, exit_node, ns_to_stamp, run_node, stamp_to_ns
 from auv_control.nodes.convert import WORLD_FRAME, quat_msg_to_array, to_vector3, wrench_stamped
 from auv_control.nodes.kernel_load import load_kernels
@@ -52,7 +52,7 @@ class _Outgoing:
 
 
 class DisturbanceInjector(Node):
-    """Wraps auv_sim.disturbance.DisturbanceSchedule (built from the scenario)."""
+    """Wraps auv_sim.disturbance.schedule.DisturbanceSchedule (built from the scenario)."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__('disturbance_injector', **kwargs)

@@ -12,8 +12,8 @@ from sensor_msgs.msg import FluidPressure, Imu
 
 from auv_control.nodes.common import ns_to_stamp
 from auv_control.nodes.convert import BODY_FRAME, WORLD_FRAME, array_to_quat_msg, to_vector3
-from auv_sim.plant import NU, P, Q
-from auv_sim.sensors import ImuReading, SensorNoise
+from auv_sim.plant.plant import NU, P, Q
+from auv_sim.plant.sensors import ImuReading, SensorNoise
 
 
 def process_start() -> float:

@@ -15,8 +15,8 @@ Real time: integrate on a wall timer with the latest command (failsafe ones incl
 
 A malformed thrust command is rejected and counted (the last accepted one stays); a
 non-finite plant state stops the node with exit code 1 (docs/interfaces.md). The plant
-profile (docs/realism.md) runs on the batch core's kernels (`auv_sim.hardware`) and noise
-stream, so a lockstep run and `auv_sim.closed_loop.simulate` agree on the same inputs.
+profile (docs/realism.md) runs on the batch core's kernels (`auv_sim.plant.hardware`) and noise
+stream, so a lockstep run and `auv_sim.batch.closed_loop.simulate` agree on the same inputs.
 """
 from __future__ import annotations
 
@@ -32,8 +32,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu, JointState
 from std_msgs.msg import String
 
-from auv_control.allocation import allocation_matrix
+from auv_control.allocation.allocator import allocation_matrix
 from auv_control.errors import ConfigError
+from auv_control.estimation.validation import check_command
+from auv_control.model.vehicle import load_vehicle
 from auv_control.nodes.common import (
     QOS_CLOCK,
     QOS_DATA,
@@ -50,9 +52,6 @@ from auv_control.nodes.convert import joint_state, vec3, wrench_to_array
 from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.params_bridge import NodeParams
 from auv_control.nodes.viz import VehicleView
-from auv_control.validation import check_command
-from auv_control.vehicle import load_vehicle
-from auv_sim.hardware import Hardware
 from auv_sim.node_params import SimulatorParams
 from auv_sim.nodes.sim_messages import (
     finished_line,
@@ -63,11 +62,12 @@ from auv_sim.nodes.sim_messages import (
 )
 from auv_sim.nodes.start_gate import StartGate
 from auv_sim.nodes.warm import warm_step_kernels
-from auv_sim.plant import P, Q, initial_state, plant_dynamics, plant_step, specific_force
-from auv_sim.realism import draw_plant, heading_noise, plant_thrusters, sensor_noise
+from auv_sim.plant.hardware import Hardware
+from auv_sim.plant.plant import P, Q, initial_state, plant_dynamics, plant_step, specific_force
+from auv_sim.plant.realism import draw_plant, heading_noise, plant_thrusters, sensor_noise
+from auv_sim.plant.sensors import NoiseStream, imu_reading, pressure_reading
+from auv_sim.plant.thrusters import thruster_step
 from auv_sim.scenario import load_scenario
-from auv_sim.sensors import NoiseStream, imu_reading, pressure_reading
-from auv_sim.thrusters import thruster_step
 
 FLUSH_TIMEOUT = 2.0   # wall s the end of a run waits for the last messages to be acknowledged
 RESEND = 1.0          # wall s without an answer before the step's messages are re-sent (0.5 s at step 0)

@@ -20,7 +20,7 @@ from rclpy.publisher import Publisher
 from rclpy.qos import QoSProfile
 from std_msgs.msg import String
 
-from auv_control.bag_format import MATCHED_TOPIC
+from auv_control.analysis.bag_format import MATCHED_TOPIC
 from auv_control.nodes.common import QOS_LATCHED
 
 MATCH_TIMEOUT = 30.0  # wall s the start waits for subscribers seen in the graph to match

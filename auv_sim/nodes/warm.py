@@ -4,11 +4,11 @@ from __future__ import annotations
 import numpy as np
 
 from auv_control.nodes.common import ns_to_stamp
-from auv_sim.hardware import Hardware
 from auv_sim.nodes.sim_messages import sensor_messages
-from auv_sim.plant import plant_dynamics, plant_step, specific_force
-from auv_sim.sensors import NoiseStream, imu_reading, pressure_reading
-from auv_sim.thrusters import thruster_step
+from auv_sim.plant.hardware import Hardware
+from auv_sim.plant.plant import plant_dynamics, plant_step, specific_force
+from auv_sim.plant.sensors import NoiseStream, imu_reading, pressure_reading
+from auv_sim.plant.thrusters import thruster_step
 
 
 def warm_step_kernels(sim, advance: bool = False) -> None:

@@ -5,7 +5,7 @@ product loads it).
 One JSON line per phase mark into ``$AUV_STARTUP_TRACE/<pid>.jsonl``: wall time (time.time(),
 comparable across processes), this process's CPU seconds, and the seconds numba spent in
 its compiler lock since the last mark (on a warm start: loading cached kernels), by kernel
-group (`auv_control.warmup.kernel_group`). Marks:
+group (`auv_control.runtime.warmup.kernel_group`). Marks:
 
 * ``process``: the process's start (from /proc/self/stat); ``interpreter``: this module runs
   (site and the .pth files done);
@@ -109,7 +109,7 @@ def _dispatcher_group(frame) -> str:
         py_func = getattr(disp, 'py_func', None)
         if py_func is not None:
             try:
-                from auv_control.warmup import kernel_group
+                from auv_control.runtime.warmup import kernel_group
                 return kernel_group(f'{py_func.__module__}.{py_func.__qualname__}')
             except Exception:  # noqa: BLE001 - a trace must not break the node
                 return 'other'

@@ -1,6 +1,6 @@
 # The comparison of the paper job, declared before any run: what counts as a practically
 # relevant effect per metric, the tests, the level and the correction. The analysis
-# (auv_control.analysis.comparison, auv_sim.cli.paper_mc) reads every number from here and
+# (auv_control.analysis.comparison, auv_sim.experiment.paper_mc) reads every number from here and
 # the report prints this file's content; docs/statistics.md defines the five verdicts.
 # Every entry carries a one-line reason.
 

@@ -1,6 +1,6 @@
 # Simulator node parameters. scenario, vehicle, duration come from the bringup. The sensor
 # noise (noise.pressure, noise.attitude, noise.gyro, noise.accel) keeps the schema's defaults
-# (auv_sim.sensors.SensorNoise; `ros2 param describe /simulator noise.pressure`).
+# (auv_sim.plant.sensors.SensorNoise; `ros2 param describe /simulator noise.pressure`).
 /**/simulator:
   ros__parameters:
     period: 0.01

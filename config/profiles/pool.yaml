@@ -3,7 +3,7 @@
 # published; each value below is Leonard's where known, else that of the nearest cited
 # analogue, named (BlueROV2, T200 + Basic ESC, MS5837-30BA / ms5837-python, NAV440 AHRS), else
 # an assumption with its reasoning. Table and sources: docs/realism.md. Keys are the fields of
-# auv_sim.realism.PlantProfile. ESC commands are normalised: u = (pwm - 1500 us) / 400 us.
+# auv_sim.plant.realism.PlantProfile. ESC commands are normalised: u = (pwm - 1500 us) / 400 us.
 name: pool
 vehicle: leonard
 source: "docs/realism.md"

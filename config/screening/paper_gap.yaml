@@ -1,6 +1,6 @@
 # Factor screening of the IAGSTA-AGSTA comparison (docs/screening.md): which departures of the
 # plant and of the gains from the pool profile move the paper's effects, and where in that
-# space the paper's effect sizes appear. Read by auv_sim.cli.screen_design (checked before any
+# space the paper's effect sizes appear. Read by auv_sim.experiment.screen_design (checked before any
 # case runs: a factor naming a field the plant profile or the case does not have is refused).
 name: paper_gap
 base_profile: pool            # every design point is this profile with the factors' values (docs/realism.md)
@@ -13,7 +13,7 @@ trajectories: 10              # R: Morris trajectories; R (k + 1) design points
 num_levels: 4                 # Morris grid levels p (step 2/3 of each range)
 design_seed: 7                # SALib's sample seed
 # effect per point and metric claim: the Hodges-Lehmann shift of iagsta - agsta over the seeds,
-# relative to agsta's median (the paper job's effect, auv_sim.cli.paper_mc._metric_evidence)
+# relative to agsta's median (the paper job's effect, auv_sim.experiment.paper_mc._metric_evidence)
 effect: hodges_lehmann_relative
 # a point shows "the paper's size" when its effect reaches this share of the paper's
 # (Tables I and IV: same sign, at least half as large; gain claims: a share of seeds >= 0.5)

@@ -21,7 +21,7 @@ DOMAIN = 94
 TIMEOUT = 300.0  # s, a safety net: node start-up on a loaded machine (never the outcome)
 
 # rclpy enforces a range on scalars only; arrays are checked value by value by the node's
-# schema (auv_control.schema.Param.check, in the on-set callback).
+# schema (auv_control.config.schema.Param.check, in the on-set callback).
 ARRAY_CHECKS = {
     ('controller', 'wrench_limit'): 'node_params.ControllerNodeParams: 6 values in [0, 1e4]',
     ('controller', 'axes'): 'params.ControllerParams: distinct axes (read-only)',
@@ -238,8 +238,8 @@ def test_ros2_param_describe_shows_each_nodes_schema(nodes):
     """What `ros2 param describe` shows (the describe_parameters service) for every node:
     exactly the names of its schema, each with the schema's description (and units),
     read-only flag, range and constraints."""
+    from auv_control.model.vehicle import load_vehicle
     from auv_control.nodes.params_bridge import descriptor
-    from auv_control.vehicle import load_vehicle
     from auv_sim.node_params import node_params
     n = load_vehicle('leonard').thrusters.n
     shown = {}

@@ -31,9 +31,9 @@ from rosbags.rosbag2 import Reader, StoragePlugin
 from rosbags.typesys import Stores, get_typestore
 
 from auv_control.analysis.bag import read_messages, read_run
+from auv_control.analysis.bag_format import COUNTS_KEY, PROVENANCE_KEY, PROVENANCE_TOPIC, RUN_STATUS_KEY
 from auv_control.analysis.mcap_io import read_mcap
 from auv_control.analysis.report import analyze_run
-from auv_control.bag_format import COUNTS_KEY, PROVENANCE_KEY, PROVENANCE_TOPIC, RUN_STATUS_KEY
 from auv_control.nodes.bag_io import BagWriter
 from auv_control.nodes.replay import in_time_base
 

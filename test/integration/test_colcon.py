@@ -129,7 +129,7 @@ CONFIG_PROBE = """
 import argparse
 from auv_sim.cli.bringup import parser, plan
 from auv_sim.scenario import load_scenario
-from auv_control.vehicle import load_vehicle
+from auv_control.model.vehicle import load_vehicle
 load_vehicle('leonard')
 sc = load_scenario('nominal')
 print(sc.path)

@@ -17,10 +17,10 @@ from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import FluidPressure, Imu
 
-from auv_control.model_kernels import P_ATM
+from auv_control.model.dynamics_kernels import P_ATM
+from auv_control.model.vehicle import load_vehicle
 from auv_control.nodes.common import ns_to_stamp
 from auv_control.nodes.convert import reference_window
-from auv_control.vehicle import load_vehicle
 
 LEONARD = load_vehicle('leonard')
 MS = 1_000_000  # ns
@@ -148,7 +148,7 @@ def test_without_a_reference_covering_the_sample_the_status_is_warn(node):
     node._on_imu(_imu(0))
     node._diagnostics(0, time.monotonic())
     assert node.pub_diag.msgs[-1].status[0].level == DiagnosticStatus.OK
-    from auv_control.reference_window import ReferenceWindows
+    from auv_control.guidance.reference_window import ReferenceWindows
     node.windows = ReferenceWindows()  # the reference is gone (e.g. no trajectory node)
     node._on_pressure(_pressure(10 * MS))
     node._on_imu(_imu(10 * MS))

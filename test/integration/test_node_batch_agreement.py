@@ -1,4 +1,4 @@
-"""The node suite in lockstep over real DDS and the batch core (`auv_sim.closed_loop.simulate`)
+"""The node suite in lockstep over real DDS and the batch core (`auv_sim.batch.closed_loop.simulate`)
 run the same closed loop: same scenario, seed, controller parameters (the params files the
 bringup passes), noise stream, plant profile and disturbances give the same ground truth and
 thrust commands to 1e-9, under `ideal` and under `pool` (hydrodynamic draw, thruster chain,
@@ -23,10 +23,10 @@ from harness import Listener, bringup, use_domain
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
+from auv_control.config.params import ControllerParams, params_from_flat, params_to_flat
+from auv_control.model.vehicle import load_vehicle
 from auv_control.nodes.common import stamp_to_ns
-from auv_control.params import ControllerParams, params_from_flat, params_to_flat
-from auv_control.vehicle import load_vehicle
-from auv_sim.closed_loop import LoopConfig, simulate
+from auv_sim.batch.closed_loop import LoopConfig, simulate
 from auv_sim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -43,7 +43,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
 from auv_control.analysis.bag import read_messages, read_run  # noqa: E402
-from auv_control.bag_format import (
+from auv_control.analysis.bag_format import (
     CONTRACT_TOPICS,  # noqa: E402
     LOG_TIME_RECEIVED,  # noqa: E402
     LOG_TIME_SIM,  # noqa: E402

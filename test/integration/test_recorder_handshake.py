@@ -18,7 +18,7 @@ from harness import ROOT, ros_env, use_domain
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 
-from auv_control.bag_format import MATCHED_TOPIC
+from auv_control.analysis.bag_format import MATCHED_TOPIC
 from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_LATCHED
 
 DOMAIN = 76

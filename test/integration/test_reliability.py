@@ -26,11 +26,11 @@ from test_suite import _set, errors
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_control.analysis.metrics import rmse
-from auv_control.model_kernels import P_ATM
+from auv_control.estimation.validation import hold_wrench
+from auv_control.model.dynamics_kernels import P_ATM
+from auv_control.model.vehicle import load_vehicle
 from auv_control.nodes.common import QOS_DATA, QOS_LATCHED, ns_to_stamp, stamp_to_ns
 from auv_control.nodes.convert import reference_window, wrench_to_array
-from auv_control.validation import hold_wrench
-from auv_control.vehicle import load_vehicle
 
 LEONARD = load_vehicle('leonard')
 TH = LEONARD.thrusters

@@ -57,7 +57,7 @@ def _start(ros_args: dict[str, list[str]], domain: int, log_dir: Path) -> dict[s
 
 
 def _handles_sigterm(pid: int) -> bool:
-    """True once the process catches SIGTERM (auv_control.stop's handler: Python's own start-up
+    """True once the process catches SIGTERM (auv_control.runtime.stop's handler: Python's own start-up
     installs none) or has ended."""
     try:
         status = Path(f'/proc/{pid}/status').read_text()
@@ -68,7 +68,7 @@ def _handles_sigterm(pid: int) -> bool:
 
 
 def _entered(procs: dict[str, subprocess.Popen], limit: float = 60.0) -> float:
-    """Wait until every process runs its entry point (the first instruction of `auv_control.entry`
+    """Wait until every process runs its entry point (the first instruction of `auv_control.runtime.entry`
     installs the handlers); the wall seconds waited. A signal before that lands in the
     interpreter's own start-up (runpy importing the package), which no program can handle."""
     t0 = time.monotonic()

@@ -12,11 +12,11 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_control.analysis.metrics import rmse
-from auv_control.kinematics import euler_from_quat
-from auv_control.law import tracking_error
+from auv_control.control.law import tracking_error
+from auv_control.guidance.reference_window import ReferenceWindows
+from auv_control.model.kinematics import euler_from_quat
 from auv_control.nodes.common import stamp_to_ns
 from auv_control.nodes.convert import quat_msg_to_array, window_to_arrays, wrench_to_array
-from auv_control.reference_window import ReferenceWindows
 
 TOPICS = {'odometry/ground_truth': Odometry, 'reference': MultiDOFJointTrajectory,
           'controller/wrench': WrenchStamped, 'thrusters/command': JointState,

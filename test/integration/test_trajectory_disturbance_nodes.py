@@ -32,7 +32,7 @@ from rclpy.task import Future  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
 
-from auv_control.kinematics import euler_from_quat, quat_from_euler, rotation_from_quat, wrap_angle  # noqa: E402
+from auv_control.model.kinematics import euler_from_quat, quat_from_euler, rotation_from_quat, wrap_angle  # noqa: E402
 from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, ns_to_stamp, stamp_to_ns  # noqa: E402
 from auv_sim.scenario import load_scenario  # noqa: E402
 

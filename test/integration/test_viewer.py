@@ -20,9 +20,9 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
-from auv_control.scenario import load_scenario
-from auv_control.urdf import robot_description
-from auv_control.vehicle import load_vehicle
+from auv_control.guidance.scenario import load_scenario
+from auv_control.model.urdf import robot_description
+from auv_control.model.vehicle import load_vehicle
 
 DOMAIN = 90
 WANTED = ('/odometry/ground_truth', '/tf', '/tf_static', '/robot_description', '/reference/path',
@@ -179,7 +179,7 @@ def test_a_foxglove_client_receives_decodable_channels_equal_to_the_bag(tmp_path
 
 def _viewer(*ros_args: str) -> subprocess.CompletedProcess:
     import sys
-    return subprocess.run([sys.executable, '-m', 'auv_control.entry', 'viewer', '--ros-args', *ros_args],
+    return subprocess.run([sys.executable, '-m', 'auv_control.runtime.entry', 'viewer', '--ros-args', *ros_args],
                           env=ros_env(DOMAIN + 1), capture_output=True, text=True, timeout=120)
 
 

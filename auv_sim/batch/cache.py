@@ -1,0 +1,98 @@
+"""The batch core as every process runs it: loaded from numba's on-disk cache.
+
+A prange kernel runs different machine code in the process that compiled it than in the
+processes that load it from the cache: the compiling process calls the parallel region's own
+library, a loading process the copy linked into the kernel's cached object, which LLVM has
+optimised a second time. Both are correct; their last bits differ where the second pass
+contracts other products into FMAs (the thruster_failure batch of test_ideal_unchanged: final
+states 2e-16 apart). So that a run's bits do not depend on whether its process was the first
+after a kernel edit, no process runs a batch core it compiled itself: `ensure_cached`
+compiles it in a separate process (``python -m auv_sim.warmup --batch-core``) when the cache
+does not hold it, and the caller then loads it (docs/performance.md). Every compile of it into
+one cache, the warm-up's too, holds `compile_lock`: a process that needs the core while another
+compiles it waits and loads it instead of compiling it a second time (the paper job beside the
+test session's background warm-up did).
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+import subprocess
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO
+
+#: set in the compiling process itself (``warmup --batch-core``): it compiles in-process
+COMPILING_ENV = 'AUV_BATCH_CORE_COMPILING'
+
+
+def _cache(dispatcher):
+    """numba's FunctionCache of a ``cache=True`` dispatcher, or None without a cache (private
+    attributes: numba is pinned, and test_batch_cache runs every one used here)."""
+    cache = getattr(dispatcher, '_cache', None)
+    return cache if cache is not None and hasattr(cache, '_cache_file') else None
+
+
+def is_cached(dispatcher) -> bool:
+    """True if the on-disk cache holds an entry of `dispatcher` for this CPU and source: its
+    index is fresh (the package stamp, `auv_control.runtime.jit.sources_stamp`) and a key carries this
+    codegen's magic tuple and the function's bytecode hash (numba's index key without the
+    signature: the batch core has one)."""
+    cache = _cache(dispatcher)
+    if cache is None:
+        return False
+    want = cache._index_key(None, dispatcher.targetctx.codegen())[1:]
+    return any(key[1:] == want for key in cache._cache_file._load_index())
+
+
+def _open_lock(cache) -> IO[str] | None:
+    """The lock file beside `cache` (a numba cache or None), or None if there is none to write."""
+    if cache is None:
+        return None
+    path = Path(cache._cache_path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        return open(path / 'batch_core.lock', 'a+')  # noqa: SIM115 (the caller holds it)
+    except OSError:
+        return None
+
+
+@contextmanager
+def compile_lock(dispatcher) -> Iterator[bool]:
+    """Hold the compile lock of `dispatcher`'s cache (a file beside it) in the block: the
+    processes that compile the batch core into one cache (`ensure_cached`'s, the warm-up's)
+    take turns, and the later ones find it cached. Yields False without a writable cache; a
+    process started by `ensure_cached` (COMPILING_ENV set: its parent holds the lock) yields
+    True at once."""
+    if os.environ.get(COMPILING_ENV):
+        yield True
+        return
+    lock = _open_lock(_cache(dispatcher))
+    if lock is None:
+        yield False
+        return
+    with lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        yield True
+
+
+def ensure_cached(dispatcher, command: list[str] | None = None) -> None:
+    """Make `dispatcher` load from the cache at its first call in this process: if the cache
+    does not hold it, run `command` (default ``python -m auv_sim.warmup --batch-core``), which
+    compiles it into the cache, with COMPILING_ENV set; under `compile_lock`, so that a process
+    that finds another compiling waits for it and loads. No-op if it has run in this process,
+    inside the compiling process, or without a writable cache; if the command fails, it
+    compiles here at its first call."""
+    if dispatcher.signatures or os.environ.get(COMPILING_ENV) or is_cached(dispatcher):
+        return
+    with compile_lock(dispatcher) as locked:
+        if not locked or is_cached(dispatcher):  # no cache; or compiled while this one waited
+            return
+        env = dict(os.environ, **{COMPILING_ENV: '1'})
+        cmd = command or [sys.executable, '-m', 'auv_sim.warmup', '--batch-core']
+        res = subprocess.run(cmd, env=env, check=False)
+    if res.returncode != 0 or not is_cached(dispatcher):
+        print(f'auv_sim: compiling {dispatcher.py_func.__qualname__} in a separate process failed '
+              f'(exit {res.returncode}); it compiles in this one', file=sys.stderr)
