@@ -3,7 +3,7 @@ and its gain laws, the sliding surface, PID, the model-based wrench of eq. 11, J
 saturation, one function each, composed into one control step (`control_step_t`).
 
 `auv_control.control.gsta` and `auv_control.control.law` delegate here (keeping their signatures); the
-controller step (`auv_control.estimation.estimator_kernels.controller_step_t`: estimation, then this
+controller step (`auv_control.control.step_kernels.controller_step_t`: estimation, then this
 law) is what the controller node and the batch core run. Estimation kernels:
 `auv_control.estimation.estimator_kernels`; allocation: `auv_control.allocation.allocator_kernels`. Conventions
 as in `auv_control.model.dynamics_kernels`: ``*_into`` kernels write into their output arguments, ``*_t``

@@ -1,5 +1,5 @@
 """One controller step on one sensor sample: depth-rate estimation, eta and eta_dot, then the
-control law. `auv_control.estimation.estimator_kernels.controller_step_into` runs it, the same sequence
+control law. `auv_control.control.step_kernels.controller_step_into` runs it, the same sequence
 (`controller_step_t`) that the batch core (and so the headless loop) runs per control period;
 the controller node calls `controller_step` below once per sample."""
 from __future__ import annotations
@@ -10,6 +10,7 @@ import numpy as np
 
 from auv_control.config.params import EstimatorParams
 from auv_control.control import law_kernels as K
+from auv_control.control import step_kernels as SK
 from auv_control.control.law import ControllerState, GainTable, Internals
 from auv_control.estimation import estimator_kernels as EK
 from auv_control.model.kinematics import cos_theta_checked, euler_from_quat
@@ -79,7 +80,7 @@ def controller_step(table: GainTable, model: VehicleParams, estimator: Estimator
     nxt = K.LawState(np.empty(6), np.empty(6), np.empty(6))
     inner = np.empty((6, 6))
     out = K.LawOut(np.empty(6), K.LawInternals(*inner), np.empty(6), np.empty(7))
-    EK.controller_step_into(table.law(model), estimator_record(estimator), x, K.ReferenceSample(*(f(r, dtype=float) for r in ref)),
+    SK.controller_step_into(table.law(model), estimator_record(estimator), x, K.ReferenceSample(*(f(r, dtype=float) for r in ref)),
                            sensors, pose, K.LawState(st.k1, st.lam, st.integral), nxt, out, float(dt), bool(adapt))
     state = ControllerState(*nxt) if adapt else st
     return StepResult(out.tau, EstimatorState(x), state, Internals(*inner), pose.eta, pose.eta_dot)

@@ -1,8 +1,6 @@
-"""Estimation from pressure and IMU as numba kernels (the depth observer, Levant's
-differentiator, eta and eta_dot from the sensors), and the controller step that composes
-them with the control law of `auv_control.control.law_kernels`: `controller_step_t`, which the
-controller node runs with one lane (`controller_step_into`, through `auv_control.control.step`) and
-the batch core with TILE lanes. `auv_control.estimation.estimator` delegates here.
+"""Estimation from pressure and IMU as numba kernels: the depth observer, Levant's
+differentiator, eta and eta_dot from the sensors (`estimate_t`, which the controller step of
+`auv_control.control.step_kernels` runs first). `auv_control.estimation.estimator` delegates here.
 """
 from __future__ import annotations
 
@@ -10,11 +8,10 @@ from collections import namedtuple
 
 from numba import njit
 
-from auv_control.control.law_kernels import control_step_t
 from auv_control.model.dynamics_kernels import PV_G
 from auv_control.model.kinematics_kernels import euler_s, euler_trig_s, rotation_wxyz_s, tzyx_s
 from auv_control.model.vecmath import sgn
-from auv_control.runtime.jit import JIT, JIT_INLINE, node_entries
+from auv_control.runtime.jit import JIT_INLINE, node_entries
 
 # Levant (2003) second-order differentiator constants (non-recursive form): lambda_2, lambda_1, lambda_0
 LEVANT_LAMBDA = (2.0, 2.12, 1.1)
@@ -129,19 +126,5 @@ def estimate_t(est, x, sensors, pv, dt, eta, eta_dot, trig, L):
         eta_from_sensors_l(eta[2 * L + l], eta_dot[2 * L + l], q, sensors.omega, eta, eta_dot, trig, l, L)
 
 
-@njit(**JIT_INLINE)
-def controller_step_t(law, est, x, ref, sensors, pose, state, nxt, out, dt, adapt, L):
-    """One step of the controller of L vehicles: `estimate_t` into pose (estimator state x
-    advanced in place), then `control_step_t` from `state` into `nxt` and `out`."""
-    estimate_t(est, x, sensors, law.pv, dt, pose.eta, pose.eta_dot, out.trig, L)
-    control_step_t(law, ref, pose.eta, pose.eta_dot, state, nxt, out, dt, adapt, True, L)
-
-
-@njit(**JIT)
-def controller_step_into(law, est, x, ref, sensors, pose, state, nxt, out, dt, adapt):
-    """`controller_step_t` of one vehicle (what the controller node runs per sample)."""
-    controller_step_t(law, est, x, ref, sensors, pose, state, nxt, out, dt, adapt, 1)
-
-
 # --- node entry points (`auv_control.runtime.jit.node_entries`) ------------------------------------------
-node_entries(globals(), ('eta_from_sensors_into', 'vertical_acceleration_k', 'controller_step_into'))
+node_entries(globals(), ('eta_from_sensors_into', 'vertical_acceleration_k'))

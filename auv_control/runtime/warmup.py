@@ -29,7 +29,7 @@ from auv_control.runtime.jit import compile_log  # numba's set-up only: compiles
 # kernel groups of the report, by the kernel's module, then (where a module holds several) by a
 # fragment of its name: the first row that matches
 GROUPS = (('batch core', 'auv_sim.batch.kernels', ('',)),
-          ('controller step (estimation, then the law)', 'auv_control.estimation.estimator_kernels', ('controller_step',)),
+          ('controller step (estimation, then the law)', 'auv_control.control.step_kernels', ('',)),
           ('estimation', 'auv_control.estimation.estimator_kernels', ('',)),
           ('control law', 'auv_control.control.law_kernels', ('',)),
           ('allocation', 'auv_control.allocation.allocator_kernels', ('',)),

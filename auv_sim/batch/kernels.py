@@ -1,7 +1,7 @@
 """The batch core's kernels: the closed-loop step of one tile of TILE vehicles in lane arrays
 (component c of vehicle l at c * TILE + l, `auv_sim.plant.kernels`), written once. `run_tile_k`
 runs, per control period: sensors (with the plant profile's sensor stages), the controller
-step (the one the controller node runs: `auv_control.estimation.estimator_kernels.controller_step_t`),
+step (the one the controller node runs: `auv_control.control.step_kernels.controller_step_t`),
 constrained allocation, the log, the profile's thruster chain (`auv_sim.plant.realism_kernels`), and
 the plant over the period (disturbances, thruster lag, RK4 substeps). The disturbances are
 those of the node suite's disturbance node (`auv_sim.nodes.disturbance`), which the lockstep
@@ -28,12 +28,8 @@ from auv_control.control.law_kernels import (
     ReferenceSample,
     gains_of,
 )
-from auv_control.estimation.estimator_kernels import (
-    EST_LEN,
-    Estimator,
-    Sensors,
-    controller_step_t,
-)
+from auv_control.control.step_kernels import controller_step_t
+from auv_control.estimation.estimator_kernels import EST_LEN, Estimator, Sensors
 from auv_control.model.dynamics_kernels import PV_G, PV_RHO, depth_from_pressure_k, lane_s
 from auv_control.model.kinematics import GIMBAL_TOL
 from auv_control.model.kinematics_kernels import euler_s, rotation_from_wxyz_into

@@ -32,7 +32,7 @@ def test_every_kernel_of_a_kernel_module_has_a_group_of_its_module(module):
 
 
 def test_groups_tell_the_controller_step_from_estimation_and_the_plant_parts_apart():
-    assert kernel_group('auv_control.estimation.estimator_kernels.controller_step_into__node').startswith('controller step')
+    assert kernel_group('auv_control.control.step_kernels.controller_step_into__node').startswith('controller step')
     assert kernel_group('auv_control.estimation.estimator_kernels.levant_k') == 'estimation'
     assert kernel_group('auv_sim.plant.kernels.imu_into') == 'sensors'
     assert kernel_group('auv_sim.plant.kernels.thruster_step_into') == 'thrusters'
