@@ -117,8 +117,8 @@ def warm_batch() -> None:
     """The batch core (one lane count: TILE, for every batch size)."""
     from auv_control.config.params import CONTROLLER_TYPES, params_from_flat
     from auv_control.model.vehicle import load_vehicle
-    from auv_sim.batch.closed_loop import LoopConfig
     from auv_sim.batch.core import TILE, BatchCase, simulate_batch
+    from auv_sim.batch.loop import LoopConfig
     from auv_sim.scenario import load_scenario
     sc = load_scenario('nominal')
     v = load_vehicle(sc.vehicle)

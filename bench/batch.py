@@ -38,8 +38,8 @@ def one(n: int, steps: int, threads: int, profile: str = 'ideal') -> dict:
     from auv_sim.scenario import load_scenario
     try:
         from auv_control.model.vehicle import load_vehicle
-        from auv_sim.batch.closed_loop import LoopConfig
         from auv_sim.batch.core import BatchCase, simulate_batch
+        from auv_sim.batch.loop import LoopConfig
     except ImportError:  # a --baseline checkout from before the batch core moved to auv_sim
         from auv_control.batch import BatchCase, simulate_batch  # type: ignore[no-redef]
         from auv_control.closed_loop import LoopConfig  # type: ignore[no-redef]

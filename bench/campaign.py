@@ -121,7 +121,7 @@ def main() -> None:
     ap.add_argument('--skip-ray', action='store_true')
     args = ap.parse_args()
     from auv_sim.campaigns.campaign_file import expand
-    from auv_sim.cli.campaign import tasks_of
+    from auv_sim.campaigns.runner import tasks_of
     print(f'load average {" ".join(f"{x:.2f}" for x in os.getloadavg())}', flush=True)
     cases = expand(campaign_cfg(args.cases, args.duration))
     tasks = tasks_of(cases, args.batch)

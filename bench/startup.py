@@ -90,7 +90,8 @@ t0 = time.perf_counter()
 importlib.import_module(sys.argv[1])
 out = {'import_cpu_s': cpu(), 'import_s': time.perf_counter() - t0}
 if sys.argv[2] == 'loop':
-    from auv_sim.batch.closed_loop import LoopConfig, simulate
+    from auv_sim.batch.loop import LoopConfig
+    from auv_sim.batch.closed_loop import simulate
     from auv_control.config.params import params_from_flat
     from auv_sim.scenario import load_scenario
     from auv_control.model.vehicle import load_vehicle

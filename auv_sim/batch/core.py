@@ -3,7 +3,7 @@
 Vehicles run TILE (16) at a time, side by side in lane arrays (component c of vehicle l at
 c * TILE + l, `auv_sim.plant.kernels`). `auv_sim.batch.kernels.run_tile_k` holds the closed
 loop's step order, written once: sensors, the controller step (depth observer or Levant,
-IAGSTA / AGSTA / GSTA / PID, eq. 11: `auv_control.estimation.estimator_kernels.controller_step_t`, which the
+IAGSTA / AGSTA / GSTA / PID, eq. 11: `auv_control.control.step_kernels.controller_step_t`, which the
 controller node runs with one lane), constrained allocation, thruster lag, pushes, waves,
 the Gauss-Markov current and plant RK4 with substeps. The disturbances are the node suite's
 (`auv_sim.nodes.disturbance`): evaluated once per control period at t_k from the state at t_k
@@ -48,7 +48,6 @@ from auv_control.guidance.trajectory import Reference
 from auv_control.model.dynamics_kernels import PV_LEN
 from auv_control.model.vehicle import VehicleParams
 from auv_sim.batch.cache import ensure_cached
-from auv_sim.batch.closed_loop import DEFAULT_LOOP, LoopConfig, LoopResult
 from auv_sim.batch.kernels import (
     C_LEN,
     LOG6,
@@ -64,6 +63,7 @@ from auv_sim.batch.kernels import (
     Vehicles,
     run_chunk_k,
 )
+from auv_sim.batch.loop import DEFAULT_LOOP, LoopConfig, LoopResult
 from auv_sim.disturbance.schedule import DisturbanceSchedule, pack_pushes
 from auv_sim.plant.kernels import stream_key_k
 from auv_sim.plant.plant import initial_state as plant_initial_state

@@ -32,7 +32,7 @@ from auv_control.analysis.spectrum import CHATTER_CUTOFF_HZ, rms_above
 from auv_control.analysis.statistics import gain_drift
 
 if TYPE_CHECKING:
-    from auv_sim.batch.closed_loop import LoopResult
+    from auv_sim.batch.loop import LoopResult
 
 METRIC_AXES = {'z': 2, 'psi': 5}
 CASE_COLUMNS = ('case', 'scenario', 'controller', 'seed', 'plant_profile', 'gains')
@@ -87,8 +87,8 @@ def _build(cases, duration):
     """BatchCases (or the exception building one raised), the scenario's reference and LoopConfig."""
     from auv_control.config.params import params_from_flat
     from auv_control.model.vehicle import load_vehicle
-    from auv_sim.batch.closed_loop import LoopConfig
     from auv_sim.batch.core import BatchCase
+    from auv_sim.batch.loop import LoopConfig
     from auv_sim.campaigns.campaign_file import plant_profile
     from auv_sim.disturbance.config import schedule_from_config
     from auv_sim.scenario import load_scenario

@@ -73,7 +73,7 @@ def plan(args: argparse.Namespace) -> Plan:
         profile = str(Path(profile).resolve())  # the nodes may run elsewhere
     sc.plant_profile(profile)  # a bad profile fails here, in one line
     if args.params_file:  # rclpy (imported with the node shells) only then: the node processes start sooner
-        from auv_control.nodes.common import check_params_file
+        from auv_control.config.params_file import check_params_file
         for f in args.params_file:
             check_params_file(f)
     scenario_path = sc.path

@@ -18,7 +18,8 @@ from auv_control.config.params import params_from_flat
 from auv_control.errors import ConfigError
 from auv_control.guidance.trajectory import Reference, Sinusoid, Waypoints
 from auv_control.model.vehicle import load_vehicle
-from auv_sim.batch.closed_loop import LoopConfig, simulate
+from auv_sim.batch.closed_loop import simulate
+from auv_sim.batch.loop import LoopConfig
 from auv_sim.plant.realism import check_vehicle, draw_plant, load_profile
 
 

@@ -4,7 +4,7 @@
 
 A Morris design (SALib) over the factors of the factor file (config/screening/paper_gap.yaml:
 plant-profile fields, case fields, the gain set), each design point a campaign variant run by
-both laws on the same K seeds of the `screening` set on every scenario (auv_sim.cli.campaign:
+both laws on the same K seeds of the `screening` set on every scenario (auv_sim.campaigns.runner:
 the batch core, locally or on a Ray cluster; DIR/campaign/cases.csv, a killed screening
 resumes on the same DIR). Writes DIR/points.csv (factor values and effects per point),
 DIR/indices.json (Morris mu, mu*, sigma per claim and factor), DIR/summary.md, DIR/summary.json,
@@ -48,8 +48,8 @@ def run_screening(s: Screening, out: str | Path, backend: str = 'local', address
                   workers: int | None = None, threads: int = 1, batch: int = 32, restart: bool = False,
                   progress: bool = True) -> ScreenRun:
     """Run (or resume) the screening's campaign in out/campaign and analyse it."""
+    from auv_sim.campaigns import runner as campaign
     from auv_sim.campaigns.campaign_file import expand
-    from auv_sim.cli import campaign
     from auv_sim.experiment.screen_report import claim_ids, effects, indices
     t0 = time.monotonic()
     X, points = design(s)

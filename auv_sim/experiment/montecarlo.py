@@ -50,8 +50,8 @@ def gains_from_params_file(path: str | Path, law: str) -> dict[str, Any]:
     import yaml
 
     from auv_control.config.node_params import ControllerNodeParams
+    from auv_control.config.params_file import check_params_file
     from auv_control.config.schema import from_flat
-    from auv_control.nodes.common import check_params_file
     check_params_file(str(path))
     data = yaml.safe_load(Path(path).read_text())
     flat: dict[str, Any] = {}
@@ -168,7 +168,7 @@ def run_montecarlo(n_seeds: int = 100, profile: str = 'ideal', gains: Mapping[st
     import numba
 
     from auv_sim.campaigns.campaign_task import run_task
-    from auv_sim.cli.campaign import tasks_of
+    from auv_sim.campaigns.runner import tasks_of
     from auv_sim.plant.realism import load_profile
     from auv_sim.scenario import load_scenario
     load_profile(profile)  # a bad name fails here, not as one failed row per case
@@ -200,7 +200,7 @@ def run_montecarlo(n_seeds: int = 100, profile: str = 'ideal', gains: Mapping[st
             mc.k1[(sc, law)] = k1
     for r in rows:
         r.pop('_k1', None)
-    from auv_sim.batch.closed_loop import DEFAULT_LOOP  # campaign_task's LoopConfig keeps its dt
+    from auv_sim.batch.loop import DEFAULT_LOOP  # campaign_task's LoopConfig keeps its dt
     dt = DEFAULT_LOOP.dt
     steps = next(iter(mc.k1.values())).shape[1] if mc.k1 else 0
     mc.t_gain = np.arange(steps) * GAIN_STEP * dt

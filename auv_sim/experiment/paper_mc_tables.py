@@ -117,7 +117,7 @@ def like_with_like(mc: MonteCarlo, tables: PaperTables) -> list[str]:
     """The paper's Tables I-IV beside ours on the same signals: tracking errors on the
     controller's pose (as the paper) and on the true pose, INT at our rate and as mean |tau|
     = INT / N; medians over the seeds, IAGSTA / AGSTA (ratio)."""
-    from auv_sim.batch.closed_loop import DEFAULT_LOOP
+    from auv_sim.batch.loop import DEFAULT_LOOP
     rate = 1.0 / DEFAULT_LOOP.dt
     rows = []
     for sc in ('nominal', 'parametric', 'pushes'):

@@ -22,7 +22,7 @@ from auv_control.analysis.metrics import iae, int_criterion, ise, rmse
 from auv_control.control.law import tracking_error
 
 if TYPE_CHECKING:
-    from auv_sim.batch.closed_loop import LoopResult
+    from auv_sim.batch.loop import LoopResult
 
 __all__ = ['SIGNAL_AXES', 'paper_signal_metrics']
 

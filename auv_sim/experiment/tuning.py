@@ -4,7 +4,7 @@ Every law gets the same search: `Budget.sobol` scrambled Sobol candidates in its
 (`SEARCH_SPACES`, inside the schema bounds; the law's defaults are candidate 0), then
 `Budget.rounds` local rounds of `Budget.per_round` Gaussian steps around the best point so
 far (radius halving each round), the same seeds, scenarios, duration and plant profile. Each
-round of all laws is one campaign (auv_sim.cli.campaign: the batch core, rows in
+round of all laws is one campaign (auv_sim.campaigns.runner: the batch core, rows in
 DIR/<round>/cases.csv, a killed tune resumes); a candidate's score is the mean of the
 objective `J` (`objective_weights`) over its training cases, a candidate with a failed case
 ranks last. The winner and the defaults are then run on held-out seeds. The seeds come from
@@ -244,7 +244,7 @@ def tune_all(out_dir: str | Path, spec: TuneSpec | None = None, workers: int | N
     """Tune every law of spec (default: all four on `pool`) and judge winner and defaults on the
     held-out seeds; campaign outputs go under out_dir/<round>/ (started again: resumes).
     Returns {law: LawResult}; write the files with auv_sim.experiment.tuning_files.write_outputs."""
-    from auv_sim.cli import campaign
+    from auv_sim.campaigns import runner as campaign
     spec = spec or TuneSpec()
     out = Path(out_dir)
     b = spec.budget

@@ -26,7 +26,8 @@ from sensor_msgs.msg import JointState
 from auv_control.config.params import ControllerParams, params_from_flat, params_to_flat
 from auv_control.model.vehicle import load_vehicle
 from auv_control.nodes.common import stamp_to_ns
-from auv_sim.batch.closed_loop import LoopConfig, simulate
+from auv_sim.batch.closed_loop import simulate
+from auv_sim.batch.loop import LoopConfig
 from auv_sim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]

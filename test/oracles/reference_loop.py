@@ -28,7 +28,7 @@ from auv_control.estimation.estimator import (
 from auv_control.guidance.trajectory import Reference
 from auv_control.model.kinematics import rotation_from_quat
 from auv_control.model.vehicle import VehicleParams
-from auv_sim.batch.closed_loop import DEFAULT_LOOP, LoopConfig, LoopResult
+from auv_sim.batch.loop import DEFAULT_LOOP, LoopConfig, LoopResult
 from auv_sim.plant.plant import NU, Q, eta_of, plant_dynamics, plant_step, specific_force
 from auv_sim.plant.plant import initial_state as plant_initial_state
 from auv_sim.plant.realism import (

@@ -128,7 +128,7 @@ def test_the_first_screen_shows_the_screenings_reason_or_not_screened(tmp_path):
 
 
 def test_the_paper_metrics_on_the_controllers_pose_wrap_yaw_and_divide_int_by_the_samples():
-    from auv_sim.batch.closed_loop import LoopResult
+    from auv_sim.batch.loop import LoopResult
     from auv_sim.experiment.paper_signals import paper_signal_metrics
     n = 200
     z = np.zeros((n, 6))

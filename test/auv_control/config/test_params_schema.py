@@ -20,7 +20,7 @@ from auv_control.config.params import (
 )
 from auv_control.config.schema import from_flat, to_flat
 from auv_control.errors import ConfigError
-from auv_sim.batch.closed_loop import LoopConfig
+from auv_sim.batch.loop import LoopConfig
 from auv_sim.node_params import NODE_SCHEMAS, SimulatorParams, node_params, params_file_findings, thruster_limits
 from auv_sim.plant.sensors import SensorNoise
 

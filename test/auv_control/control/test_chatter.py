@@ -67,7 +67,8 @@ def _hf_rms(t, x, f_c=1.0):
 def nominal_runs():
     from auv_control.config.params import params_from_flat
     from auv_control.model.vehicle import load_vehicle
-    from auv_sim.batch.closed_loop import LoopConfig, simulate
+    from auv_sim.batch.closed_loop import simulate
+    from auv_sim.batch.loop import LoopConfig
     from auv_sim.cli.closed_loop import paper_reference
     from auv_sim.plant.sensors import SensorNoise
     model = load_vehicle('leonard')

@@ -6,8 +6,8 @@ from reference_loop import reference_loop
 
 from auv_control.config.params import params_from_flat
 from auv_control.model.vehicle import load_vehicle
-from auv_sim.batch.closed_loop import LoopConfig
 from auv_sim.batch.core import BatchCase, simulate_batch
+from auv_sim.batch.loop import LoopConfig
 from auv_sim.plant.realism import load_profile
 from auv_sim.scenario import load_scenario
 

@@ -5,7 +5,8 @@ import pytest
 from auv_control.analysis.metrics import rmse
 from auv_control.config.params import params_from_flat
 from auv_control.model.vehicle import load_vehicle
-from auv_sim.batch.closed_loop import LoopConfig, simulate
+from auv_sim.batch.closed_loop import simulate
+from auv_sim.batch.loop import LoopConfig
 from auv_sim.cli.closed_loop import paper_reference
 
 

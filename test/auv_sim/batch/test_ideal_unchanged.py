@@ -37,8 +37,8 @@ def digests(final_x: dict[str, list] | None = None) -> dict[str, str]:
     `final_x` receives the final plant states per scenario."""
     from auv_control.config.params import params_from_flat
     from auv_control.model.vehicle import load_vehicle
-    from auv_sim.batch.closed_loop import LoopConfig
     from auv_sim.batch.core import BatchCase, simulate_batch
+    from auv_sim.batch.loop import LoopConfig
     from auv_sim.scenario import load_scenario
     out = {}
     for name in SCENARIOS:

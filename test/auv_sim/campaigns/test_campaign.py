@@ -9,10 +9,10 @@ import pytest
 import yaml
 
 from auv_control.errors import ConfigError
+from auv_sim.campaigns import runner as campaign
 from auv_sim.campaigns.campaign_file import expand, fingerprint
 from auv_sim.campaigns.campaign_store import CaseStore, same_rows
 from auv_sim.campaigns.campaign_task import COLUMNS, run_task
-from auv_sim.cli import campaign
 
 CFG = {'name': 't', 'duration': 2.0, 'scenarios': ['nominal'], 'seeds': [1, 2, 3, 4],
        'controllers': {'iagsta': {'grid': {'z.omega': [0.5, 1.0]}}, 'pid': {}},

@@ -10,9 +10,9 @@ from auv_control.analysis.spectrum import rms_above
 from auv_control.errors import ConfigError
 from auv_control.model.vehicle import load_vehicle
 from auv_sim.batch.core import case_plant
+from auv_sim.campaigns import runner as campaign
 from auv_sim.campaigns.campaign_file import check_campaign, expand, objective_value
 from auv_sim.campaigns.campaign_task import _build, run_task
-from auv_sim.cli import campaign
 from auv_sim.plant.realism import draw_plant, load_profile
 
 CFG = {'duration': 2.0, 'scenarios': ['nominal'], 'seeds': [3, 4], 'plant_profile': 'pool',

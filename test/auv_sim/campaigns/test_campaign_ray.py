@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
+from auv_sim.campaigns import runner as campaign
 from auv_sim.campaigns.campaign_store import same_rows
-from auv_sim.cli import campaign
 
 ray = pytest.importorskip('ray')
 from ray.cluster_utils import Cluster  # noqa: E402

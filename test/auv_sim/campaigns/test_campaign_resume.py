@@ -9,7 +9,7 @@ import time
 
 import yaml
 
-from auv_sim.cli import campaign
+from auv_sim.campaigns import runner as campaign
 
 # 12 cases, 2 per task on one worker: 6 tasks of 2 x 3000 steps, one after the other
 CFG = {'duration': 30.0, 'scenarios': ['nominal'], 'seeds': [1, 2, 3, 4, 5, 6],

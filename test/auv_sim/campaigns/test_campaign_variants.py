@@ -12,7 +12,7 @@ from auv_control.errors import ConfigError
 from auv_control.model.vehicle import load_vehicle
 from auv_sim.campaigns.campaign_file import check_campaign, expand
 from auv_sim.campaigns.campaign_task import GAIN_COLUMNS, _moved_plant, run_task
-from auv_sim.cli.campaign import tasks_of
+from auv_sim.campaigns.runner import tasks_of
 from auv_sim.plant.realism import draw_plant, load_profile
 from auv_sim.scenario import load_scenario
 

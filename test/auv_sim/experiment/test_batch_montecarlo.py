@@ -58,7 +58,7 @@ def test_a_params_file_gives_the_gains_of_its_law_and_refuses_what_the_batch_can
 
 def test_the_loop_result_error_is_tracking_error_on_every_row():
     from auv_control.control.law import tracking_error
-    from auv_sim.batch.closed_loop import LoopResult
+    from auv_sim.batch.loop import LoopResult
     rng = np.random.default_rng(3)
     eta, eta_d = rng.uniform(-7, 7, (50, 6)), rng.uniform(-7, 7, (50, 6))
     z = np.zeros((50, 6))
@@ -76,7 +76,8 @@ def test_a_monte_carlo_row_is_the_headless_loop_on_that_seed_and_plant(short_mc)
     from auv_control.analysis.metrics import rmse
     from auv_control.config.params import params_from_flat
     from auv_control.model.vehicle import load_vehicle
-    from auv_sim.batch.closed_loop import LoopConfig, simulate
+    from auv_sim.batch.closed_loop import simulate
+    from auv_sim.batch.loop import LoopConfig
     from auv_sim.scenario import load_scenario
     assert not short_mc.failed()
     sc = load_scenario('nominal')

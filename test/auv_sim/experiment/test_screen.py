@@ -86,7 +86,7 @@ def test_the_campaign_gives_each_point_its_profile_case_fields_and_gain_set():
     assert v0['damping_scale'] == 1.5 and v1['damping_scale'] == 0.5
     assert v0['gains']['iagsta'] and v0['gains']['agsta'] and v1['gains'] == {'iagsta': {}, 'agsta': {}}
     from auv_sim.campaigns.campaign_file import check_campaign, expand
-    from auv_sim.cli.campaign import tasks_of
+    from auv_sim.campaigns.runner import tasks_of
     check_campaign(cfg)
     cases = expand(cfg)
     assert len(cases) == 2 * 2 * 2 * 2
