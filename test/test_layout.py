@@ -133,11 +133,78 @@ def test_cycle_finds_a_cycle_and_only_a_cycle():
     assert cycle({'a': {'b', 'c'}, 'b': {'c'}, 'c': set()}) == []
 
 
-def test_the_command_line_modules_import_each_other_without_a_cycle():
-    paths = [p for pkg in PACKAGES for p in sorted((ROOT / pkg / 'cli').glob('*.py'))]
-    assert len(paths) > 3
+def test_no_two_modules_import_each_other_even_through_others():
+    paths = [p for pkg in PACKAGES for p in sources(pkg)]
     found = cycle(import_graph(paths))
     assert not found, 'import cycle: ' + ' -> '.join(found)
+
+
+_CORE = {'errors', 'config', 'runtime', 'model', 'estimation', 'control', 'allocation', 'guidance'}
+#: what each subpackage (or top-level module) may import, bottom up; a name of the other package
+#: is written in full. `runtime.jit` and `runtime.stop` import nothing of the package, so any
+#: module may import them (`RUNTIME_SHARED`); the rest of `runtime` (entry points, warm-up)
+#: imports the core to start or warm it up.
+ALLOWED: dict[str, set[str]] = {
+    'auv_control.errors': set(),
+    'auv_control.config': {'errors'},
+    'auv_control.model': {'errors', 'config'},
+    'auv_control.allocation': {'errors'},
+    'auv_control.estimation': {'errors', 'config', 'model'},
+    'auv_control.control': {'errors', 'config', 'model', 'estimation'},
+    'auv_control.guidance': {'errors', 'config', 'model'},
+    'auv_control.runtime': _CORE,
+    'auv_control.analysis': {'errors', 'config', 'model', 'guidance'},
+    'auv_control.nodes': _CORE | {'analysis', 'nodes'},
+    'auv_control.cli': {'errors', 'analysis'},
+    'auv_sim.plant': {'auv_control.errors', 'auv_control.config', 'auv_control.model'},
+    'auv_sim.disturbance': {'plant', 'auv_control.errors'},
+    'auv_sim.scenario': {'plant', 'disturbance', 'auv_control.errors', 'auv_control.guidance'},
+    'auv_sim.node_params': {'plant', 'auv_control.config'},
+    'auv_sim.batch': {'plant', 'disturbance', 'scenario'} | {f'auv_control.{s}' for s in _CORE},
+    'auv_sim.nodes': {'plant', 'disturbance', 'scenario', 'node_params'}
+                     | {f'auv_control.{s}' for s in _CORE | {'analysis', 'nodes'}},
+    'auv_sim.campaigns': {'auv_sim', 'plant', 'disturbance', 'scenario', 'batch', 'auv_control',
+                          'auv_control.errors', 'auv_control.config', 'auv_control.model', 'auv_control.analysis'},
+    'auv_sim.experiment': {'plant', 'disturbance', 'scenario', 'batch', 'campaigns', 'auv_control.errors',
+                           'auv_control.config', 'auv_control.model', 'auv_control.control', 'auv_control.analysis'},
+}
+RUNTIME_SHARED = {'auv_control.runtime.jit', 'auv_control.runtime.stop'}
+#: modules at a package's root and the command lines, which start things: any import of their package
+#: or of auv_control
+FREE = {'auv_sim.cli', 'auv_sim.entry', 'auv_sim.warmup'}
+
+
+def unit(module: str) -> str:
+    """The subpackage (or top-level module) a module belongs to: ``auv_control.model``."""
+    return '.'.join(module.split('.')[:2])
+
+
+def test_every_subpackage_imports_only_what_the_table_allows():
+    wrong, seen = [], set()
+    for pkg in PACKAGES:
+        for p in sources(pkg):
+            me = unit(module_name(p))
+            if me == pkg or me in FREE:
+                continue
+            seen.add(me)
+            allowed = {a if '.' in a or a in PACKAGES else f'{pkg}.{a}' for a in ALLOWED[me]} | {me}
+            for line, mod, _name in imports(p):
+                if mod.split('.')[0] not in PACKAGES or mod in RUNTIME_SHARED or mod.startswith(tuple(RUNTIME_SHARED)):
+                    continue
+                target = mod if mod in PACKAGES else unit(mod)
+                if target not in allowed:
+                    wrong.append(f'{p.relative_to(ROOT)}:{line}: {me} imports {mod}')
+    assert not wrong, 'imports the table (ALLOWED) does not allow:\n' + '\n'.join(wrong)
+    assert seen == set(ALLOWED), f'subpackages without a row, or rows without a subpackage: {seen ^ set(ALLOWED)}'
+
+
+def test_the_table_check_sees_a_wrong_import(tmp_path):
+    sub = tmp_path / 'auv_control' / 'model'
+    sub.mkdir(parents=True)
+    (sub / 'probe.py').write_text('from auv_control.control.law import GainTable\nfrom auv_control.runtime.jit import JIT\n')
+    found = [mod for _l, mod, _n in imports_under(sub / 'probe.py', tmp_path)]
+    assert unit('auv_control.control.law') not in {f'auv_control.{a}' for a in ALLOWED['auv_control.model']}
+    assert 'auv_control.runtime.jit' in found and 'auv_control.runtime.jit' in RUNTIME_SHARED
 
 
 
