@@ -11,10 +11,14 @@ and held over the period; a parametric change due in (t_{k-1}, t_k] acts from pl
 on, the sensors of t_k still seeing the plant of period k - 1. The headless loop
 (`auv_sim.closed_loop.simulate`) is this core with one vehicle. LLVM compiles the loops
 over the lanes to SIMD code. Tiles run in parallel (numba prange); N is padded to a
-multiple of TILE with copies of the last vehicle, without disturbances, that are dropped,
-also when N < TILE: the lane count is a compile-time constant of the kernels, and one lane
-count means one compile of the whole core (minutes) instead of two, for a short batch that
-runs one tile's SIMD work instead of N scalar loops.
+multiple of the tile width with copies of the last vehicle, without disturbances, that are
+dropped. The width is a compile-time constant of the kernels (one compile of the whole core
+per width): TILE lanes for a batch of NARROW_BELOW vehicles or more, one lane below that
+(`lane_count`), so that a one-vehicle run computes one vehicle, not a tile of 16 of which 15
+are padding. A vehicle's lanes run the same instructions at either width, so its trajectory
+is the same bits however many others run with it (test_batch). The one-lane core is compiled
+when a process first needs it (`auv_sim.batch_cache.ensure_cached`), so a job of large
+batches (the paper's Monte Carlo) never compiles it.
 
 This module packs the cases into the kernels' records (`auv_sim.batch_kernels`). Sensor
 noise is drawn inside the kernel from the counter-based stream of the case's seed
@@ -47,7 +51,7 @@ from auv_control.params import ControllerParams, EstimatorParams
 from auv_control.step import estimator_record
 from auv_control.trajectory import Reference
 from auv_control.vehicle import VehicleParams
-from auv_sim.batch_cache import ensure_cached
+from auv_sim.batch_cache import ensure_cached, is_cached, lane_count_of
 from auv_sim.batch_kernels import (
     C_LEN,
     LOG6,
@@ -70,11 +74,17 @@ from auv_sim.plant_kernels import stream_key_k
 from auv_sim.realism import check_vehicle, draw_plant, heading_noise, plant_thrusters, sensor_noise
 from auv_sim.realism_kernels import BIAS_ROWS, profile_record, sensor_state_len
 
-__all__ = ['BatchCase', 'BatchResult', 'simulate_batch']
+__all__ = ['BatchCase', 'BatchResult', 'lane_count', 'simulate_batch']
 
 TILE = 16  # vehicles per lane array: 2 SIMD words of 8 doubles, or 4 of 4; 8 lanes defeat LLVM's vectorizer
 # The lane count reaches the kernels as the length of a tuple `lanes`, so that it is a
-# compile-time constant there (one compiled kernel per lane count; the batch uses TILE only).
+# compile-time constant there (one compiled kernel per lane count: TILE and 1).
+NARROW_BELOW = 5  # fewer vehicles run one lane each: a 16-lane tile costs about 4.5 one-lane vehicles (AVX2)
+
+
+def lane_count(n: int) -> int:
+    """The tile width of a batch of n vehicles: 1 below NARROW_BELOW, else TILE."""
+    return 1 if n < NARROW_BELOW else TILE
 
 
 @dataclass(frozen=True)
@@ -126,6 +136,19 @@ def from_lanes(A: np.ndarray, L: int = TILE) -> np.ndarray:
     return A.reshape(nt, -1, L).transpose(0, 2, 1).reshape(nt * L, -1)
 
 
+def _compiled(width: int) -> bool:
+    """The batch core of this tile width is loaded in this process or held by the cache."""
+    return any(lane_count_of(sig) == width for sig in run_chunk_k.signatures) or is_cached(run_chunk_k, width)
+
+
+def _width(n: int) -> int:
+    """`lane_count(n)`, except that where only the TILE-wide core is compiled a small batch
+    runs at TILE lanes instead of compiling the one-lane core for it (a minute or two, for a
+    run of milliseconds); the same bits either way."""
+    L = lane_count(n)
+    return TILE if L == 1 and not _compiled(1) and _compiled(TILE) else L
+
+
 def _rows(objs: Sequence[Any], fn, key=id) -> np.ndarray:
     """np.array([fn(o) for o in objs]) computing fn once per distinct object (a campaign's
     cases share their models and gain tables)."""
@@ -158,31 +181,34 @@ def _noise_counts(noise, bias_walk: bool = False, heading: float | None = None) 
 
 
 def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopConfig = DEFAULT_LOOP,
-                   record: bool = True, chunk: int = 250, threads: int | None = None) -> BatchResult:
+                   record: bool = True, chunk: int = 250, threads: int | None = None,
+                   lanes: int | None = None) -> BatchResult:
     """Run every case for cfg.duration (cfg.seed and cfg.initial_eta are per case here).
 
     Shared by the batch: the reference, timing, noise levels, plant profile, depth-rate
     estimator, failed thrusters and the thruster layout (of the first case's plant). With record=False only the
-    final state is kept (memory O(N)); logs are (N, steps, ...) otherwise.
+    final state is kept (memory O(N)); logs are (N, steps, ...) otherwise. `lanes` sets the
+    tile width (1 or TILE; default `lane_count(N)`): the results are the same bits at either.
     """
     import numba
-    ensure_cached(run_chunk_k)  # every process runs the cached core (auv_sim.batch_cache)
+    L = _width(len(cases)) if lanes is None else lanes
+    if L not in (1, TILE):
+        raise ValueError(f'lanes must be 1 or {TILE}, got {L}')
+    ensure_cached(run_chunk_k, lanes=L)  # every process runs the cached core (auv_sim.batch_cache)
     before = numba.get_num_threads()
     # no more threads than tiles: an idle worker of the prange spins and, on a busy
     # machine, takes CPU from the one that works (N = 1 ran 7x slower with 2 threads)
-    L = TILE  # for any batch size (module docstring)
     tiles = -(-len(cases) // L)
     numba.set_num_threads(max(1, min(before if threads is None else threads, tiles)))
     try:
-        return _simulate_batch(cases, reference, cfg, record, chunk)
+        return _simulate_batch(cases, reference, cfg, record, chunk, L)
     finally:
         numba.set_num_threads(before)
 
 
 def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopConfig, record: bool,
-                    chunk: int) -> BatchResult:
+                    chunk: int, L: int) -> BatchResult:
     N = len(cases)
-    L = TILE
     Np = -(-N // L) * L
     pad = np.minimum(np.arange(Np), N - 1)  # padded vehicle -> case
     profile = cfg.plant_profile

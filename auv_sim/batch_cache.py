@@ -35,16 +35,24 @@ def _cache(dispatcher):
     return cache if cache is not None and hasattr(cache, '_cache_file') else None
 
 
-def is_cached(dispatcher) -> bool:
+def lane_count_of(sig) -> int | None:
+    """The tile width of a batch core signature: the length of its last argument, the tuple
+    `lanes` (None for a kernel without one)."""
+    args = getattr(sig, 'args', sig)
+    return getattr(args[-1], 'count', None) if isinstance(args, tuple) and args else None
+
+
+def is_cached(dispatcher, lanes: int | None = None) -> bool:
     """True if the on-disk cache holds an entry of `dispatcher` for this CPU and source: its
     index is fresh (the package stamp, `auv_control.jit.sources_stamp`) and a key carries this
-    codegen's magic tuple and the function's bytecode hash (numba's index key without the
-    signature: the batch core has one)."""
+    codegen's magic tuple and the function's bytecode hash (numba's index key), and, with
+    `lanes`, the signature of that tile width (the batch core has one signature per width)."""
     cache = _cache(dispatcher)
     if cache is None:
         return False
     want = cache._index_key(None, dispatcher.targetctx.codegen())[1:]
-    return any(key[1:] == want for key in cache._cache_file._load_index())
+    return any(key[1:] == want and (lanes is None or lane_count_of(key[0]) == lanes)
+               for key in cache._cache_file._load_index())
 
 
 def _open_lock(cache) -> IO[str] | None:
@@ -78,21 +86,23 @@ def compile_lock(dispatcher) -> Iterator[bool]:
         yield True
 
 
-def ensure_cached(dispatcher, command: list[str] | None = None) -> None:
-    """Make `dispatcher` load from the cache at its first call in this process: if the cache
-    does not hold it, run `command` (default ``python -m auv_sim.warmup --batch-core``), which
-    compiles it into the cache, with COMPILING_ENV set; under `compile_lock`, so that a process
-    that finds another compiling waits for it and loads. No-op if it has run in this process,
-    inside the compiling process, or without a writable cache; if the command fails, it
-    compiles here at its first call."""
-    if dispatcher.signatures or os.environ.get(COMPILING_ENV) or is_cached(dispatcher):
+def ensure_cached(dispatcher, command: list[str] | None = None, lanes: int | None = None) -> None:
+    """Make `dispatcher` (of tile width `lanes`, if given) load from the cache at its first call
+    in this process: if the cache does not hold it, run `command` (default ``python -m
+    auv_sim.warmup --batch-core [--lanes L]``), which compiles it into the cache, with
+    COMPILING_ENV set; under `compile_lock`, so that a process that finds another compiling
+    waits for it and loads. No-op if it has run in this process, inside the compiling process,
+    or without a writable cache; if the command fails, it compiles here at its first call."""
+    loaded = any(lanes is None or lane_count_of(sig) == lanes for sig in dispatcher.signatures)
+    if loaded or os.environ.get(COMPILING_ENV) or is_cached(dispatcher, lanes):
         return
     with compile_lock(dispatcher) as locked:
-        if not locked or is_cached(dispatcher):  # no cache; or compiled while this one waited
+        if not locked or is_cached(dispatcher, lanes):  # no cache; or compiled while this one waited
             return
         env = dict(os.environ, **{COMPILING_ENV: '1'})
-        cmd = command or [sys.executable, '-m', 'auv_sim.warmup', '--batch-core']
+        width = [] if lanes is None else ['--lanes', str(lanes)]
+        cmd = command or [sys.executable, '-m', 'auv_sim.warmup', '--batch-core', *width]
         res = subprocess.run(cmd, env=env, check=False)
-    if res.returncode != 0 or not is_cached(dispatcher):
+    if res.returncode != 0 or not is_cached(dispatcher, lanes):
         print(f'auv_sim: compiling {dispatcher.py_func.__qualname__} in a separate process failed '
               f'(exit {res.returncode}); it compiles in this one', file=sys.stderr)

@@ -9,7 +9,7 @@ misses the discovery deadlines of the tests).
 
 Passes: the headless loop over every scenario and controller; every public core function on
 node-like inputs (the controller's, `auv_control.warmup.warm_api`, and the plant's); with
-``--batch`` the batch core; and, with ``--suite``, one short composed suite run per scenario
+``--batch`` the batch core (both tile widths; ``--batch-core --lanes L`` one); and, with ``--suite``, one short composed suite run per scenario
 over DDS (a private domain, localhost only), which takes the nodes' own code paths with
 their own argument types. The batch core, the longest compile, runs in a second process
 beside the other passes (the machine's second core), which then start with allocation: the
@@ -113,19 +113,22 @@ def _warm_hardware(th, x, rng) -> None:
         hw.readings(101325.0, imu_reading(x, np.zeros(3), SensorNoise(), rng), rng, k)
 
 
-def warm_batch() -> None:
-    """The batch core (one lane count: TILE, for every batch size)."""
+def warm_batch(widths: tuple[int, ...] | None = None) -> None:
+    """The batch core at each tile width in `widths` (default both: TILE, and one lane for
+    the batches of fewer than `auv_sim.batch.NARROW_BELOW` vehicles)."""
     from auv_control.params import CONTROLLER_TYPES, params_from_flat
     from auv_control.vehicle import load_vehicle
-    from auv_sim.batch import TILE, BatchCase, simulate_batch
+    from auv_sim.batch import NARROW_BELOW, TILE, BatchCase, simulate_batch
     from auv_sim.closed_loop import LoopConfig
     from auv_sim.scenario import load_scenario
     sc = load_scenario('nominal')
     v = load_vehicle(sc.vehicle)
     cases = [BatchCase(model=v, plant=v, params=params_from_flat({'controller_type': c}), seed=i,
                        disturbance=sc.disturbance()) for i, c in enumerate(CONTROLLER_TYPES)]
-    with Phase(f'batch core, {TILE} lanes per tile'):
-        simulate_batch(cases, sc.reference(), LoopConfig(duration=0.05))
+    for width in widths or (TILE, 1):
+        with Phase(f'batch core, {width} lane{"s" if width > 1 else ""} per tile'):
+            n = NARROW_BELOW if width > 1 else 1
+            simulate_batch((cases * n)[:n], sc.reference(), LoopConfig(duration=0.05))
 
 
 def warm_api() -> None:
@@ -184,7 +187,8 @@ def main() -> int:
         with compile_lock(run_chunk_k):  # a process that needs the core meanwhile waits, then loads it
             os.environ[COMPILING_ENV] = '1'  # compiles the batch core here (auv_sim.batch_cache)
             announce(ROOT, quiet=True)
-            warm_batch()
+            lanes = sys.argv[sys.argv.index('--lanes') + 1:] if '--lanes' in sys.argv else []
+            warm_batch(tuple(int(w) for w in lanes) or None)
         return 0
     suite = '--suite' in sys.argv
     batch = '--batch' in sys.argv

@@ -178,3 +178,37 @@ def test_pool_profile_changes_the_run_and_ideal_does_not():
     assert np.abs(pool.logs['eta'] - ideal.logs['eta']).max() > 1e-4
     # 30 ms of thruster delay: the first 3 periods produce no thrust, whatever is commanded
     assert not pool.logs['thrust'][0, :4].any() and pool.logs['thrust_cmd'][0, :3].any()
+
+
+@pytest.mark.parametrize('name', ['current', 'parametric', 'pushes', 'thruster_failure'])
+def test_a_vehicles_bits_do_not_depend_on_the_tile_width(name):
+    # 17 vehicles run 16 lanes per tile (one full tile, one padded); 3 (one lane each, as set)
+    # and 1 (the width lane_count chooses): every vehicle's logs, final state and status are
+    # the same bits in each
+    from auv_sim.batch import TILE, lane_count
+    from auv_sim.batch_cache import lane_count_of
+    from auv_sim.batch_kernels import run_chunk_k
+    assert lane_count(17) == TILE and lane_count(3) == lane_count(1) == 1
+    controllers = ('iagsta', 'agsta', 'gsta', 'pid') * 4 + ('iagsta',)
+    sc, cfg, cases = _cases(name, controllers, duration=3.0)
+    wide = simulate_batch(cases, sc.reference(), cfg, chunk=97)
+    narrow = simulate_batch(cases[:3], sc.reference(), cfg, chunk=97, lanes=1)
+    alone = simulate_batch(cases[16:], sc.reference(), cfg, chunk=97)
+    assert {lane_count_of(s) for s in run_chunk_k.signatures} == {1, TILE}  # both widths ran
+    for i, got, j in [(i, narrow, i) for i in range(3)] + [(16, alone, 0)]:
+        for f in FIELDS:
+            assert got.logs[f][j].tobytes() == wide.logs[f][i].tobytes(), f'{name} {i} {f}'
+        assert got.x[j].tobytes() == wide.x[i].tobytes() and got.status[j] == wide.status[i]
+
+
+def test_a_small_batch_runs_one_lane_unless_only_the_wide_core_is_compiled(monkeypatch):
+    from auv_sim import batch
+    compiled = {1: True, batch.TILE: True}
+    monkeypatch.setattr(batch, '_compiled', lambda width: compiled[width])
+    assert [batch._width(n) for n in (1, batch.NARROW_BELOW - 1, batch.NARROW_BELOW, 100)] == [1, 1, 16, 16]
+    compiled[1] = False  # the one-lane core is not compiled for a batch that takes milliseconds
+    assert [batch._width(n) for n in (1, batch.NARROW_BELOW - 1, 100)] == [16, 16, 16]
+    compiled[batch.TILE] = False  # nothing compiled: the width that fits is
+    assert batch._width(1) == 1
+    with pytest.raises(ValueError, match='lanes must be 1 or 16'):
+        simulate_batch([], load_scenario('nominal').reference(), lanes=4)

@@ -119,3 +119,40 @@ def test_a_process_that_finds_another_compiling_waits_and_loads_its_kernel(tmp_p
         if driver is not None and driver.poll() is None:
             driver.kill()
     assert out.split() == ['False', 'True', '2.0', '1', '0'] and 'failed' not in err
+
+
+WIDTH_PROBE = '''
+from numba import njit
+
+from auv_control.jit import JIT
+
+
+@njit(**JIT)
+def probe(x, lanes):
+    return x + len(lanes)
+'''
+
+WIDTHS = '''
+import sys
+from widths_mod import probe
+from auv_sim.batch_cache import ensure_cached, is_cached
+before = [is_cached(probe, lanes=w) for w in (1, 4)]
+ensure_cached(probe, [sys.executable, '-c', 'raise SystemExit(3)'], lanes=1)  # cached: runs nothing
+print(before, probe(1.0, (0,)), [is_cached(probe, lanes=w) for w in (1, 4)], is_cached(probe))
+'''
+
+
+def test_the_cache_of_one_tile_width_is_not_taken_for_another(tmp_path):
+    # the batch core has one signature per tile width (the length of its tuple `lanes`)
+    (tmp_path / 'widths_mod.py').write_text(WIDTH_PROBE)
+    (tmp_path / 'widths.py').write_text(WIDTHS)
+    env = {**os.environ, 'PYTHONPATH': os.pathsep.join([str(tmp_path), str(ROOT)])}
+    env.pop('AUV_BATCH_CORE_COMPILING', None)
+
+    def run() -> str:
+        res = subprocess.run([sys.executable, 'widths.py'], cwd=tmp_path, env=env, check=True, capture_output=True,
+                             text=True)
+        return res.stdout.strip() + res.stderr
+    first = run()  # compiles width 1 here, after the failed command (no cache yet)
+    assert first.startswith('[False, False] 2.0 [True, False] True') and 'failed (exit 3)' in first
+    assert run() == '[True, False] 2.0 [True, False] True'  # loaded: the command did not run
