@@ -115,10 +115,11 @@ def _warm_hardware(th, x, rng) -> None:
 
 def warm_batch(widths: tuple[int, ...] | None = None) -> None:
     """The batch core at each tile width in `widths` (default both: TILE, and one lane for
-    the batches of fewer than `auv_sim.batch.NARROW_BELOW` vehicles)."""
+    the batches of fewer than `auv_sim.batch.NARROW_BELOW` vehicles), set explicitly: the
+    width a batch would choose depends on what is compiled already (`auv_sim.batch._width`)."""
     from auv_control.params import CONTROLLER_TYPES, params_from_flat
     from auv_control.vehicle import load_vehicle
-    from auv_sim.batch import NARROW_BELOW, TILE, BatchCase, simulate_batch
+    from auv_sim.batch import TILE, BatchCase, simulate_batch
     from auv_sim.closed_loop import LoopConfig
     from auv_sim.scenario import load_scenario
     sc = load_scenario('nominal')
@@ -127,8 +128,7 @@ def warm_batch(widths: tuple[int, ...] | None = None) -> None:
                        disturbance=sc.disturbance()) for i, c in enumerate(CONTROLLER_TYPES)]
     for width in widths or (TILE, 1):
         with Phase(f'batch core, {width} lane{"s" if width > 1 else ""} per tile'):
-            n = NARROW_BELOW if width > 1 else 1
-            simulate_batch((cases * n)[:n], sc.reference(), LoopConfig(duration=0.05))
+            simulate_batch(cases, sc.reference(), LoopConfig(duration=0.05), lanes=width)
 
 
 def warm_api() -> None:
