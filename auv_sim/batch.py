@@ -1,7 +1,7 @@
 """Batch core: N closed loops at once (own plant, model, gains, seed, disturbances each).
 
-Vehicles run TILE (16) at a time, side by side in lane arrays (component c of vehicle l at
-c * TILE + l, `auv_sim.plant_kernels`). `auv_sim.batch_kernels.run_tile_k` holds the closed
+Vehicles run in tiles of TILE (16) lanes, or of one for a small batch (below), side by side in
+lane arrays (component c of vehicle l at c * L + l in a tile of L lanes, `auv_sim.plant_kernels`). `auv_sim.batch_kernels.run_tile_k` holds the closed
 loop's step order, written once: sensors, the controller step (depth observer or Levant,
 IAGSTA / AGSTA / GSTA / PID, eq. 11: `auv_control.estimation_kernels.controller_step_t`, which the
 controller node runs with one lane), constrained allocation, thruster lag, pushes, waves,
@@ -18,7 +18,8 @@ per width): TILE lanes for a batch of NARROW_BELOW vehicles or more, one lane be
 are padding. A vehicle's lanes run the same instructions at either width, so its trajectory
 is the same bits however many others run with it (test_batch). The one-lane core is compiled
 when a process first needs it (`auv_sim.batch_cache.ensure_cached`), so a job of large
-batches (the paper's Monte Carlo) never compiles it.
+batches (the paper's Monte Carlo) never compiles it; where only the 16-lane core is compiled,
+a small batch runs on it rather than wait minutes for the other (`_width`).
 
 This module packs the cases into the kernels' records (`auv_sim.batch_kernels`). Sensor
 noise is drawn inside the kernel from the counter-based stream of the case's seed

@@ -9,8 +9,8 @@ misses the discovery deadlines of the tests).
 
 Passes: the headless loop over every scenario and controller; every public core function on
 node-like inputs (the controller's, `auv_control.warmup.warm_api`, and the plant's); with
-``--batch`` the batch core (both tile widths; ``--batch-core --lanes L`` one); and, with ``--suite``, one short composed suite run per scenario
-over DDS (a private domain, localhost only), which takes the nodes' own code paths with
+``--batch`` the batch core (16 lanes per tile; ``--batch-core --lanes W ...``: the tile
+widths W); and, with ``--suite``, one short composed suite run per scenario over DDS (a private domain, localhost only), which takes the nodes' own code paths with
 their own argument types. The batch core, the longest compile, runs in a second process
 beside the other passes (the machine's second core), which then start with allocation: the
 batch core loads that from the cache (`warm_allocation`). A stamp (a hash of the sources of both packages, Python and numba
@@ -114,9 +114,12 @@ def _warm_hardware(th, x, rng) -> None:
 
 
 def warm_batch(widths: tuple[int, ...] | None = None) -> None:
-    """The batch core at each tile width in `widths` (default both: TILE, and one lane for
-    the batches of fewer than `auv_sim.batch.NARROW_BELOW` vehicles), set explicitly: the
-    width a batch would choose depends on what is compiled already (`auv_sim.batch._width`)."""
+    """The batch core at each tile width in `widths` (default TILE only), set explicitly: the
+    width a batch would choose depends on what is compiled already (`auv_sim.batch._width`).
+    The one-lane core (batches of fewer than `auv_sim.batch.NARROW_BELOW` vehicles) is a
+    second compile of the core, 0.7-0.9x the first (docs/performance.md): a process compiles
+    it when its first batch is a small one (`ensure_cached`), or ``--batch-core --lanes 1``
+    here; the 16-lane core serves every batch meanwhile."""
     from auv_control.params import CONTROLLER_TYPES, params_from_flat
     from auv_control.vehicle import load_vehicle
     from auv_sim.batch import TILE, BatchCase, simulate_batch
@@ -126,7 +129,7 @@ def warm_batch(widths: tuple[int, ...] | None = None) -> None:
     v = load_vehicle(sc.vehicle)
     cases = [BatchCase(model=v, plant=v, params=params_from_flat({'controller_type': c}), seed=i,
                        disturbance=sc.disturbance()) for i, c in enumerate(CONTROLLER_TYPES)]
-    for width in widths or (TILE, 1):
+    for width in widths or (TILE,):
         with Phase(f'batch core, {width} lane{"s" if width > 1 else ""} per tile'):
             simulate_batch(cases, sc.reference(), LoopConfig(duration=0.05), lanes=width)
 

@@ -52,7 +52,11 @@ def one(n: int, steps: int, threads: int, profile: str = 'ideal', lanes: int = 0
     v = load_vehicle(sc.vehicle)
     p = params_from_flat({})
     cases = [BatchCase(model=v, params=p, seed=i) for i in range(n)]
-    width = {'lanes': lanes} if lanes else {}  # a checkout from before the tile width was chosen: none
+    try:  # the width for N, compiled if missing (a small batch would run at 16 lanes where only they are)
+        from auv_sim.batch import lane_count
+        width = {'lanes': lanes or lane_count(n)}
+    except ImportError:  # a checkout from before the tile width was chosen
+        width = {}
     simulate_batch(cases[:16], sc.reference(), LoopConfig(duration=0.05), record=False, threads=threads, **width)  # JIT
     if profile == 'ideal':
         cfg = LoopConfig(duration=steps * 0.01)

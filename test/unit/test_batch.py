@@ -180,8 +180,9 @@ def test_pool_profile_changes_the_run_and_ideal_does_not():
     assert not pool.logs['thrust'][0, :4].any() and pool.logs['thrust_cmd'][0, :3].any()
 
 
-@pytest.mark.parametrize('name', ['current', 'parametric', 'pushes', 'thruster_failure'])
-def test_a_vehicles_bits_do_not_depend_on_the_tile_width(name):
+@pytest.mark.parametrize('name, profile', [('current', 'ideal'), ('parametric', 'ideal'), ('pushes', 'ideal'),
+                                           ('thruster_failure', 'ideal'), ('nominal', 'pool')])
+def test_a_vehicles_bits_do_not_depend_on_the_tile_width(name, profile):
     # 17 vehicles run 16 lanes per tile (one full tile, one padded); 3 (one lane each, as set)
     # and 1 (the width lane_count chooses): every vehicle's logs, final state and status are
     # the same bits in each
@@ -191,6 +192,7 @@ def test_a_vehicles_bits_do_not_depend_on_the_tile_width(name):
     assert lane_count(17) == TILE and lane_count(3) == lane_count(1) == 1
     controllers = ('iagsta', 'agsta', 'gsta', 'pid') * 4 + ('iagsta',)
     sc, cfg, cases = _cases(name, controllers, duration=3.0)
+    cfg = LoopConfig(**{**cfg.__dict__, 'plant_profile': load_profile(profile)})
     wide = simulate_batch(cases, sc.reference(), cfg, chunk=97)
     narrow = simulate_batch(cases[:3], sc.reference(), cfg, chunk=97, lanes=1)
     alone = simulate_batch(cases[16:], sc.reference(), cfg, chunk=97)
