@@ -197,10 +197,11 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
         raise ValueError(f'lanes must be 1 or {TILE}, got {L}')
     ensure_cached(run_chunk_k, lanes=L)  # every process runs the cached core (auv_sim.batch_cache)
     before = numba.get_num_threads()
-    # no more threads than tiles: an idle worker of the prange spins and, on a busy
-    # machine, takes CPU from the one that works (N = 1 ran 7x slower with 2 threads)
-    tiles = -(-len(cases) // L)
-    numba.set_num_threads(max(1, min(before if threads is None else threads, tiles)))
+    # no more threads than 16-lane tiles' worth of vehicles: an idle worker of the prange spins
+    # and, on a busy machine, takes CPU from the one that works (N = 1 ran 7x slower with 2
+    # threads; 2 to 4 one-lane tiles on 2 threads cost 2-3x their CPU on one)
+    work = -(-len(cases) // TILE)
+    numba.set_num_threads(max(1, min(before if threads is None else threads, work)))
     try:
         return _simulate_batch(cases, reference, cfg, record, chunk, L)
     finally:
