@@ -1,8 +1,8 @@
 """Batch core: N closed loops at once (own plant, model, gains, seed, disturbances each).
 
-Vehicles run in tiles of TILE (16) lanes, or of one for a small batch (below), side by side in
-lane arrays (component c of vehicle l at c * L + l in a tile of L lanes, `auv_sim.plant_kernels`). `auv_sim.batch_kernels.run_tile_k` holds the closed
-loop's step order, written once: sensors, the controller step (depth observer or Levant,
+Vehicles run in tiles of TILE (16) lanes, or of one for a small batch (below), side by side
+in lane arrays (component c of vehicle l at c * L + l in a tile of L lanes,
+`auv_sim.plant_kernels`). `auv_sim.batch_kernels.run_tile_k` holds the closed loop's step order, written once: sensors, the controller step (depth observer or Levant,
 IAGSTA / AGSTA / GSTA / PID, eq. 11: `auv_control.estimation_kernels.controller_step_t`, which the
 controller node runs with one lane), constrained allocation, thruster lag, pushes, waves,
 the Gauss-Markov current and plant RK4 with substeps. The disturbances are the node suite's
@@ -189,7 +189,8 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
     Shared by the batch: the reference, timing, noise levels, plant profile, depth-rate
     estimator, failed thrusters and the thruster layout (of the first case's plant). With record=False only the
     final state is kept (memory O(N)); logs are (N, steps, ...) otherwise. `lanes` sets the
-    tile width (1 or TILE; default `lane_count(N)`): the results are the same bits at either.
+    tile width (1 or TILE; default `lane_count(N)`, or TILE where only that core is compiled:
+    `_width`); the results are the same bits at either.
     """
     import numba
     L = _width(len(cases)) if lanes is None else lanes
