@@ -9,8 +9,8 @@ misses the discovery deadlines of the tests).
 
 Passes: the headless loop over every scenario and controller; every public core function on
 node-like inputs (the controller's, `auv_control.runtime.warmup.warm_api`, and the plant's); with
-``--batch`` the batch core; and, with ``--suite``, one short composed suite run per scenario
-over DDS (a private domain, localhost only), which takes the nodes' own code paths with
+``--batch`` the batch core (16 lanes per tile; ``--batch-core --lanes W ...``: the tile
+widths W); and, with ``--suite``, one short composed suite run per scenario over DDS (a private domain, localhost only), which takes the nodes' own code paths with
 their own argument types. The batch core, the longest compile, runs in a second process
 beside the other passes (the machine's second core), which then start with allocation: the
 batch core loads that from the cache (`warm_allocation`). A stamp (a hash of the sources of both packages, Python and numba
@@ -113,8 +113,13 @@ def _warm_hardware(th, x, rng) -> None:
         hw.readings(101325.0, imu_reading(x, np.zeros(3), SensorNoise(), rng), rng, k)
 
 
-def warm_batch() -> None:
-    """The batch core (one lane count: TILE, for every batch size)."""
+def warm_batch(widths: tuple[int, ...] | None = None) -> None:
+    """The batch core at each tile width in `widths` (default TILE only), set explicitly: the
+    width a batch would choose depends on what is compiled already (`auv_sim.batch.core._width`).
+    The one-lane core (batches of fewer than `auv_sim.batch.core.NARROW_BELOW` vehicles) is a
+    second compile of the core, 0.7-0.9x the first (docs/performance.md): a process compiles
+    it when its first batch is a small one (`ensure_cached`), or ``--batch-core --lanes 1``
+    here; the 16-lane core serves every batch meanwhile."""
     from auv_control.config.params import CONTROLLER_TYPES, params_from_flat
     from auv_control.model.vehicle import load_vehicle
     from auv_sim.batch.core import TILE, BatchCase, simulate_batch
@@ -124,8 +129,9 @@ def warm_batch() -> None:
     v = load_vehicle(sc.vehicle)
     cases = [BatchCase(model=v, plant=v, params=params_from_flat({'controller_type': c}), seed=i,
                        disturbance=sc.disturbance()) for i, c in enumerate(CONTROLLER_TYPES)]
-    with Phase(f'batch core, {TILE} lanes per tile'):
-        simulate_batch(cases, sc.reference(), LoopConfig(duration=0.05))
+    for width in widths or (TILE,):
+        with Phase(f'batch core, {width} lane{"s" if width > 1 else ""} per tile'):
+            simulate_batch(cases, sc.reference(), LoopConfig(duration=0.05), lanes=width)
 
 
 def warm_api() -> None:
@@ -184,7 +190,8 @@ def main() -> int:
         with compile_lock(run_chunk_k):  # a process that needs the core meanwhile waits, then loads it
             os.environ[COMPILING_ENV] = '1'  # compiles the batch core here (auv_sim.batch.cache)
             announce(ROOT, quiet=True)
-            warm_batch()
+            lanes = sys.argv[sys.argv.index('--lanes') + 1:] if '--lanes' in sys.argv else []
+            warm_batch(tuple(int(w) for w in lanes) or None)
         return 0
     suite = '--suite' in sys.argv
     batch = '--batch' in sys.argv

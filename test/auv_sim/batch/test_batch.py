@@ -5,10 +5,10 @@ import pytest
 from reference_loop import reference_loop
 
 from auv_control.config.params import params_from_flat
-from auv_control.model.vehicle import load_vehicle
-from auv_sim.batch.core import BatchCase, simulate_batch
-from auv_sim.batch.loop import LoopConfig
-from auv_sim.plant.realism import load_profile
+from auv_control.model.dynamics.vehicle import load_vehicle
+from auv_sim.batch.core.core import BatchCase, simulate_batch
+from auv_sim.batch.core.loop import LoopConfig
+from auv_sim.plant.plant.realism import load_profile
 from auv_sim.scenario import load_scenario
 
 FIELDS = ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'lam', 'tau', 'unmet',
@@ -98,7 +98,7 @@ def test_full_tiles_equal_the_reference_loop(name):
 def test_vehicle_at_the_euler_singularity_stops_alone():
     import dataclasses
 
-    from auv_sim.plant.plant import initial_state
+    from auv_sim.plant.plant.plant import initial_state
     sc, cfg, cases = _cases('nominal', ('iagsta',) * 17, duration=2.0)
     cfg = dataclasses.replace(cfg, noise=dataclasses.replace(cfg.noise, attitude=0.0))  # theta sensed exactly
     bad = (0.0, 0.0, 0.5, 0.0, np.pi / 2, 0.0)
@@ -121,7 +121,7 @@ def test_a_batch_leaves_its_cases_as_they_were():
 
 @pytest.mark.parametrize('name', ['nominal', 'pushes', 'parametric', 'current', 'thruster_failure'])
 def test_batch_equals_the_reference_loop_under_the_pool_profile(name):
-    # the profile's stages in the kernel = the numpy functions of auv_sim.plant.realism in the
+    # the profile's stages in the kernel = the numpy functions of auv_sim.plant.plant.realism in the
     # reference loop; cases without a plant get the profile's hydrodynamic draw of their seed
     # (drawn again around the changed parameters after a parametric change)
     pool = load_profile('pool')
@@ -178,3 +178,39 @@ def test_pool_profile_changes_the_run_and_ideal_does_not():
     assert np.abs(pool.logs['eta'] - ideal.logs['eta']).max() > 1e-4
     # 30 ms of thruster delay: the first 3 periods produce no thrust, whatever is commanded
     assert not pool.logs['thrust'][0, :4].any() and pool.logs['thrust_cmd'][0, :3].any()
+
+
+@pytest.mark.parametrize('name, profile', [('current', 'ideal'), ('parametric', 'ideal'), ('pushes', 'ideal'),
+                                           ('thruster_failure', 'ideal'), ('nominal', 'pool')])
+def test_a_vehicles_bits_do_not_depend_on_the_tile_width(name, profile):
+    # 17 vehicles run 16 lanes per tile (one full tile, one padded); 3 (one lane each, as set)
+    # and 1 (the width lane_count chooses): every vehicle's logs, final state and status are
+    # the same bits in each
+    from auv_sim.batch.cache import lane_count_of
+    from auv_sim.batch.core import TILE, lane_count
+    from auv_sim.batch.kernels import run_chunk_k
+    assert lane_count(17) == TILE and lane_count(3) == lane_count(1) == 1
+    controllers = ('iagsta', 'agsta', 'gsta', 'pid') * 4 + ('iagsta',)
+    sc, cfg, cases = _cases(name, controllers, duration=3.0)
+    cfg = LoopConfig(**{**cfg.__dict__, 'plant_profile': load_profile(profile)})
+    wide = simulate_batch(cases, sc.reference(), cfg, chunk=97)
+    narrow = simulate_batch(cases[:3], sc.reference(), cfg, chunk=97, lanes=1)
+    alone = simulate_batch(cases[16:], sc.reference(), cfg, chunk=97)
+    assert {lane_count_of(s) for s in run_chunk_k.signatures} == {1, TILE}  # both widths ran
+    for i, got, j in [(i, narrow, i) for i in range(3)] + [(16, alone, 0)]:
+        for f in FIELDS:
+            assert got.logs[f][j].tobytes() == wide.logs[f][i].tobytes(), f'{name} {i} {f}'
+        assert got.x[j].tobytes() == wide.x[i].tobytes() and got.status[j] == wide.status[i]
+
+
+def test_a_small_batch_runs_one_lane_unless_only_the_wide_core_is_compiled(monkeypatch):
+    from auv_sim.batch import core as batch
+    compiled = {1: True, batch.TILE: True}
+    monkeypatch.setattr(batch, '_compiled', lambda width: compiled[width])
+    assert [batch._width(n) for n in (1, batch.NARROW_BELOW - 1, batch.NARROW_BELOW, 100)] == [1, 1, 16, 16]
+    compiled[1] = False  # the one-lane core is not compiled for a batch that takes milliseconds
+    assert [batch._width(n) for n in (1, batch.NARROW_BELOW - 1, 100)] == [16, 16, 16]
+    compiled[batch.TILE] = False  # nothing compiled: the width that fits is
+    assert batch._width(1) == 1
+    with pytest.raises(ValueError, match='lanes must be 1 or 16'):
+        simulate_batch([], load_scenario('nominal').reference(), lanes=4)
