@@ -1,10 +1,41 @@
-"""ament_python package auv_control (also installable with pip)."""
+"""ament_python package auv_control (also installable with pip).
+
+The node executables are the launchers in scripts/ (signals blocked from the interpreter's
+first instruction; docs/runtime.md), not console-script wrappers. `setup.py install` into
+its final prefix (what `colcon build` runs; not a wheel's or a package's staging root)
+then compiles the node path's numba kernels into the install's cache, so that the first
+launch loads them (docs/colcon.md; AUV_BUILD_WARMUP=0 skips it).
+"""
 import os
+import subprocess
+import sys
+import tempfile
 from glob import glob
 
 from setuptools import find_packages, setup
+from setuptools.command.install import install
 
 PACKAGE = 'auv_control'
+NODE_EXECUTABLES = ('simulator', 'trajectory', 'disturbance', 'controller', 'allocator', 'recorder', 'replay',
+                    'viewer')
+
+
+class InstallAndWarm(install):
+    """`install`, then `python -m auv_sim.warmup` on the installed packages (their cache)."""
+
+    def run(self):
+        super().run()
+        if self.root or os.environ.get('AUV_BUILD_WARMUP', '1') == '0':
+            return
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join([self.install_lib, os.environ.get('PYTHONPATH', '')]))
+        env.pop('NUMBA_CACHE_DIR', None)  # the install's own cache, where its nodes look
+        print(f'compiling the numba kernels of the nodes into {self.install_lib} (once per build; '
+              'AUV_BUILD_WARMUP=0 skips it) ...', flush=True)
+        with tempfile.TemporaryDirectory() as cwd:  # not the source tree: the installed packages
+            code = subprocess.call([sys.executable, '-m', 'auv_sim.warmup'], cwd=cwd, env=env)
+        if code != 0:
+            print(f'warning: the numba warm-up exited {code}: the nodes compile at their first launch',
+                  file=sys.stderr)
 
 
 def tree(src: str) -> list[tuple[str, list[str]]]:
@@ -27,6 +58,8 @@ setup(
         *tree('config'),
         ('share/' + PACKAGE + '/launch', glob('launch/*.py')),
     ],
+    scripts=[f'scripts/{exe}' for exe in NODE_EXECUTABLES],
+    cmdclass={'install': InstallAndWarm},
     install_requires=['setuptools'],
     extras_require={'test': ['pytest']},
     zip_safe=True,
@@ -36,14 +69,6 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'simulator = auv_sim.entry:simulator',
-            'trajectory = auv_control.entry:trajectory',
-            'disturbance = auv_sim.entry:disturbance',
-            'controller = auv_control.entry:controller',
-            'allocator = auv_control.entry:allocator',
-            'recorder = auv_control.entry:recorder',
-            'replay = auv_control.entry:replay',
-            'viewer = auv_control.entry:viewer',
             'bringup = auv_sim.cli.bringup:main',
             'analyze = auv_control.cli.analyze:main',
             'paper = auv_sim.cli.paper:main',

@@ -57,14 +57,14 @@ class AllocatorNode(Node):
         self.match_report = MatchReport(self, subscribers_matched((self.pub_cmd, self.pub_unmet)))
         self.create_subscription(WrenchStamped, 'controller/wrench', self._on_wrench, QOS_DATA_IN)
         self.create_timer(TICK, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.kernels_loaded = False
+        self.started = False
+        load_kernels(self, 'the allocation', self._warm_kernels)  # while discovery runs
 
     def _warm_kernels(self) -> None:
         """A wrench's path on made-up wrenches, results discarded (kernel_load): a feasible
-        one and one beyond the limits (the bounded solver). Run at the first wrench, not in
-        the constructor: the first control step does not wait for the allocation, and on two
-        shared cores its load (0.55 CPU s; a compile of 20 CPU s on a cold start) would delay
-        the simulator's and the controller's start (docs/performance.md, start-up)."""
+        one and one beyond the limits (the bounded solver). In the constructor, so that a
+        compile holds step 0 (the start-up handshake) instead of stalling the loop after it
+        and tripping the controller's and this node's watchdogs."""
         for tau in (np.zeros(6), np.full(6, 1e4)):
             res = self.alloc.allocate(tau, failed=self.failed)
             guard_thrust(res.thrust, self.th.f_min, self.th.f_max, self.failed)
@@ -99,11 +99,10 @@ class AllocatorNode(Node):
             self.get_logger().warn(f'non-finite wrench rejected ({self.rejected} so far)',
                                    throttle_duration_sec=1.0)
             return
-        if not self.kernels_loaded:
-            self.kernels_loaded = True
+        if not self.started:
+            self.started = True
             self.match_report.stop()  # step 0 is out: the start-up handshake is over
-            load_kernels(self, 'the allocation', self._warm_kernels)
-        self.last_wrench_wall = time.monotonic()  # after the load: its seconds are no wrench timeout
+        self.last_wrench_wall = time.monotonic()  # the wrench timeout is armed by the first wrench
         if self.timed_out:
             self.timed_out = False
             self.get_logger().info('wrenches again: thrust commands resumed')

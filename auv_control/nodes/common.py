@@ -17,7 +17,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from auv_control.errors import ConfigError
 from auv_control.nodes import priority
-from auv_control.nodes.kernel_load import CompileReport
+from auv_control.nodes.kernel_load import CompileReport, track_compiles
 from auv_control.paths import config_dir, yaml_error_line  # noqa: F401 (config_dir re-exported)
 from auv_control.stop import STOP
 
@@ -215,6 +215,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
     participant announced every 0.2 s for its first 30 s, docs/runtime.md)."""
     STOP.defer = defer_signals
     STOP.install()
+    track_compiles()  # a signal during a compile ends the process at once (auv_control.stop)
     if STOP.requested:  # signalled while the node's modules were imported
         return 0
     argv = args if args is not None else sys.argv

@@ -3,14 +3,16 @@
 A numba kernel is loaded from the on-disk cache (or compiled, after an install or a kernel
 edit) at its first call. The first one a process loads also builds numba's CPU target
 (0.4-0.5 s of CPU). Called from a message callback, that time lies between the
-simulator's first step and the node's first answer. A node that step 0 waits for (the
-controller; the simulator for step 0's sensors; the disturbance node) calls `load_kernels`
-at the end of its constructor instead, with a function that calls its per-message kernels
-once on made-up inputs (results discarded, no state changed). Its endpoints are created by then, so
-discovery and the simulator's start-up handshake run in the middleware's threads while the
-kernels load. Kernels needed only later (the allocation, a plant step) are loaded the same
-way at their first message: on two shared cores, loading them before step 0 takes CPU from
-the nodes that step 0 waits for (docs/performance.md, start-up).
+simulator's first step and the node's first answer. Every node calls `load_kernels` at the end of its constructor instead,
+with a function that calls its per-message kernels once on made-up inputs (results
+discarded, no state changed): the controller, the disturbance node, the allocator, and the
+simulator both step 0's kernels and a step's. Its endpoints are created by then, so discovery
+runs in the middleware's threads while the kernels load, and the node reports on the start-up
+handshake only after its kernels are loaded (`auv_control.nodes.match_report`): a node that
+compiles (after a kernel edit, or into an install whose cache `colcon build` could not fill)
+holds step 0 until it is done, and no watchdog downstream sees a compile as a partner gone
+silent. `track_compiles` lets a signal during a compile end the process at once
+(`auv_control.stop`).
 
 A node that compiles says so (`CompileReport`, around the node's construction in
 `auv_control.nodes.common.run_node` and around each `load_kernels` outside it): at the first
@@ -91,15 +93,39 @@ class CompileReport:
                     f'({parts}; once per install or kernel edit, cached for the next start)')
 
 
+def track_compiles() -> None:
+    """Count the numba compiles in progress in `auv_control.stop.STOP.compiling` (once per
+    process; nothing without numba)."""
+    if 'numba' not in sys.modules or getattr(track_compiles, 'done', False):
+        return
+    from numba.core import event
+
+    from auv_control.stop import STOP
+
+    class Count(event.Listener):
+        def on_start(self, ev) -> None:
+            STOP.compiling += 1
+            if STOP.requested:  # signalled inside `STOP.hold` before this compile began
+                STOP._exit_if_compiling()
+
+        def on_end(self, ev) -> None:
+            STOP.compiling -= 1
+
+    event.register('numba:compile', Count())
+    track_compiles.done = True  # type: ignore[attr-defined]
+
+
 def load_kernels(node, group: str, warm: Callable[[], object]) -> None:
     """Run ``warm()`` (calls of the node's kernels) now. ``group`` names the kernels in the
     compile lines (e.g. 'the controller step'); inside the construction's report it names
     them there."""
+    from auv_control.stop import STOP
     if _ACTIVE:
         if not _ACTIVE[-1].said:
             _ACTIVE[-1].name, _ACTIVE[-1].group = node.get_name(), group
-        warm()
+        with STOP.hold():  # a signal: SystemExit after the calls, not inside numba's C helpers
+            warm()
         return
-    with CompileReport(node.get_name(), group) as report:
+    with CompileReport(node.get_name(), group) as report, STOP.hold():
         warm()
     report.done(node.get_logger())

@@ -7,6 +7,11 @@ both sides on MATCHED_TOPIC (latched JSON, republished on change): `matched`, pu
 subscriptions have matched (the recorder); `subscribers`, subscriptions its publishers have
 matched (the controller, the allocator, the disturbance node). The simulator takes step 0
 once every count reaches the graph's (auv_sim/nodes/start_gate.py).
+
+A report is first published when the node is created, with ``"loading": true`` and no counts:
+the node is still being built (its numba kernels load, or compile, at the end of its
+constructor: kernel_load). The simulator waits for such a node however long it takes
+(a compile takes minutes on a loaded machine), and the counts follow once it spins.
 """
 from __future__ import annotations
 
@@ -44,12 +49,16 @@ class MatchReport:
         self._pub = node.create_publisher(String, MATCHED_TOPIC, QOS_LATCHED)
         self._seen: Counts | None = None
         self._timer = node.create_timer(MATCHED_PERIOD, self.check, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._publish({'loading': True})  # until the first check (the node spins: it is built)
+
+    def _publish(self, body: dict) -> None:
+        self._pub.publish(String(data=json.dumps({'node': self.node.get_fully_qualified_name(), **body})))
 
     def check(self) -> None:
         counts = self.counts()
         if counts != self._seen:
             self._seen = counts
-            self._pub.publish(String(data=json.dumps({'node': self.node.get_fully_qualified_name(), **counts})))
+            self._publish(counts)
 
     def stop(self) -> None:
         """No more checks (the last report stays latched)."""

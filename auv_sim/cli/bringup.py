@@ -171,7 +171,12 @@ def run(args: argparse.Namespace) -> int:
         for exe in order:  # the entry points: signals handled from the first instruction, no finalisation
             cmd = [sys.executable, '-m', 'auv_sim.entry', exe, '--ros-args', *p.ros_args[exe]]
             out = open(log_dir / f'{exe}.log', 'w')
-            procs[exe] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env)
+            # signals blocked for the child until its entry point handles them (auv_control.stop)
+            held = signal.pthread_sigmask(signal.SIG_BLOCK, (signal.SIGINT, signal.SIGTERM))
+            try:
+                procs[exe] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env)
+            finally:
+                signal.pthread_sigmask(signal.SIG_SETMASK, held)
         code = procs['simulator'].wait(timeout=args.timeout)
     except subprocess.TimeoutExpired:
         print(f'bringup: simulator did not finish within {args.timeout} s; stopping', file=sys.stderr)

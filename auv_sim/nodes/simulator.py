@@ -62,7 +62,7 @@ from auv_sim.nodes.sim_messages import (
     simulator_diagnostics,
 )
 from auv_sim.nodes.start_gate import StartGate
-from auv_sim.nodes.warm import warm_step_kernels
+from auv_sim.nodes.warm import warm_kernels
 from auv_sim.plant import P, Q, initial_state, plant_dynamics, plant_step, specific_force
 from auv_sim.realism import draw_plant, heading_noise, plant_thrusters, sensor_noise
 from auv_sim.scenario import load_scenario
@@ -137,7 +137,8 @@ class SimulatorNode(Node):
         self.create_subscription(Vector3Stamped, 'disturbance/current', self._on_current, QOS_DATA_IN)
         tick = self.period if self.mode == 'realtime' else 0.05
         self.create_timer(tick, self._on_timer)
-        load_kernels(self, 'the sensors', lambda: warm_step_kernels(self))  # step 0's; while discovery runs
+        # step 0's kernels and a step's, while discovery runs: a compile holds step 0 (kernel_load)
+        load_kernels(self, 'the plant and sensors', lambda: warm_kernels(self))
         self.get_logger().info(f'{self.mode} simulation of {self.nominal.name}, scenario '
                                f'{self.scenario.name}, plant profile {self.profile.name}, {self.duration:g} s')
 
@@ -295,8 +296,6 @@ class SimulatorNode(Node):
             self._advance()
 
     def _advance(self) -> None:
-        if self.k == 0:  # the step's kernels load here: earlier, they slow the nodes' start (docs/performance.md)
-            load_kernels(self, 'the plant and thrusters', lambda: warm_step_kernels(self, advance=True))
         th = self.plant_thrusters
         h = self.period / self.substeps
         x = self.x

@@ -7,7 +7,8 @@ other too), and every node reporting on MATCHED_TOPIC (auv_control/nodes/match_r
 matched both ways what the graph shows: a recorder every publisher of the topics it records,
 the controller, allocator and disturbance node every subscriber of their outputs (so that
 their answers to step 0 reach the bag). After MATCH_TIMEOUT wall s the run starts anyway,
-with a warning.
+with a warning; that time counts from the moment no reporting node says it is still loading
+its kernels (a compile holds step 0 as long as it takes).
 """
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ MATCH_TIMEOUT = 30.0  # wall s the start waits for subscribers seen in the graph
 # time (on localhost, tens of ms). A pair that has not matched yet only costs a re-send of the
 # step (the handshake answers it again): the run is the same.
 START_SETTLE = 0.3
+SAY_LOADING = 2.0  # wall s a node may load its kernels before the wait is logged (a compile)
 SIDES = ('matched', 'subscribers')  # the two sides of a report
 # latched, but deep: each reporter keeps its last report, and a depth-1 reader would keep only
 # the last of several reports that arrive together (one reporter's would be lost)
@@ -44,14 +46,20 @@ class StartGate:
         self.graph_since = 0.0
         # node -> side ('matched': publishers, 'subscribers': subscriptions) -> topic -> count
         self.reports: dict[str, dict[str, dict[str, int]]] = {}
+        self.loading: dict[str, float] = {}  # node whose last report says it is still being built -> since
+        self.said_loading: set[str] = set()
         self.sub_reports = node.create_subscription(String, MATCHED_TOPIC, self._on_report, QOS_REPORTS)
 
     def ready(self) -> bool:
         """True once the outputs have matched, the graph has settled and the recorders have
         caught up (every report), or MATCH_TIMEOUT wall s after the first call."""
         node, now = self.node, time.monotonic()
-        if self.match_since is None:
+        if self.match_since is None or self.loading:
             self.match_since = now
+        for name in sorted(n for n, since in self.loading.items() if now - since >= SAY_LOADING):
+            if name not in self.said_loading:  # a compile, not a load from the cache
+                self.said_loading.add(name)
+                node.get_logger().info(f'step 0 waits for {name}: it is still loading its numba kernels')
         graph = tuple(sorted((t, node.count_publishers(t), node.count_subscribers(t))
                              for t, _ in node.get_topic_names_and_types()))
         if graph != self.graph_seen:
@@ -67,6 +75,10 @@ class StartGate:
     def _on_report(self, msg: String) -> None:
         try:
             report = json.loads(msg.data)
+            if report.get('loading'):
+                self.loading.setdefault(str(report['node']), time.monotonic())
+                return
+            self.loading.pop(str(report['node']), None)
             self.reports[str(report['node'])] = {side: {str(t): int(n) for t, n in report.get(side, {}).items()}
                                                  for side in SIDES}
         except (ValueError, KeyError, TypeError, AttributeError):
@@ -76,7 +88,7 @@ class StartGate:
         """Every reporting node in the graph has reported, and has matched as many publishers
         (`matched`) and subscriptions (`subscribers`) on each topic as the graph shows."""
         node = self.node
-        if node.count_publishers(self.sub_reports.topic_name) > len(self.reports):
+        if self.loading or node.count_publishers(self.sub_reports.topic_name) > len(self.reports):
             return False
         graph = {'matched': node.count_publishers, 'subscribers': node.count_subscribers}
         return all(n >= graph[side](t) for rep in self.reports.values() for side, counts in rep.items()

@@ -29,3 +29,10 @@ def warm_step_kernels(sim, advance: bool = False) -> None:
         pressure = pressure_reading(x[2], sim.plant.rho, sim.plant.gravity, sim.noise.pressure, rng)
         pressure, imu = hardware.readings(pressure, imu, rng, 0)
         sensor_messages(ns_to_stamp(0), x, pressure, imu, sim.noise, sim.heading_sd)
+
+
+def warm_kernels(sim) -> None:
+    """Step 0's path and a step's (`warm_step_kernels`): all the simulator's kernels, loaded (or
+    compiled) before step 0."""
+    warm_step_kernels(sim)
+    warm_step_kernels(sim, advance=True)

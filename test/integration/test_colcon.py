@@ -1,7 +1,9 @@
 """`colcon build` of the package in a scratch workspace, and the installed package at work.
 
 The package (tracked and untracked, non-ignored files of this checkout) is copied to
-tmp/ws/src/auv_control and built with the venv's colcon against the venv as underlay.
+tmp/ws/src/auv_control and built with the venv's colcon against the venv as underlay. The
+build compiles the nodes' numba kernels into the install (setup.py), as a user's does: this
+module's fixture takes minutes, and it is the only test of that path.
 The installed executables then run with the environment colcon's setup scripts would
 give them (install prefix on AMENT_PREFIX_PATH, its site-packages on PYTHONPATH), from a
 directory outside the source tree, so that only the install can be what they use.
@@ -49,8 +51,8 @@ def _build_env(tmp: Path) -> dict[str, str]:
     return env
 
 
-def _run(cmd, **kw) -> subprocess.CompletedProcess:
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=120, **kw)
+def _run(cmd, timeout: float = 120, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, **kw)
 
 
 @pytest.fixture(scope='module')
@@ -64,7 +66,7 @@ def built(tmp_path_factory):
     env = _build_env(tmp)
     listed = _run([sys.executable, '-m', 'colcon', 'list', '--base-paths', 'src'], cwd=ws, env=env)
     assert listed.returncode == 0, listed.stderr
-    build = _run([sys.executable, '-m', 'colcon', 'build', '--base-paths', 'src'], cwd=ws, env=env)
+    build = _run([sys.executable, '-m', 'colcon', 'build', '--base-paths', 'src'], cwd=ws, env=env, timeout=1800)
     assert build.returncode == 0, f'colcon build failed:\n{build.stdout[-4000:]}\n{build.stderr[-4000:]}'
     prefix = ws / 'install' / PKG
     # the PYTHONPATH entry colcon's setup scripts prepend (from the package's hook)
@@ -123,6 +125,23 @@ def test_installed_controller_fails_cleanly_on_unknown_preset(built):
     lines = [line for line in (out.stdout + out.stderr).splitlines() if line.strip()]
     assert len(lines) == 1 and 'no_such' in lines[0], lines
     assert 'Traceback' not in out.stderr
+
+
+def test_first_run_after_the_build_compiles_nothing_and_logs_no_error(built):
+    """`colcon build` compiled the kernels into the install: a lockstep run of the installed
+    suite (one process per node, as `ros2 launch` starts them) loads them all, takes step 0 at
+    once and logs no ERROR and no failsafe."""
+    from harness import domain
+    logs = built['tmp'] / 'first_run'
+    env = dict(built['env'], ROS_DOMAIN_ID=str(domain(68)), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    exe = built['prefix'] / 'lib' / PKG / 'bringup'
+    out = _run([str(exe), '--scenario', 'nominal', '--duration', '1.0', '--log-dir', str(logs)], cwd=built['tmp'],
+               env=env, timeout=600)
+    text = out.stdout + out.stderr + ''.join(f.read_text() for f in sorted(logs.glob('*.log')))
+    assert out.returncode == 0, text
+    assert 'compiling numba kernels' not in text and 'numba kernel(s)' not in text, text
+    assert '[ERROR]' not in text and 'FAILSAFE (' not in text and 'commanded 0' not in text, text  # failsafes
+    assert 'Traceback' not in text, text
 
 
 CONFIG_PROBE = """

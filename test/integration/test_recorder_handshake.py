@@ -2,7 +2,8 @@
 
 A lockstep simulator does not take step 0 while a node in the graph reports fewer matched
 endpoints on a data topic than the graph shows (a recorder: publishers; the controller:
-subscriptions), and takes it once the report catches up. Each side's report is also checked
+subscriptions), or reports that it is still loading its kernels, and takes it once the report
+catches up. Each side's report is also checked
 on a real process (recorder, controller). Domain 76.
 """
 from __future__ import annotations
@@ -90,11 +91,11 @@ def test_the_simulator_takes_step_0_only_once_every_report_has_matched_the_graph
                                 env=ros_env(DOMAIN), cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
 
         def matched_all() -> bool:
-            mine = [r for r in reports if r['node'] == real_name]
+            mine = [r for r in reports if r['node'] == real_name and side in r]  # after its 'loading' one
             want = ('/controller/wrench', '/sensors/imu') if side == 'matched' else ('/controller/wrench',)
             return bool(mine) and all(mine[-1][side].get(t) == 1 for t in want)
         _spin_until(executor, matched_all, f'a {real_name} report with /controller/wrench matched')
-        last = [r for r in reports if r['node'] == real_name][-1][side]
+        last = [r for r in reports if r['node'] == real_name and side in r][-1][side]
         if side == 'matched':
             assert '/rosout' not in last and '/reference' not in last, last  # data topics only
         else:
@@ -110,6 +111,51 @@ def test_the_simulator_takes_step_0_only_once_every_report_has_matched_the_graph
                 except subprocess.TimeoutExpired:
                     p.kill()
                     p.wait()
+        log.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def test_a_node_still_loading_its_kernels_holds_step_0(tmp_path):
+    """A report ``{"loading": true}`` (a node being built: its kernels load or compile) holds
+    step 0 until the node's counts follow, and the simulator says what it waits for."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    use_domain(DOMAIN)
+    rclpy.init()
+    node = rclpy.create_node('test_gate')
+    samples: list[Imu] = []
+    node.create_subscription(Imu, 'sensors/imu', samples.append, QOS_DATA_IN)
+    fake = node.create_publisher(String, MATCHED_TOPIC, QOS_LATCHED)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    log = open(tmp_path / 'nodes.log', 'w')
+    sim = subprocess.Popen([sys.executable, '-m', 'auv_sim.nodes.simulator', '--ros-args', '-p', 'scenario:=nominal',
+                            '-p', 'wait_for:=[test_gate]', '-p', 'duration:=1.0'],
+                           env=ros_env(DOMAIN), cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
+    try:
+        fake.publish(String(data=json.dumps({'node': '/fake_allocator', 'loading': True})))
+        _spin_until(executor, lambda: fake.get_subscription_count() > 0 and node.count_publishers('sensors/imu') > 0,
+                    'simulator in the graph')
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < HELD:
+            executor.spin_once(timeout_sec=0.05)
+        said = 'step 0 waits for /fake_allocator: it is still loading'  # after 2 s of it (SAY_LOADING)
+        _spin_until(executor, lambda: said in (tmp_path / 'nodes.log').read_text(), 'the wait logged')
+        assert samples == [], 'step 0 was taken while /fake_allocator was still loading its kernels'
+
+        fake.publish(String(data=json.dumps({'node': '/fake_allocator', 'subscribers': {}})))
+        _spin_until(executor, lambda: len(samples) > 0, 'step 0 once the node is built')
+        assert samples[0].header.stamp.sec == 0 and samples[0].header.stamp.nanosec == 0
+    finally:
+        if sim.poll() is None:
+            sim.terminate()
+        try:
+            sim.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            sim.kill()
+            sim.wait()
         log.close()
         node.destroy_node()
         rclpy.try_shutdown()

@@ -63,3 +63,25 @@ def test_a_half_built_object_left_by_a_start_up_signal_prints_nothing():
 def test_the_same_failing_del_without_a_signal_is_still_reported():
     res = _run(HALF_BUILT.format(interrupt='raise SystemExit(0)'))
     assert 'AttributeError' in res.stderr and 'pair' in res.stderr, res.stderr
+
+
+# inside STOP.hold() a signal only sets the flag; the SystemExit(0) comes at the block's end
+HOLD = ('import os, signal, time; from auv_control.stop import STOP; STOP.install()\n'
+        'with STOP.hold():\n'
+        '    os.kill(os.getpid(), signal.SIGTERM); time.sleep(0.2); print("held", flush=True)\n'
+        'print("alive", flush=True)')
+# a signal blocked when the process started (a node launcher's) waits for the handlers
+BLOCKED = ('import os, signal; signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT}); '
+           'os.kill(os.getpid(), signal.SIGINT); print("pending", flush=True)\n'
+           'from auv_control.stop import STOP; STOP.install(); print("alive", flush=True)')
+
+
+def test_a_signal_inside_hold_exits_0_at_the_end_of_the_block():
+    res = _run(HOLD)
+    assert res.returncode == 0 and res.stdout.split() == ['held'], (res.stdout, res.stderr)
+
+
+def test_a_signal_blocked_before_the_handlers_is_handled_once_they_are_installed():
+    res = _run(BLOCKED)
+    assert res.returncode == 0 and res.stdout.split() == ['pending'], (res.stdout, res.stderr)
+    assert 'Traceback' not in res.stderr and 'KeyboardInterrupt' not in res.stderr

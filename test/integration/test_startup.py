@@ -1,0 +1,136 @@
+"""A node's first moments and its compile, under SIGINT and SIGTERM.
+
+* The node executables (scripts/, what `ros2 run` and `ros2 launch` start) block both signals
+  before the interpreter imports anything, and `auv_control.stop` unblocks them once its
+  handlers are in: a signal at any moment of the start-up ends the process with no traceback
+  (a Python console-script wrapper printed `Fatal Python error: init_import_site` or a
+  KeyboardInterrupt from its imports). A signal within the interpreter's first instructions,
+  before the launcher's first line, ends it by the signal's default action, silently.
+* A signal while numba compiles ends the node at once (the compile would run on for tens of
+  seconds), and every kernel finished by then stays in the cache: the next start loads it.
+  numba's own cache log (NUMBA_DEBUG_CACHE) names the entries saved and loaded.
+"""
+from __future__ import annotations
+
+import os
+import selectors
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from harness import ROOT, ros_env
+
+DOMAIN = 66
+BAD = ('Traceback', 'Fatal Python error', 'KeyboardInterrupt')
+MOMENTS = (0.0, 0.005, 0.01, 0.02, 0.04, 0.07, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.7, 1.0)  # s after the start
+LIMIT = 60.0  # s: safety net only; the measured figures are printed
+
+
+def _launcher(exe: str) -> list[str]:
+    """scripts/EXE as an install runs it (its `#!python -S` line names the install's Python)."""
+    return [sys.executable, '-S', str(ROOT / 'scripts' / exe)]
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_signal_in_the_first_second_is_clean(sig, tmp_path):
+    env = ros_env(DOMAIN)
+    for moment in MOMENTS:
+        for exe in ('controller', 'simulator'):
+            log = tmp_path / f'{exe}-{moment}.log'
+            with log.open('w') as out:
+                proc = subprocess.Popen([*_launcher(exe), '--ros-args', '-p', 'scenario:=nominal'], env=env,
+                                        cwd=tmp_path, stdout=out, stderr=subprocess.STDOUT)
+                time.sleep(moment)
+                proc.send_signal(sig)
+                code = proc.wait(timeout=LIMIT)
+            text = log.read_text()
+            assert not any(b in text for b in BAD), (exe, moment, text)
+            assert code == 0 or (code == -sig and not text), (exe, moment, code, text)
+
+
+def _lines(proc: subprocess.Popen, until, limit: float) -> list[str]:
+    """Lines of ``proc``'s output until ``until(line)`` holds (that line included), the
+    process ends, or ``limit`` wall s."""
+    assert proc.stdout is not None
+    sel = selectors.DefaultSelector()
+    sel.register(proc.stdout, selectors.EVENT_READ)
+    out, deadline = [], time.monotonic() + limit
+    while time.monotonic() < deadline:
+        if not sel.select(timeout=0.2):
+            if proc.poll() is not None:
+                break
+            continue
+        line = proc.stdout.readline()
+        if not line:
+            break
+        out.append(line)
+        if until(line):
+            break
+    return out
+
+
+def _entries(lines: list[str], what: str) -> set[str]:
+    """The cache data files of numba's "[cache] data WHAT to|from 'PATH'" lines."""
+    tag = f'[cache] data {what} '
+    return {line.split(tag, 1)[1].split(' ', 1)[1].strip().strip("'") for line in lines if tag in line}
+
+
+def _allocator(cache: Path, cwd: Path) -> subprocess.Popen:
+    env = dict(ros_env(DOMAIN + 1), NUMBA_CACHE_DIR=str(cache), NUMBA_DEBUG_CACHE='1', PYTHONUNBUFFERED='1')
+    return subprocess.Popen(_launcher('allocator'), env=env, cwd=cwd, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def _stop(proc: subprocess.Popen, sig: int) -> tuple[float, str]:
+    t0 = time.monotonic()
+    proc.send_signal(sig)
+    rest, _ = proc.communicate(timeout=LIMIT)
+    return time.monotonic() - t0, rest
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_signal_during_a_compile_ends_the_node_and_keeps_what_is_compiled(sig, tmp_path):
+    cache = tmp_path / 'numba'  # empty: the allocator compiles its kernels while it is built
+    first = _allocator(cache, tmp_path)
+    lines = _lines(first, lambda line: '[cache] data saved' in line, 600.0)
+    saved = _entries(lines, 'saved')
+    assert saved, ''.join(lines)  # one kernel is compiled and cached ...
+    lines += _lines(first, lambda line: False, 1.0)  # ... and the next one is compiling
+    assert first.poll() is None, ''.join(lines)
+    took, rest = _stop(first, sig)
+    lines.append(rest)
+    saved |= _entries(lines, 'saved')
+    print(f'{signal.Signals(sig).name} during the compile: exit after {took:.2f} s, {len(saved)} kernel(s) cached')
+    text = ''.join(lines)
+    assert first.returncode == 0, text
+    assert not any(b in text for b in BAD), text
+    assert 'stopped while compiling numba kernels' in text, text
+
+    second = _allocator(cache, tmp_path)  # loads those, then compiles on from where the first stopped
+    lines = _lines(second, lambda line: '[cache] data saved' in line or 'compiled' in line and 'kernel' in line,
+                   600.0)
+    _took, rest = _stop(second, sig)
+    lines.append(rest)
+    loaded = _entries(lines, 'loaded')
+    assert saved <= loaded, (sorted(saved - loaded), ''.join(lines))
+    assert not saved & _entries(lines, 'saved'), ''.join(lines)
+    assert second.returncode == 0, ''.join(lines)
+
+
+def test_launchers_are_the_installed_node_executables():
+    """scripts/ holds one launcher per node executable setup.py installs, each the same text
+    but for its name and entry module."""
+    import ast
+    tree = ast.parse((ROOT / 'setup.py').read_text())
+    names = next(ast.literal_eval(n.value) for n in ast.walk(tree) if isinstance(n, ast.Assign)
+                 and any(getattr(t, 'id', '') == 'NODE_EXECUTABLES' for t in n.targets))
+    assert sorted(p.name for p in (ROOT / 'scripts').iterdir()) == sorted(names)
+    template = (ROOT / 'scripts' / 'controller').read_text()
+    for exe in names:
+        text = (ROOT / 'scripts' / exe).read_text()
+        module = 'auv_sim.entry' if exe in ('simulator', 'disturbance') else 'auv_control.entry'
+        assert text.startswith('#!python -S\n') and os.access(ROOT / 'scripts' / exe, os.X_OK)
+        assert text == template.replace('controller', exe).replace('auv_control.entry', module), exe
