@@ -19,7 +19,7 @@ from auv_control.config.params_file import check_params_file
 from auv_control.config.paths import config_dir  # noqa: F401 (re-exported)
 from auv_control.errors import ConfigError
 from auv_control.nodes import priority
-from auv_control.nodes.kernel_load import CompileReport
+from auv_control.nodes.kernel_load import CompileReport, track_compiles
 from auv_control.runtime.stop import STOP
 
 # Data publishers: reliable and volatile (live data, as ROS users expect: a late
@@ -169,6 +169,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
     participant announced every 0.2 s for its first 30 s, docs/runtime.md)."""
     STOP.defer = defer_signals
     STOP.install()
+    track_compiles()  # a signal during a compile ends the process at once (auv_control.runtime.stop)
     if STOP.requested:  # signalled while the node's modules were imported
         return 0
     argv = args if args is not None else sys.argv

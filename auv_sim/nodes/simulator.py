@@ -15,8 +15,8 @@ Real time: integrate on a wall timer with the latest command (failsafe ones incl
 
 A malformed thrust command is rejected and counted (the last accepted one stays); a
 non-finite plant state stops the node with exit code 1 (docs/interfaces.md). The plant
-profile (docs/realism.md) runs on the batch core's kernels (`auv_sim.plant.hardware`) and noise
-stream, so a lockstep run and `auv_sim.batch.closed_loop.simulate` agree on the same inputs.
+profile (docs/realism.md) runs on the batch core's kernels (`auv_sim.plant.plant.hardware`) and noise
+stream, so a lockstep run and `auv_sim.batch.core.closed_loop.simulate` agree on the same inputs.
 """
 from __future__ import annotations
 
@@ -32,10 +32,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu, JointState
 from std_msgs.msg import String
 
-from auv_control.allocation.allocator import allocation_matrix
+from auv_control.allocation.allocator.allocator import allocation_matrix
 from auv_control.errors import ConfigError
-from auv_control.estimation.validation import check_command
-from auv_control.model.vehicle import load_vehicle
+from auv_control.estimation.estimator.validation import check_command
+from auv_control.model.dynamics.vehicle import load_vehicle
 from auv_control.nodes.common import (
     QOS_CLOCK,
     QOS_DATA,
@@ -61,12 +61,12 @@ from auv_sim.nodes.sim_messages import (
     simulator_diagnostics,
 )
 from auv_sim.nodes.start_gate import StartGate
-from auv_sim.nodes.warm import warm_step_kernels
-from auv_sim.plant.hardware import Hardware
-from auv_sim.plant.plant import P, Q, initial_state, plant_dynamics, plant_step, specific_force
-from auv_sim.plant.realism import draw_plant, heading_noise, plant_thrusters, sensor_noise
-from auv_sim.plant.sensors import NoiseStream, imu_reading, pressure_reading
-from auv_sim.plant.thrusters import thruster_step
+from auv_sim.nodes.warm import warm_kernels
+from auv_sim.plant.plant.hardware import Hardware
+from auv_sim.plant.plant.plant import P, Q, initial_state, plant_dynamics, plant_step, specific_force
+from auv_sim.plant.plant.realism import draw_plant, heading_noise, plant_thrusters, sensor_noise
+from auv_sim.plant.plant.sensors import NoiseStream, imu_reading, pressure_reading
+from auv_sim.plant.plant.thrusters import thruster_step
 from auv_sim.scenario import load_scenario
 
 FLUSH_TIMEOUT = 2.0   # wall s the end of a run waits for the last messages to be acknowledged
@@ -137,7 +137,8 @@ class SimulatorNode(Node):
         self.create_subscription(Vector3Stamped, 'disturbance/current', self._on_current, QOS_DATA_IN)
         tick = self.period if self.mode == 'realtime' else 0.05
         self.create_timer(tick, self._on_timer)
-        load_kernels(self, 'the sensors', lambda: warm_step_kernels(self))  # step 0's; while discovery runs
+        # step 0's kernels and a step's, while discovery runs: a compile holds step 0 (kernel_load)
+        load_kernels(self, 'the plant and sensors', lambda: warm_kernels(self))
         self.get_logger().info(f'{self.mode} simulation of {self.nominal.name}, scenario '
                                f'{self.scenario.name}, plant profile {self.profile.name}, {self.duration:g} s')
 
@@ -295,8 +296,6 @@ class SimulatorNode(Node):
             self._advance()
 
     def _advance(self) -> None:
-        if self.k == 0:  # the step's kernels load here: earlier, they slow the nodes' start (docs/performance.md)
-            load_kernels(self, 'the plant and thrusters', lambda: warm_step_kernels(self, advance=True))
         th = self.plant_thrusters
         h = self.period / self.substeps
         x = self.x

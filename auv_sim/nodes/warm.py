@@ -5,10 +5,10 @@ import numpy as np
 
 from auv_control.nodes.common import ns_to_stamp
 from auv_sim.nodes.sim_messages import sensor_messages
-from auv_sim.plant.hardware import Hardware
-from auv_sim.plant.plant import plant_dynamics, plant_step, specific_force
-from auv_sim.plant.sensors import NoiseStream, imu_reading, pressure_reading
-from auv_sim.plant.thrusters import thruster_step
+from auv_sim.plant.plant.hardware import Hardware
+from auv_sim.plant.plant.plant import plant_dynamics, plant_step, specific_force
+from auv_sim.plant.plant.sensors import NoiseStream, imu_reading, pressure_reading
+from auv_sim.plant.plant.thrusters import thruster_step
 
 
 def warm_step_kernels(sim, advance: bool = False) -> None:
@@ -29,3 +29,10 @@ def warm_step_kernels(sim, advance: bool = False) -> None:
         pressure = pressure_reading(x[2], sim.plant.rho, sim.plant.gravity, sim.noise.pressure, rng)
         pressure, imu = hardware.readings(pressure, imu, rng, 0)
         sensor_messages(ns_to_stamp(0), x, pressure, imu, sim.noise, sim.heading_sd)
+
+
+def warm_kernels(sim) -> None:
+    """Step 0's path and a step's (`warm_step_kernels`): all the simulator's kernels, loaded (or
+    compiled) before step 0."""
+    warm_step_kernels(sim)
+    warm_step_kernels(sim, advance=True)
