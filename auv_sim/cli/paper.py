@@ -233,6 +233,7 @@ def main(argv: list[str] | None = None) -> int:
     if (args.out / 'bags').exists():
         print(f'paper: {args.out / "bags"} exists; choose another --out', file=sys.stderr)
         return 2
+    core = _compile_batch_core_beside() if args.mc_seeds else None
     t_start = time.monotonic()
     jobs = [(i, s, c) for i, (s, c) in enumerate(RUNS)]
     print(f'paper: {len(jobs)} runs on the node suite, {args.jobs} at a time, gains: '
@@ -247,7 +248,24 @@ def main(argv: list[str] | None = None) -> int:
                 failed.append((sc, ctrl, code))
     walls['node-suite runs'] = time.monotonic() - t_start
     print(f'paper: node-suite runs: {walls["node-suite runs"]:.0f} s', file=sys.stderr)
+    if core is not None and core.wait() != 0:  # the Monte Carlo then compiles it (auv_sim.batch_cache)
+        print(f'paper: the batch core\'s compile beside the runs exited {core.returncode}', file=sys.stderr)
     return write_report(args.out, failed, walls, args.compose, args, params)
+
+
+def _compile_batch_core_beside() -> subprocess.Popen | None:
+    """The Monte Carlo's batch core, when the kernel cache lacks it (a first run after an install
+    or a kernel edit: about 130 s of compile), compiled in a process of its own while the
+    node-suite runs execute, instead of after them: ``python -m auv_sim.warmup --batch-core``,
+    which holds the core's compile lock, so the Monte Carlo waits for it and loads the core from
+    the cache (`auv_sim.batch_cache.ensure_cached`). None when the cache holds it."""
+    from auv_sim.batch_cache import is_cached
+    from auv_sim.batch_kernels import run_chunk_k
+    if is_cached(run_chunk_k):
+        return None
+    print('paper: compiling the batch core beside the node-suite runs (not cached)', file=sys.stderr)
+    return subprocess.Popen([sys.executable, '-m', 'auv_sim.warmup', '--batch-core'],
+                            env=dict(os.environ, AUV_QUIET_COMPILE='1'))
 
 
 def _gain_files(params: dict[str, Path]) -> str:

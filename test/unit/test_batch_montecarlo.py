@@ -153,3 +153,35 @@ def test_with_tuned_files_the_paper_job_also_runs_the_defaults_and_says_how_much
     assert (out / 'montecarlo' / 'cases_defaults.csv').is_file()
     rows = (out / 'montecarlo' / 'cases.csv').read_text()
     assert '""z.omega"": 1.0' in rows or '"z.omega": 1.0' in rows
+
+
+def test_a_first_paper_job_compiles_the_batch_core_while_its_node_suite_runs_execute(tmp_path, monkeypatch):
+    """Uncached, the batch core's compile (a process of its own, holding the core's compile lock)
+    starts before the first node-suite run and is waited for before the Monte Carlo; cached, none."""
+    from auv_sim import batch_cache
+    from auv_sim.cli import paper
+    events: list = []
+
+    class Compile:
+        def __init__(self, cmd, env):
+            events.append(('compile', tuple(cmd[1:])))
+            self.returncode = 0
+
+        def wait(self):
+            events.append(('waited',))
+            return 0
+
+    monkeypatch.setattr(paper.subprocess, 'Popen', Compile)
+    monkeypatch.setattr(paper, '_run_one', lambda job, *a: events.append(('run', job[0])) or (job[1], job[2], 0, 0.0))
+    monkeypatch.setattr(paper, 'write_report', lambda *a, **k: events.append(('report',)) or 0)
+    for cached in (False, True):
+        events.clear()
+        monkeypatch.setattr(batch_cache, 'is_cached', lambda d, cached=cached: cached)
+        assert paper.main(['--out', str(tmp_path / str(cached)), '--mc-seeds', '2']) == 0
+        runs = [('run', i) for i in range(len(paper.RUNS))]
+        assert sorted(events[1:-2] if not cached else events[:-1]) == runs
+        if cached:
+            assert events[-1] == ('report',) and not [e for e in events if e[0] in ('compile', 'waited')]
+        else:
+            assert events[0] == ('compile', ('-m', 'auv_sim.warmup', '--batch-core'))
+            assert events[-2:] == [('waited',), ('report',)]
