@@ -37,7 +37,7 @@
   A package kernel is compiled for the types of its arguments; inlined, LLVM folds the
   constants as before (the same bits: test_ideal_unchanged, test_node_twins); it takes
   about 40 % off the node path's compile (docs/performance.md, start-up and warm-up).
-* 512-bit vectors on AVX-512 CPUs (`prefer_512_bit_vectors`).
+* 512-bit vectors on AVX-512 CPUs (`prefer_512_bit_vectors`, numba's CPU features setting).
 * Compile reports: the first kernel a process compiles (a cache miss: first run after an
   install or a kernel edit) prints one line to stderr, so a node that compiles for seconds
   says so; `compile_log` keeps the seconds per compiled kernel (`auv_control.warmup`
@@ -84,17 +84,17 @@ _IMPORT = re.compile(r'^[ \t]*(?:from[ \t]+(\.*[\w.]*)[ \t]+import[ \t]+(\([^)]*
 
 
 def prefer_512_bit_vectors() -> None:
-    """On AVX-512 CPUs LLVM uses 256-bit vectors unless told otherwise; the lane kernels run
-    1.09x faster with 512-bit ones. Applies only if numba has compiled nothing yet in this
-    process and NUMBA_CPU_FEATURES is not set; vector width changes no result.
-
-    "Compiled nothing yet" has no public API: numba creates the CPU target context (which
-    reads config.CPU_FEATURES once, for its target machine) lazily, as the cached property
-    ``_toplevel_target_context`` of `cpu_target`. numba is pinned (requirements.txt) and
-    test_jit_internals checks that the property exists and appears at the first compile."""
+    """On AVX-512 CPUs LLVM uses 256-bit vectors unless told otherwise; the lane kernels ran
+    1.09x faster with 512-bit ones (the batch core, on an AVX-512 CPU, 2026-12-12; on an AVX2
+    CPU, such as the EPYC of docs/performance.md, this is a no-op). Sets the documented
+    NUMBA_CPU_FEATURES setting (``config.CPU_FEATURES``), unless the user has: numba reads it
+    once, when its CPU target builds the target machine at the process's first compile, so a
+    process that compiled before importing this module keeps the host's features (then this has
+    no effect, and the cache key, which names the target machine's features, stays consistent).
+    Vector width changes no result. test_jit_internals checks that the setting reaches the
+    target machine."""
     import llvmlite.binding as llvm
-    from numba.core.registry import cpu_target
-    if config.CPU_FEATURES is not None or '_toplevel_target_context' in vars(cpu_target):
+    if config.CPU_FEATURES is not None:
         return
     features = llvm.get_host_cpu_features().flatten()
     if '+avx512f' in features.split(','):

@@ -1,9 +1,9 @@
 """The numba internals `auv_control.jit` relies on, where numba has no public API (numba is
 pinned in requirements.txt; these tests say what to fix when a new numba changes them):
 
-* ``cpu_target._toplevel_target_context``: numba's CPU target context, a cached property
-  created at the first compile; `prefer_512_bit_vectors` sets config.CPU_FEATURES only while
-  it is absent (afterwards the target machine exists and would not see the setting).
+* ``config.CPU_FEATURES`` (numba's NUMBA_CPU_FEATURES setting), set after numba's import and
+  before the first compile, still reaches the CPU target's machine (its features are part of
+  the cache key): `prefer_512_bit_vectors` relies on that.
 * ``caching.CacheImpl._locator_classes``: numba's default cache locators, which
   `auv_control.jit.NUMBA_LOCATORS` repeats behind the package's own locators.
 * ``numba.np.arraymath`` asks ``numba.np.linalg.ensure_blas`` at its import whether BLAS is
@@ -22,20 +22,40 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 
-PROBE = '''
+FEATURES_PROBE = '''
+import llvmlite.binding as llvm
+from numba.core import config
 from numba.core.registry import cpu_target
-before = '_toplevel_target_context' in vars(cpu_target)
 from numba import njit
+config.CPU_FEATURES = llvm.get_host_cpu_features().flatten() + ',-prefer-256-bit'
 njit(lambda x: x + 1)(1)
-after = '_toplevel_target_context' in vars(cpu_target)
-print(before, after)
+print(cpu_target.target_context.codegen().magic_tuple()[2].endswith(',-prefer-256-bit'))
 '''
 
 
-def test_the_cpu_target_context_appears_at_the_first_compile():
-    env = {**os.environ, 'PYTHONPATH': str(ROOT)}
-    res = subprocess.run([sys.executable, '-c', PROBE], env=env, check=True, capture_output=True, text=True)
-    assert res.stdout.split() == ['False', 'True']
+def test_cpu_features_set_before_the_first_compile_reach_the_target_machine():
+    res = subprocess.run([sys.executable, '-c', FEATURES_PROBE], check=True, capture_output=True, text=True)
+    assert res.stdout.split() == ['True']
+
+
+def test_512_bit_vectors_are_preferred_only_on_avx512_and_never_over_a_user_setting(monkeypatch):
+    import llvmlite.binding as llvm
+
+    from auv_control import jit
+
+    class Features:
+        def __init__(self, flat):
+            self.flat = flat
+
+        def flatten(self):
+            return self.flat
+
+    for host, user, want in (('+avx2,+fma', None, None), ('+avx2,+avx512f', None, '+avx2,+avx512f,-prefer-256-bit'),
+                             ('+avx2,+avx512f', '+avx2', '+avx2')):
+        monkeypatch.setattr(llvm, 'get_host_cpu_features', lambda host=host: Features(host))
+        monkeypatch.setattr(jit.config, 'CPU_FEATURES', user)
+        jit.prefer_512_bit_vectors()
+        assert jit.config.CPU_FEATURES == want
 
 
 def test_the_package_repeats_numbas_default_cache_locators_in_numbas_order():
