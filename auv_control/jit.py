@@ -36,7 +36,7 @@
   signatures, one per matrix and row; 122 of the 189 cached signatures were such copies).
   A package kernel is compiled for the types of its arguments; inlined, LLVM folds the
   constants as before (the same bits: test_ideal_unchanged, test_node_twins); it takes
-  about 40 % off the node path's compile (docs/performance.md, start-up and warm-up).
+  about a fifth off the node path's compile CPU (measured, `compile_for_types`).
 * 512-bit vectors on AVX-512 CPUs (`prefer_512_bit_vectors`, numba's CPU features setting).
 * Compile reports: the first kernel a process compiles (a cache miss: first run after an
   install or a kernel edit) prints one line to stderr, so a node that compiles for seconds
@@ -106,7 +106,11 @@ def compile_for_types() -> None:
     for the constant values among them (numba's Literal types): numba's dispatcher compiles
     the types its caller's typing passes, literal ones included, in ``get_call_template``
     (no public option; numba is pinned and test_jit_internals checks the hook). Kernels of
-    other packages keep numba's behaviour."""
+    other packages keep numba's behaviour.
+
+    Measured benefit (the node path and API pass into an empty cache, one process, the same
+    window, 2026-12-23, load 15-22): 62.1 and 65.5 CPU s with it, 79.5 CPU s without; 162
+    kernels and overloads compiled instead of 230 (docs/performance.md)."""
     from numba.core import types as nbtypes
     from numba.core.dispatcher import Dispatcher
     original = Dispatcher.get_call_template
@@ -130,7 +134,10 @@ def defer_blas_import() -> None:
     kernels call BLAS. Here that check only asks whether scipy is installed; scipy.linalg is
     imported where BLAS is used: numba's helper imports ``scipy.linalg.cython_blas`` at the
     first BLAS call, and compiling a BLAS call runs numba's full check (the LAPACK integer
-    width included), as before. numba is pinned; test_jit_internals checks both halves."""
+    width included), as before. numba is pinned; test_jit_internals checks both halves.
+
+    Measured benefit (a fresh process's first plant step, its kernels from the cache, 5 runs
+    each, alternating, 2026-12-24, load 16): median 0.26 CPU s with it, 0.49 CPU s without."""
     if 'numba.np.arraymath' in sys.modules:
         return
     import importlib.util
@@ -244,7 +251,8 @@ NUMBA_LOCATORS = ('UserProvidedCacheLocator', 'InTreeCacheLocator', 'UserWideCac
 
 def use_package_locators() -> None:
     """Put the locators above first in numba's list (the documented NUMBA_CACHE_LOCATOR_CLASSES
-    setting), unless the user has set it."""
+    setting), unless the user has set it. Not a speed patch: without it the cache serves a
+    kernel compiled before an edit of a kernel it calls from another module (test_jit_cache)."""
     if config.CACHE_LOCATOR_CLASSES:
         return
     ours = [f'{__name__}.{c.__name__}' for c in (PackageUserProvidedLocator, PackageInTreeLocator,

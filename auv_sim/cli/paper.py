@@ -248,9 +248,7 @@ def main(argv: list[str] | None = None) -> int:
                 failed.append((sc, ctrl, code))
     walls['node-suite runs'] = time.monotonic() - t_start
     print(f'paper: node-suite runs: {walls["node-suite runs"]:.0f} s', file=sys.stderr)
-    if core is not None and core.wait() != 0:  # the Monte Carlo then compiles it (auv_sim.batch_cache)
-        print(f'paper: the batch core\'s compile beside the runs exited {core.returncode}', file=sys.stderr)
-    return write_report(args.out, failed, walls, args.compose, args, params)
+    return write_report(args.out, failed, walls, args.compose, args, params, core=core)
 
 
 def _compile_batch_core_beside() -> subprocess.Popen | None:
@@ -273,9 +271,15 @@ def _gain_files(params: dict[str, Path]) -> str:
     return ', '.join(str(p.relative_to(root)) if p.is_relative_to(root) else str(p) for p in params.values())
 
 
-def _monte_carlo(args, params: dict[str, Path] | None, walls: dict[str, float]):
-    """The Monte Carlo (tuned gains when there are, then the defaults too), or (None, None)."""
+def _monte_carlo(args, params: dict[str, Path] | None, walls: dict[str, float], core: subprocess.Popen | None = None):
+    """The Monte Carlo (tuned gains when there are, then the defaults too), or (None, None);
+    first the batch core's compile beside the runs, if one was started, is waited for."""
     from auv_sim.cli.montecarlo import gains_from_params_file, run_montecarlo
+    if core is not None:
+        t0 = time.monotonic()
+        if core.wait() != 0:  # the Monte Carlo then compiles it (auv_sim.batch_cache)
+            print(f'paper: the batch core\'s compile beside the runs exited {core.returncode}', file=sys.stderr)
+        walls['batch core compile, waited for after the runs and the bag analysis'] = time.monotonic() - t0
     if not args.mc_seeds:
         return None, None
     runs = {}
@@ -306,7 +310,7 @@ def _write_cases(mc, path: Path) -> None:
 
 
 def write_report(out: Path, failed: list, walls: dict[str, float], compose: bool | None, args=None,
-                 params: dict[str, Path] | None = None) -> int:
+                 params: dict[str, Path] | None = None, core: subprocess.Popen | None = None) -> int:
     """Analyse the bags in out/bags, run the Monte Carlo, write the tables, figures and report.md."""
     from auv_sim.cli.paper_mc import mc_figures, mc_section
     t_start = time.monotonic()
@@ -321,7 +325,7 @@ def write_report(out: Path, failed: list, walls: dict[str, float], compose: bool
         (out / f'table_{t.key}.csv').write_text(csv_text(t))
     (out / 'results.json').write_text(json_text(results, tables))
     walls['bag analysis and node-suite figures'] = time.monotonic() - t_start
-    mc, mc_defaults = _monte_carlo(args, params, walls) if args is not None else (None, None)
+    mc, mc_defaults = _monte_carlo(args, params, walls, core) if args is not None else (None, None)
     t_mc_report = time.monotonic()
     mc_parts: dict = {}
     if mc is not None:

@@ -173,15 +173,18 @@ def test_a_first_paper_job_compiles_the_batch_core_while_its_node_suite_runs_exe
 
     monkeypatch.setattr(paper.subprocess, 'Popen', Compile)
     monkeypatch.setattr(paper, '_run_one', lambda job, *a: events.append(('run', job[0])) or (job[1], job[2], 0, 0.0))
-    monkeypatch.setattr(paper, 'write_report', lambda *a, **k: events.append(('report',)) or 0)
+    monkeypatch.setattr(paper, 'write_report', lambda *a, core=None, **k: events.append(('report', core)) or 0)
     for cached in (False, True):
         events.clear()
         monkeypatch.setattr(batch_cache, 'is_cached', lambda d, cached=cached: cached)
         assert paper.main(['--out', str(tmp_path / str(cached)), '--mc-seeds', '2']) == 0
         runs = [('run', i) for i in range(len(paper.RUNS))]
-        assert sorted(events[1:-2] if not cached else events[:-1]) == runs
+        assert sorted(events[1:-1] if not cached else events[:-1]) == runs
         if cached:
-            assert events[-1] == ('report',) and not [e for e in events if e[0] in ('compile', 'waited')]
+            assert events[-1] == ('report', None) and not [e for e in events if e[0] == 'compile']
         else:
             assert events[0] == ('compile', ('-m', 'auv_sim.warmup', '--batch-core'))
-            assert events[-2:] == [('waited',), ('report',)]
+            assert events[-1][0] == 'report' and isinstance(events[-1][1], Compile)  # waited for there
+    walls: dict = {}  # the Monte Carlo waits for it first (here with no seeds to run)
+    assert paper._monte_carlo(type('Args', (), {'mc_seeds': 0})(), None, walls, Compile(['py'], {})) == (None, None)
+    assert events[-1] == ('waited',) and list(walls) == ['batch core compile, waited for after the runs and the bag analysis']
