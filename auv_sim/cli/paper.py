@@ -34,7 +34,7 @@ from auv_control.config.paths import config_dir
 
 __all__ = ['GAIN_TAIL', 'RUNS', 'beside_paper', 'claims', 'main', 'tuned_files']
 
-#: The plant profile of the Monte Carlo (auv_sim.plant.realism): the batch core runs its
+#: The plant profile of the Monte Carlo (auv_sim.plant.plant.plant.realism): the batch core runs its
 #: hydrodynamic draw and its thruster and sensor hardware (LoopConfig.plant_profile).
 DEFAULT_PROFILE = 'pool'
 MAX_DOMAIN_ID = 232  # the largest ROS_DOMAIN_ID Fast DDS accepts
@@ -207,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.mc_seeds < 0:
         ap.error('--mc-seeds must be >= 0')
     from auv_control.errors import ConfigError
-    from auv_sim.plant.realism import load_profile
+    from auv_sim.plant.plant.plant.realism import load_profile
     try:
         load_profile(args.plant_profile)
         from auv_sim.experiment.montecarlo import mc_seeds
@@ -233,6 +233,7 @@ def main(argv: list[str] | None = None) -> int:
     if (args.out / 'bags').exists():
         print(f'paper: {args.out / "bags"} exists; choose another --out', file=sys.stderr)
         return 2
+    core = _compile_batch_core_beside() if args.mc_seeds else None
     t_start = time.monotonic()
     jobs = [(i, s, c) for i, (s, c) in enumerate(RUNS)]
     print(f'paper: {len(jobs)} runs on the node suite, {args.jobs} at a time, gains: '
@@ -247,7 +248,22 @@ def main(argv: list[str] | None = None) -> int:
                 failed.append((sc, ctrl, code))
     walls['node-suite runs'] = time.monotonic() - t_start
     print(f'paper: node-suite runs: {walls["node-suite runs"]:.0f} s', file=sys.stderr)
-    return write_report(args.out, failed, walls, args.compose, args, params)
+    return write_report(args.out, failed, walls, args.compose, args, params, core=core)
+
+
+def _compile_batch_core_beside() -> subprocess.Popen | None:
+    """The Monte Carlo's batch core, when the kernel cache lacks it (a first run after an install
+    or a kernel edit: about 130 s of compile), compiled in a process of its own while the
+    node-suite runs execute, instead of after them: ``python -m auv_sim.warmup --batch-core``,
+    which holds the core's compile lock, so the Monte Carlo waits for it and loads the core from
+    the cache (`auv_sim.batch.core.cache.ensure_cached`). None when the cache holds it."""
+    from auv_sim.batch.core.cache import is_cached
+    from auv_sim.batch.core.kernels import run_chunk_k
+    if is_cached(run_chunk_k):
+        return None
+    print('paper: compiling the batch core beside the node-suite runs (not cached)', file=sys.stderr)
+    return subprocess.Popen([sys.executable, '-m', 'auv_sim.warmup', '--batch-core'],
+                            env=dict(os.environ, AUV_QUIET_COMPILE='1'))
 
 
 def _gain_files(params: dict[str, Path]) -> str:
@@ -255,9 +271,15 @@ def _gain_files(params: dict[str, Path]) -> str:
     return ', '.join(str(p.relative_to(root)) if p.is_relative_to(root) else str(p) for p in params.values())
 
 
-def _monte_carlo(args, params: dict[str, Path] | None, walls: dict[str, float]):
-    """The Monte Carlo (tuned gains when there are, then the defaults too), or (None, None)."""
+def _monte_carlo(args, params: dict[str, Path] | None, walls: dict[str, float], core: subprocess.Popen | None = None):
+    """The Monte Carlo (tuned gains when there are, then the defaults too), or (None, None);
+    first the batch core's compile beside the runs, if one was started, is waited for."""
     from auv_sim.experiment.montecarlo import gains_from_params_file, run_montecarlo
+    if core is not None:
+        t0 = time.monotonic()
+        if core.wait() != 0:  # the Monte Carlo then compiles it (auv_sim.batch.core.cache)
+            print(f'paper: the batch core\'s compile beside the runs exited {core.returncode}', file=sys.stderr)
+        walls['batch core compile, waited for after the runs and the bag analysis'] = time.monotonic() - t0
     if not args.mc_seeds:
         return None, None
     runs = {}
@@ -288,7 +310,7 @@ def _write_cases(mc, path: Path) -> None:
 
 
 def write_report(out: Path, failed: list, walls: dict[str, float], compose: bool | None, args=None,
-                 params: dict[str, Path] | None = None) -> int:
+                 params: dict[str, Path] | None = None, core: subprocess.Popen | None = None) -> int:
     """Analyse the bags in out/bags, run the Monte Carlo, write the tables, figures and report.md."""
     from auv_sim.experiment.paper_mc import mc_figures, mc_section
     t_start = time.monotonic()
@@ -303,7 +325,7 @@ def write_report(out: Path, failed: list, walls: dict[str, float], compose: bool
         (out / f'table_{t.key}.csv').write_text(csv_text(t))
     (out / 'results.json').write_text(json_text(results, tables))
     walls['bag analysis and node-suite figures'] = time.monotonic() - t_start
-    mc, mc_defaults = _monte_carlo(args, params, walls) if args is not None else (None, None)
+    mc, mc_defaults = _monte_carlo(args, params, walls, core) if args is not None else (None, None)
     t_mc_report = time.monotonic()
     mc_parts: dict = {}
     if mc is not None:

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from auv_control.errors import ConfigError
-from auv_sim.batch.core import case_plant
+from auv_sim.batch.core.core.core import case_plant
 from auv_sim.campaigns.campaign_task import _build
 from auv_sim.experiment.montecarlo import LAWS, MC_SCENARIOS, gains_from_params_file, mc_cases, run_montecarlo
-from auv_sim.plant.realism import draw_plant, load_profile
+from auv_sim.plant.plant.plant.realism import draw_plant, load_profile
 
 
 def test_both_laws_of_a_seed_run_the_same_plant_draw_and_seeds_differ():
@@ -58,7 +58,7 @@ def test_a_params_file_gives_the_gains_of_its_law_and_refuses_what_the_batch_can
 
 def test_the_loop_result_error_is_tracking_error_on_every_row():
     from auv_control.control.law import tracking_error
-    from auv_sim.batch.loop import LoopResult
+    from auv_sim.batch.core.core.loop import LoopResult
     rng = np.random.default_rng(3)
     eta, eta_d = rng.uniform(-7, 7, (50, 6)), rng.uniform(-7, 7, (50, 6))
     z = np.zeros((50, 6))
@@ -75,9 +75,9 @@ def short_mc():
 def test_a_monte_carlo_row_is_the_headless_loop_on_that_seed_and_plant(short_mc):
     from auv_control.analysis.metrics import rmse
     from auv_control.config.params import params_from_flat
-    from auv_control.model.vehicle import load_vehicle
-    from auv_sim.batch.closed_loop import simulate
-    from auv_sim.batch.loop import LoopConfig
+    from auv_control.model.dynamics.dynamics.vehicle import load_vehicle
+    from auv_sim.batch.core.core.closed_loop import simulate
+    from auv_sim.batch.core.core.loop import LoopConfig
     from auv_sim.scenario import load_scenario
     assert not short_mc.failed()
     sc = load_scenario('nominal')
@@ -154,3 +154,38 @@ def test_with_tuned_files_the_paper_job_also_runs_the_defaults_and_says_how_much
     assert (out / 'montecarlo' / 'cases_defaults.csv').is_file()
     rows = (out / 'montecarlo' / 'cases.csv').read_text()
     assert '""z.omega"": 1.0' in rows or '"z.omega": 1.0' in rows
+
+
+def test_a_first_paper_job_compiles_the_batch_core_while_its_node_suite_runs_execute(tmp_path, monkeypatch):
+    """Uncached, the batch core's compile (a process of its own, holding the core's compile lock)
+    starts before the first node-suite run and is waited for before the Monte Carlo; cached, none."""
+    from auv_sim.batch.core import cache as batch_cache
+    from auv_sim.cli import paper
+    events: list = []
+
+    class Compile:
+        def __init__(self, cmd, env):
+            events.append(('compile', tuple(cmd[1:])))
+            self.returncode = 0
+
+        def wait(self):
+            events.append(('waited',))
+            return 0
+
+    monkeypatch.setattr(paper.subprocess, 'Popen', Compile)
+    monkeypatch.setattr(paper, '_run_one', lambda job, *a: events.append(('run', job[0])) or (job[1], job[2], 0, 0.0))
+    monkeypatch.setattr(paper, 'write_report', lambda *a, core=None, **k: events.append(('report', core)) or 0)
+    for cached in (False, True):
+        events.clear()
+        monkeypatch.setattr(batch_cache, 'is_cached', lambda d, cached=cached: cached)
+        assert paper.main(['--out', str(tmp_path / str(cached)), '--mc-seeds', '2']) == 0
+        runs = [('run', i) for i in range(len(paper.RUNS))]
+        assert sorted(events[1:-1] if not cached else events[:-1]) == runs
+        if cached:
+            assert events[-1] == ('report', None) and not [e for e in events if e[0] == 'compile']
+        else:
+            assert events[0] == ('compile', ('-m', 'auv_sim.warmup', '--batch-core'))
+            assert events[-1][0] == 'report' and isinstance(events[-1][1], Compile)  # waited for there
+    walls: dict = {}  # the Monte Carlo waits for it first (here with no seeds to run)
+    assert paper._monte_carlo(type('Args', (), {'mc_seeds': 0})(), None, walls, Compile(['py'], {})) == (None, None)
+    assert events[-1] == ('waited',) and list(walls) == ['batch core compile, waited for after the runs and the bag analysis']
