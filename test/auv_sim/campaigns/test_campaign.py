@@ -10,9 +10,10 @@ import yaml
 
 from auv_control.errors import ConfigError
 from auv_sim.campaigns import runner as campaign
-from auv_sim.campaigns.campaign_file import expand, fingerprint
+from auv_sim.campaigns.campaign_file import expand, fingerprint, load_campaign
 from auv_sim.campaigns.campaign_store import CaseStore, same_rows
 from auv_sim.campaigns.campaign_task import COLUMNS, run_task
+from auv_sim.cli import campaign as campaign_cli
 
 CFG = {'name': 't', 'duration': 2.0, 'scenarios': ['nominal'], 'seeds': [1, 2, 3, 4],
        'controllers': {'iagsta': {'grid': {'z.omega': [0.5, 1.0]}}, 'pid': {}},
@@ -107,14 +108,14 @@ def test_a_malformed_campaign_file_fails_at_once_with_one_line_naming_the_key(tm
     path = tmp_path / 'bad.yaml'
     path.write_text(text)
     with pytest.raises(SystemExit) as exc:
-        campaign.main([str(path), '--out', str(tmp_path / 'out')])
+        campaign_cli.main([str(path), '--out', str(tmp_path / 'out')])
     msg = str(exc.value.code)
     assert msg.startswith(f'campaign: error: {path}: {key}:') and '\n' not in msg
     assert not (tmp_path / 'out').exists()
 
 
 def test_example_campaign_file_is_valid():
-    cfg = campaign.load_campaign('example')
+    cfg = load_campaign('example')
     assert len(expand(cfg)) == 20
 
 
@@ -155,4 +156,4 @@ def test_progress_line_shows_rate_and_time_left():
 def test_campaign_file_round_trips_through_yaml(tmp_path):
     path = tmp_path / 'c.yaml'
     path.write_text(yaml.safe_dump(CFG))
-    assert fingerprint(campaign.load_campaign(path)) == fingerprint(CFG)
+    assert fingerprint(load_campaign(path)) == fingerprint(CFG)
