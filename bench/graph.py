@@ -5,9 +5,10 @@ Figures (each run `--repeat` times, median reported with every run's value):
   "finished: ... real-time factor X, watchdog fired N times" line), with the suite's
   executor (rclpy's EventsExecutor) and, as the baseline in the same run, with
   SingleThreadedExecutor (AUV_EXECUTOR=single);
-* CPU time per simulated second of each node (separate processes): the difference of each
-  process's CPU time (os.wait4) between a run of `--duration` and one of a fifth of it, over
-  the difference in simulated time, so start-up does not count;
+* CPU ms per step of each node (separate processes): the difference of each process's CPU
+  time (os.wait4) between a run of `--duration` and one of a fifth of it, over the difference
+  in steps, so start-up does not count; the same for its voluntary context switches (each a
+  wait: an executor wake-up or a middleware thread's), the wake-ups per step;
 * the same with `--compose` (all nodes in one process; the line is on its stdout/stderr);
 * the viewer's cost: the separate-process lockstep run with the Foxglove viewer
   (`auv_control/nodes/viewer.py`, bringup's `--viewer`, no client connected) as one more
@@ -26,10 +27,15 @@ Figures (each run `--repeat` times, median reported with every run's value):
   listener's threads at the same priority, so that the probe is not the slowest link) and, as
   the baseline in the same run, on the normal scheduler (`--rt-priority 0`), interleaved.
 
+* the composed ring (`ring_compose`), the baseline of the composed figure: the same bare ring
+  of 3 nodes, but composed in one process on one executor, as `bringup --compose` runs the
+  suite; the ratios separate/ring and composed/composed ring, run by run and of the medians.
+
 Runs on its own ROS domain (100-119) with localhost discovery. `--cases` runs a subset (the
-viewer ratio needs `separate` too; default: all).
+viewer ratio needs `separate` too; default: all); `--burners N` runs N CPU busy loops beside
+the whole measurement (a loaded machine).
 Usage: .venv/bin/python bench/graph.py [--duration 20] [--repeat 3] [--domain 107] [--json out.json]
-       [--cases ring separate single compose viewer latency cpu]
+       [--cases ring ring_compose separate single compose viewer latency cpu] [--burners 2]
 """
 from __future__ import annotations
 
@@ -53,7 +59,7 @@ ROOT = Path(__file__).resolve().parent.parent
 FINISHED = re.compile(r'finished: (\d+) steps.*real-time factor ([0-9.]+)\), watchdog fired (\d+) times')
 LISTENER = 'bench_latency'
 RING_WARM = 50  # round trips before the ring's clock starts
-CASES = ('ring', 'separate', 'single', 'compose', 'viewer', 'latency', 'cpu')
+CASES = ('ring', 'ring_compose', 'separate', 'single', 'compose', 'viewer', 'latency', 'cpu')
 
 
 def free_port() -> int:
@@ -109,17 +115,17 @@ def separate_run(duration: float, domain: int, executor: str = 'events', viewer:
                                                *ros_args[exe]], env=env, cwd=ROOT, stdout=out,
                                               stderr=subprocess.STDOUT)
                 out.close()
-        cpu = {}
+        cpu, waits = {}, {}
         try:
             _, status, ru = os.wait4(procs['simulator'].pid, 0)
             procs['simulator'].returncode = os.waitstatus_to_exitcode(status)
-            cpu['simulator'] = ru.ru_utime + ru.ru_stime
+            cpu['simulator'], waits['simulator'] = ru.ru_utime + ru.ru_stime, ru.ru_nvcsw
             for exe, p in procs.items():
                 if exe != 'simulator':
                     p.send_signal(signal.SIGINT)
                     _, status, ru = os.wait4(p.pid, 0)
                     p.returncode = os.waitstatus_to_exitcode(status)
-                    cpu[exe] = ru.ru_utime + ru.ru_stime
+                    cpu[exe], waits[exe] = ru.ru_utime + ru.ru_stime, ru.ru_nvcsw
         finally:
             for p in procs.values():
                 if p.returncode is None:
@@ -129,7 +135,8 @@ def separate_run(duration: float, domain: int, executor: str = 'events', viewer:
     m = FINISHED.search(text)
     if m is None:
         raise RuntimeError(f'simulator failed:\n{text[-3000:]}')
-    return {'rtf': float(m.group(2)), 'steps': int(m.group(1)), 'watchdog_fired': int(m.group(3)), 'cpu_s': cpu}
+    return {'rtf': float(m.group(2)), 'steps': int(m.group(1)), 'watchdog_fired': int(m.group(3)), 'cpu_s': cpu,
+            'waits': waits}
 
 
 def ring_node(index: int, n: int, rounds: int) -> None:
@@ -168,6 +175,56 @@ def ring_node(index: int, n: int, rounds: int) -> None:
     rclpy.try_shutdown()
 
 
+def ring_composed(n: int, rounds: int) -> None:
+    """The bare ring composed (`--ring-composed`): its n nodes in this one process on one
+    executor, as `bringup --compose` runs the suite; prints `ring: <round trips/s>`."""
+    import rclpy
+    from sensor_msgs.msg import Imu
+
+    from auv_control.nodes.common import QOS_DATA, make_executor
+
+    rclpy.init()
+    nodes = [rclpy.create_node(f'bench_cring{i}') for i in range(n)]
+    pubs = [node.create_publisher(Imu, f'bench_cring{(i + 1) % n}', QOS_DATA) for i, node in enumerate(nodes)]
+    state = {'k': 0, 't0': 0.0, 'done': False}
+
+    def relay(i: int, msg: Imu) -> None:
+        if i == 0:
+            state['k'] += 1
+            if state['k'] == RING_WARM:
+                state['t0'] = time.perf_counter()
+            elif state['k'] == RING_WARM + rounds:
+                print(f'ring: {rounds / (time.perf_counter() - state["t0"]):.1f}', flush=True)
+                state['done'] = True
+                return
+        pubs[i].publish(msg)
+
+    for i, node in enumerate(nodes):
+        node.create_subscription(Imu, f'bench_cring{i}', lambda m, i=i: relay(i, m), QOS_DATA)
+    ex = make_executor()
+    for node in nodes:
+        ex.add_node(node)
+    deadline = time.monotonic() + 120.0
+    while any(p.get_subscription_count() == 0 for p in pubs) and time.monotonic() < deadline:
+        ex.spin_once(timeout_sec=0.05)  # discovery within the process
+    pubs[0].publish(Imu())
+    while not state['done'] and time.monotonic() < deadline:
+        ex.spin_once(timeout_sec=0.2)
+    for node in nodes:
+        node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def ring_composed_ceiling(domain: int, n: int = 3, rounds: int = 5000) -> float:
+    """Round trips per second of the bare n-node ring composed in one process."""
+    res = subprocess.run([sys.executable, str(Path(__file__).resolve()), '--ring-composed', str(n), str(rounds)],
+                         env=ros_env(domain), capture_output=True, text=True, timeout=150)
+    m = re.search(r'ring: ([0-9.]+)', res.stdout)
+    if m is None:
+        raise RuntimeError(f'the composed ring did not finish:\n{res.stdout[-2000:]}{res.stderr[-2000:]}')
+    return float(m.group(1))
+
+
 def ring_ceiling(domain: int, n: int = 3, rounds: int = 2000) -> float:
     """Round trips per second of the bare n-process ring (see the module docstring)."""
     cmd = [sys.executable, str(Path(__file__).resolve()), '--ring-node']
@@ -186,10 +243,14 @@ def ring_ceiling(domain: int, n: int = 3, rounds: int = 2000) -> float:
     return float(m.group(1))
 
 
-def cpu_per_sim_second(duration: float, domain: int) -> dict[str, float]:
-    """CPU s per simulated s of each node, start-up removed (see the module docstring)."""
+def cpu_per_sim_second(duration: float, domain: int) -> dict[str, dict[str, float]]:
+    """Per node: CPU ms per step and voluntary context switches (the process waited: the
+    executor's wake-ups, the middleware's threads) per step, start-up removed (see the module
+    docstring)."""
     short, long = separate_run(duration / 5, domain), separate_run(duration, domain)
-    return {exe: (long['cpu_s'][exe] - short['cpu_s'][exe]) / (0.8 * duration) for exe in long['cpu_s']}
+    steps = long['steps'] - short['steps']
+    return {'cpu_ms_per_step': {exe: 1e3 * (long['cpu_s'][exe] - short['cpu_s'][exe]) / steps for exe in long['cpu_s']},
+            'waits_per_step': {exe: (long['waits'][exe] - short['waits'][exe]) / steps for exe in long['waits']}}
 
 
 def lockstep_rtf(duration: float, domain: int, compose: bool) -> dict:
@@ -251,21 +312,38 @@ def main() -> None:
     if len(sys.argv) == 5 and sys.argv[1] == '--ring-node':
         ring_node(*(int(a) for a in sys.argv[2:]))
         return
+    if len(sys.argv) == 4 and sys.argv[1] == '--ring-composed':
+        ring_composed(*(int(a) for a in sys.argv[2:]))
+        return
     ap = parser(__doc__)
     ap.add_argument('--duration', type=float, default=20.0, help='simulated seconds per run')
     ap.add_argument('--repeat', type=int, default=3)
     ap.add_argument('--domain', type=int, default=100 + os.getpid() % 20, help='ROS_DOMAIN_ID (100-119)')
     ap.add_argument('--rt-priority', type=int, default=50, help='latency: SCHED_FIFO priority of the chain (1-99)')
     ap.add_argument('--cases', nargs='+', choices=CASES, default=list(CASES), help='what to measure (default: all)')
+    ap.add_argument('--burners', type=int, default=0, help='CPU burners (python busy loops) running beside it all')
     args = ap.parse_args()
+    burners = [subprocess.Popen([sys.executable, '-c', 'while 1: pass']) for _ in range(args.burners)]
+    try:
+        measure(args)
+    finally:
+        for b in burners:
+            b.kill()
+            b.wait()
+
+
+def measure(args) -> None:
     cases = set(args.cases) | ({'separate'} if 'viewer' in args.cases else set())
     runs: dict[str, list[dict]] = {k: [] for k in ('separate', 'single', 'compose', 'viewer', 'latency',
                                                    'latency_normal')}
-    cpu: list[dict[str, float]] = []
+    cpu: list[dict[str, dict[str, float]]] = []
     ring: list[float] = []
+    ring_c: list[float] = []
     for _ in range(args.repeat):  # interleaved, so machine load hits the figures alike
         if 'ring' in cases:
             ring.append(ring_ceiling(args.domain))
+        if 'ring_compose' in cases:
+            ring_c.append(ring_composed_ceiling(args.domain))
         if 'separate' in cases:
             runs['separate'].append(separate_run(args.duration, args.domain))
         if 'viewer' in cases:
@@ -284,6 +362,16 @@ def main() -> None:
         figs['baseline: bare 3-process ring, one Imu per hop (the ceiling)'] = {
             'median_round_trips_per_s': float(np.median(ring)), 'runs': [round(r, 1) for r in ring],
             'rtf_ceiling_at_100_Hz': float(np.median(ring)) / 100.0}
+    if ring_c:
+        figs['baseline: bare 3-node ring composed in one process (its ceiling)'] = {
+            'median_round_trips_per_s': float(np.median(ring_c)), 'runs': [round(r, 1) for r in ring_c],
+            'rtf_ceiling_at_100_Hz': float(np.median(ring_c)) / 100.0}
+    for key, base, name in (('separate', ring, 'ratio: separate-process RTF over the 3-process ring'),
+                            ('compose', ring_c, 'ratio: composed RTF over the composed ring')):
+        if runs[key] and base:  # run i over ring i (the same window), and the ratio of the medians
+            pairs = [r['rtf'] / (b / 100.0) for r, b in zip(runs[key], base, strict=True)]
+            figs[name] = {'of_medians': float(np.median([r['rtf'] for r in runs[key]])) / (float(np.median(base)) / 100.0),
+                          'pairs': [round(x, 3) for x in pairs], 'median_pair': float(np.median(pairs))}
     for key, name in (('separate', 'lockstep RTF 100 Hz, nodes as separate processes'),
                       ('single', 'baseline: the same with SingleThreadedExecutor'),
                       ('viewer', 'lockstep RTF 100 Hz, separate processes + viewer (no client)'),
@@ -303,9 +391,9 @@ def main() -> None:
             figs[name]['median_pair_ratio'] = float(np.median(pairs))
             figs[name]['viewer_cpu_s_per_sim_s'] = float(np.median([r['cpu_s']['viewer'] for r in runs[key]])
                                                          / args.duration)
-    if cpu:
-        figs['CPU s per simulated s, separate processes (median)'] = {
-            exe: float(np.median([c[exe] for c in cpu])) for exe in cpu[0]}
+    for what in ('cpu_ms_per_step', 'waits_per_step') if cpu else ():
+        figs[f'{what}, separate processes (median)'] = {
+            exe: float(np.median([c[what][exe] for c in cpu])) for exe in cpu[0][what]}
     for key, name in (('latency', f'sensor-to-thrust latency, realtime mode, SCHED_FIFO {args.rt_priority}'),
                       ('latency_normal', 'baseline: the same on the normal scheduler')):
         lat = runs[key]

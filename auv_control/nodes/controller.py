@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import time
+from array import array
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -96,7 +97,7 @@ class ControllerNode(Node):
         self.last_wrench: WrenchStamped | None = None
         self.last_wrench_ns = -1
         self.fresh = False  # a sample was accepted since the last processing
-        self.last_internals: JointState | None = None
+        self.internal_names: tuple[tuple, list[str]] = ((), [])
         self.est = EstimatorState()
         self._init_safety()
 
@@ -368,6 +369,9 @@ class ControllerNode(Node):
         self.est = step.estimator
         tau, state, inner, eta = step.tau, step.state, step.internals, step.eta
         tau, ok = guard_wrench(tau, self.table.limit, fallback=self._failsafe_tau())
+        self.last_ns = t_ns
+        self.last_wrench, self.last_wrench_ns = wrench_stamped(tau, t_ns), t_ns
+        self.pub_wrench.publish(self.last_wrench)  # the loop's message first; the rest while it travels
         if ok and _finite_state(state):
             self.state, self.eta = state, eta
         else:  # never reached with validated inputs; keep the last good state
@@ -376,19 +380,16 @@ class ControllerNode(Node):
                                     f's ({self.counts["wrench_guarded"]} so far): state kept, wrench guarded '
                                     '(clipped; the failsafe wrench if non-finite)',
                                     throttle_duration_sec=1.0)
-        self.last_ns = t_ns
-        self.last_wrench, self.last_wrench_ns = wrench_stamped(tau, t_ns), t_ns
-        self.pub_wrench.publish(self.last_wrench)
         self.pub_internals.publish(self._internals(t_ns, inner))
 
     def _internals(self, t_ns: int, inner) -> JointState:
         idx = np.flatnonzero(self.table.mask)
-        names, values = [], []
-        for q, arr in zip(INTERNALS, (inner.e, inner.sigma, inner.k1, inner.k2, inner.lam), strict=True):
-            for i in idx:
-                names.append(f'{q}.{AXES[i]}')
-                values.append(arr[i])
-        return joint_state(names, t_ns, position=values)
+        if self.internal_names[0] != tuple(idx):  # e.x ... lambda.psi of the controlled axes, once
+            self.internal_names = (tuple(idx), [f'{q}.{AXES[i]}' for q in INTERNALS for i in idx])
+        msg = joint_state((), t_ns)
+        msg.name = self.internal_names[1]
+        msg.position = array('d', np.stack((inner.e, inner.sigma, inner.k1, inner.k2, inner.lam))[:, idx].ravel())
+        return msg
 
 
 def main(args=None) -> int:

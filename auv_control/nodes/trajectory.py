@@ -26,9 +26,10 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from auv_control.node_params import TrajectoryParams
 from auv_control.nodes.clock_sub import subscribe_clock
 from auv_control.nodes.common import NS, QOS_LATCHED, exit_node, run_node, stamp_to_ns
-from auv_control.nodes.convert import reference_window
+from auv_control.nodes.convert import BODY_FRAME, WORLD_FRAME
 from auv_control.nodes.params_bridge import NodeParams
 from auv_control.nodes.viz import PathMessage
+from auv_control.nodes.window_cdr import window_to_cdr
 from auv_control.scenario import load_scenario
 from auv_control.visual import path_times
 
@@ -79,7 +80,8 @@ class TrajectoryGenerator(Node):
                 self._holding = True
                 self.get_logger().info(f'the reference ends at t = {self._ref_end_ns / NS} s: holding its last '
                                        f'point {np.round(eta[past][0], 4).tolist()} (station keeping)')
-        self._pub.publish(reference_window(int(t_ns[0]), self._period_ns, eta, eta_dot, eta_ddot))
+        # its CDR bytes written directly: 1 ms, where rclpy's message objects take 25 ms (window_cdr)
+        self._pub.publish(window_to_cdr(int(t_ns[0]), self._period_ns, eta, eta_dot, eta_ddot, WORLD_FRAME, BODY_FRAME))
         if self._pub_path is not None:
             ahead = path_times(int(t_ns[0]), *self._path_ns)
             pose, _, _ = self._reference.sample_many(np.minimum(ahead, self._ref_end_ns) / NS)

@@ -8,16 +8,18 @@ size and the points are one strided array in the message's bytes. `window_from_c
 them as numpy views and returns what `window_to_arrays(deserialize_message(data))` returns,
 bit for bit (the same Euler kernel per row); rosbags' CDR deserializer would still take
 2.5 ms, building objects too. Any other layout gives None: the caller then deserializes as
-usual.
+usual. `window_to_cdr` writes these bytes for the trajectory node: the bytes of
+`serialize_message(reference_window(...))`, bit for bit, in under 1 ms instead of 25 ms
+(rclpy's objects) plus 2.7 ms (their serialization).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from auv_control.kinematics import euler_from_quat
+from auv_control.kinematics import euler_from_quat, quat_from_euler
 from auv_control.nodes.common import NS
 
-__all__ = ['window_from_cdr']
+__all__ = ['window_from_cdr', 'window_to_cdr']
 
 CDR_LE = b'\x00\x01'  # encapsulation: plain CDR, little endian
 Arrays = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
@@ -95,3 +97,44 @@ def _parse(data: memoryview) -> Arrays | None:
     for i, q in enumerate(tr[:, [6, 3, 4, 5]]):  # [w x y z]
         eta[i, 3:] = euler_from_quat(q)
     return times, eta, column(3, '<f8', 6), column(5, '<f8', 6)
+
+
+def _string(body: bytearray, text: str) -> None:
+    """Append a CDR string (aligned length with the NUL, the bytes, the NUL) to ``body``."""
+    body += bytes((-len(body)) % 4)
+    raw = text.encode() + b'\0'
+    body += len(raw).to_bytes(4, 'little') + raw
+
+
+def window_to_cdr(t0_ns: int, period_ns: int, eta: np.ndarray, eta_dot: np.ndarray, eta_ddot: np.ndarray,
+                  frame_id: str, joint: str) -> bytes:
+    """The serialized MultiDOFJointTrajectory of `convert.reference_window` (same arguments;
+    its frame and joint name given): one transform, one velocity and one acceleration per
+    point, at the offsets `_point` gives."""
+    n = len(eta)
+    body = bytearray(int(t0_ns // NS).to_bytes(4, 'little', signed=True) + int(t0_ns % NS).to_bytes(4, 'little'))
+    _string(body, frame_id)
+    body += bytes((-len(body)) % 4) + (1).to_bytes(4, 'little')
+    _string(body, joint)
+    body += bytes((-len(body)) % 4) + n.to_bytes(4, 'little')
+    first = _point(len(body))
+    rest = _point(first[-1])
+    stride = rest[-1] - rest[0]
+    head = len(body)
+    body += bytes(first[-1] - head + max(n - 1, 0) * stride if n else 0)
+    raw = np.frombuffer(body, dtype=np.uint8)
+    ns = np.arange(n, dtype=np.int64) * period_ns
+    quats = np.array([quat_from_euler(*row) for row in eta[:, 3:]]).reshape(n, 4)
+    fields = ((0, '<u4', np.ones((n, 1))), (1, '<f8', np.column_stack([eta[:, :3], quats[:, 1:], quats[:, :1]])),
+              (2, '<u4', np.ones((n, 1))), (3, '<f8', eta_dot), (4, '<u4', np.ones((n, 1))), (5, '<f8', eta_ddot),
+              (6, '<i4', (ns // NS)[:, None]), (7, '<u4', (ns % NS)[:, None]))
+    for field, dtype, values in fields:
+        size = np.dtype(dtype).itemsize
+        off = first[6] + 4 if field == 7 else first[field]
+        roff = rest[6] + 4 if field == 7 else rest[field]
+        width = values.shape[1]
+        if n:
+            np.ndarray((1, width), dtype=dtype, buffer=raw, offset=off)[:] = values[:1]
+        if n > 1:
+            np.ndarray((n - 1, width), dtype=dtype, buffer=raw, offset=roff, strides=(stride, size))[:] = values[1:]
+    return CDR_LE + b'\x00\x00' + bytes(body)

@@ -56,10 +56,10 @@ def finished_line(st: dict) -> str:
             + ('reproducible' if st['reproducible'] else f'NOT reproducible ({st["faults"]} faults)'))
 
 
-def sensor_messages(stamp: Time, x: np.ndarray, pressure: float, imu: ImuReading,
-                    noise: SensorNoise, heading: float | None = None) -> tuple[FluidPressure, Imu, Odometry]:
+def sensor_messages(stamp: Time, pressure: float, imu: ImuReading, noise: SensorNoise,
+                    heading: float | None = None) -> tuple[FluidPressure, Imu]:
     """Pressure and IMU samples (with their noise variances; yaw std `heading`, None: the
-    roll and pitch one) and the ground truth of state x."""
+    roll and pitch one)."""
     p = FluidPressure()
     p.header.stamp, p.header.frame_id = stamp, BODY_FRAME
     p.fluid_pressure = pressure
@@ -72,13 +72,18 @@ def sensor_messages(stamp: Time, x: np.ndarray, pressure: float, imu: ImuReading
     m.orientation_covariance[0::4] = [noise.attitude ** 2] * 2 + [(noise.attitude if heading is None else heading) ** 2]
     m.angular_velocity_covariance[0::4] = [noise.gyro ** 2] * 3
     m.linear_acceleration_covariance[0::4] = [noise.accel ** 2] * 3
+    return p, m
+
+
+def ground_truth(stamp: Time, x: np.ndarray) -> Odometry:
+    """The ground truth of state x."""
     o = Odometry()
     o.header.stamp, o.header.frame_id, o.child_frame_id = stamp, WORLD_FRAME, BODY_FRAME
     o.pose.pose.position.x, o.pose.pose.position.y, o.pose.pose.position.z = (float(v) for v in x[P])
     array_to_quat_msg(x[Q], o.pose.pose.orientation)
     o.twist.twist.linear = to_vector3(x[NU][:3])
     o.twist.twist.angular = to_vector3(x[NU][3:])
-    return p, m, o
+    return o
 
 
 def simulator_diagnostics(hardware_id: str, t: float, t_ns: int, figures: dict, rejected: int, faults: int,

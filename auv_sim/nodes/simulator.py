@@ -56,6 +56,7 @@ from auv_sim.hardware import Hardware
 from auv_sim.node_params import SimulatorParams
 from auv_sim.nodes.sim_messages import (
     finished_line,
+    ground_truth,
     process_start,
     run_status,
     sensor_messages,
@@ -100,25 +101,19 @@ class SimulatorNode(Node):
         self.rng = NoiseStream(self._seed_of(p))  # the batch core's stream (module docstring)
         self.hardware = Hardware(self.profile, self.period, th)
         self.x = initial_state(self.scenario.initial_eta)
-        self.thrust = np.zeros(th.n)
-        self.cmd = np.zeros(th.n)
-        self.dist = np.zeros(6)
+        self.thrust, self.cmd = np.zeros(th.n), np.zeros(th.n)
+        self.dist, self.tau_total = np.zeros(6), np.zeros(6)
         self.current: np.ndarray | None = None  # NED current (m/s) of the last message
-        self.tau_total = np.zeros(6)
-        self.k = 0
-        self.period_ns = int(round(self.period * 1e9))
-        self.have_cmd = self.have_dist = self.have_current = False
-        self.started = False
-        self.commands = self.watchdog_fired = self.rejected = 0
+        self.k, self.period_ns = 0, int(round(self.period * 1e9))
+        self.have_cmd = self.have_dist = self.have_current = self.started = False
+        self.commands = self.watchdog_fired = self.rejected = self.exit_code = 0
         self.faults = self.fault_timeouts = self.failsafe_commands = self.failsafe_steps = 0
-        self.in_fault = False
+        self.in_fault = self.done = False
         self.fs_cmd: np.ndarray | None = None  # a failsafe command for step k, held back
         self.status_seen: tuple = ()
         self.last_pub_wall = self.step_wall = time.monotonic()
         self.t_process = process_start()
         self.wall_stepping: float | None = None  # when step 0 was answered
-        self.done = False
-        self.exit_code = 0
 
         self.pub_clock = self.create_publisher(Clock, '/clock', QOS_CLOCK)
         self.pub_pressure = self.create_publisher(FluidPressure, 'sensors/pressure', QOS_DATA)
@@ -127,8 +122,9 @@ class SimulatorNode(Node):
         self.pub_thrust = self.create_publisher(JointState, 'thrusters/state', QOS_DATA)
         self.pub_diag = self.create_publisher(DiagnosticArray, 'diagnostics', QOS_DIAGNOSTICS)
         self.pub_status = self.create_publisher(String, 'simulator/status', QOS_LATCHED)
-        self.start_gate = StartGate(self, (self.pub_clock, self.pub_pressure, self.pub_imu, self.pub_odom,
-                                           self.pub_thrust))
+        # a step's messages in the order they leave: the controller's samples first (_publish_step)
+        self.step_pubs = (self.pub_pressure, self.pub_imu, self.pub_odom, self.pub_clock, self.pub_thrust)
+        self.start_gate = StartGate(self, self.step_pubs)
         # visualisation (docs/visualisation.md): not awaited by the start-up, never read back
         self.visual_every = max(1, round(visual_period / self.period)) if visual_period > 0 else 0
         self.view = VehicleView(self, self.nominal)
@@ -338,8 +334,7 @@ class SimulatorNode(Node):
 
     # --- outputs -----------------------------------------------------------------------
     def _publish(self, msgs) -> None:
-        pubs = (self.pub_clock, self.pub_pressure, self.pub_imu, self.pub_odom, self.pub_thrust)
-        for pub, msg in zip(pubs, msgs, strict=True):
+        for pub, msg in zip(self.step_pubs, msgs, strict=True):
             pub.publish(msg)
         self.last_pub_wall = time.monotonic()
 
@@ -370,7 +365,9 @@ class SimulatorNode(Node):
         self.pub_status.publish(String(data=json.dumps(st)))
 
     def _publish_step(self) -> None:
-        """Build (sampling the sensor noise once) and publish the messages of step k."""
+        """Build (sampling the sensor noise once) and publish the messages of step k: the
+        pressure and IMU samples first, the rest built and sent while the controller steps
+        (the ground truth next: a lockstep disturbance injector answers it)."""
         t_ns = self.k * self.period_ns
         stamp = ns_to_stamp(t_ns)
         x = self.x
@@ -378,11 +375,14 @@ class SimulatorNode(Node):
         imu = imu_reading(x, f_sp, self.noise, self.rng, self.heading_sd)
         pressure = pressure_reading(x[2], self.plant.rho, self.plant.gravity, self.noise.pressure, self.rng)
         pressure, imu = self.hardware.readings(pressure, imu, self.rng, self.k)  # the profile's sensor stages
-        p, m, o = sensor_messages(stamp, x, pressure, imu, self.noise, self.heading_sd)
-        self.step_msgs = (Clock(clock=stamp), p, m, o,
+        p, m = sensor_messages(stamp, pressure, imu, self.noise, self.heading_sd)
+        self.pub_pressure.publish(p)
+        self.pub_imu.publish(m)
+        self.step_msgs = (p, m, ground_truth(stamp, x), Clock(clock=stamp),
                           joint_state(self.nominal.thrusters.names, t_ns, effort=self.thrust))
-        self._publish(self.step_msgs)
-        self.step_wall = self.last_pub_wall
+        for pub, msg in zip(self.step_pubs[2:], self.step_msgs[2:], strict=True):
+            pub.publish(msg)
+        self.step_wall = self.last_pub_wall = time.monotonic()
         if self.visual_every and self.k % self.visual_every == 0:
             self.view.publish(self.x[P], self.x[Q], self.thrust, t_ns)
         if self.k % 100 == 0:

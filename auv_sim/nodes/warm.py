@@ -5,7 +5,7 @@ import numpy as np
 
 from auv_control.nodes.common import ns_to_stamp
 from auv_sim.hardware import Hardware
-from auv_sim.nodes.sim_messages import sensor_messages
+from auv_sim.nodes.sim_messages import ground_truth, sensor_messages
 from auv_sim.plant import plant_dynamics, plant_step, specific_force
 from auv_sim.sensors import NoiseStream, imu_reading, pressure_reading
 from auv_sim.thrusters import thruster_step
@@ -28,4 +28,5 @@ def warm_step_kernels(sim, advance: bool = False) -> None:
         imu = imu_reading(x, f_sp, sim.noise, rng, sim.heading_sd)
         pressure = pressure_reading(x[2], sim.plant.rho, sim.plant.gravity, sim.noise.pressure, rng)
         pressure, imu = hardware.readings(pressure, imu, rng, 0)
-        sensor_messages(ns_to_stamp(0), x, pressure, imu, sim.noise, sim.heading_sd)
+        sensor_messages(ns_to_stamp(0), pressure, imu, sim.noise, sim.heading_sd)
+        ground_truth(ns_to_stamp(0), x)
