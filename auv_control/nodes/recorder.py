@@ -54,6 +54,7 @@ __all__ = ['Recorder', 'main']
 
 DISCOVERY_PERIOD = 1.0  # s of wall time between graph checks
 DRAIN_TIMEOUT = 1.0  # s of wall time spent at most on taking in-flight messages at shutdown
+DRAIN_QUIET = 0.06  # s of wall time without a new message that end the drain
 WRITER_POLL = 0.005  # s the writer thread sleeps when the queue is empty
 
 # rclpy picks "message and info" for a callback that binds two arguments; the Python
@@ -305,16 +306,21 @@ class Recorder(Node):
             self.done = True
 
     def _drain(self) -> None:
-        """Take what has already arrived (SIGINT/SIGTERM path: the context is still valid)."""
+        """Take what has already arrived (SIGINT/SIGTERM path: the context is still valid),
+        until nothing new for DRAIN_QUIET s. Quiet is wall time, not a count of empty
+        spins: composed (`bringup --compose`), a spin may run another node's callback, and the
+        last step's messages give the other nodes several before the recorder's."""
         executor = self.executor
         if executor is None or not self.context.ok():
             return
-        deadline = time.monotonic() + DRAIN_TIMEOUT
-        idle = 0
-        while idle < 3 and time.monotonic() < deadline:
+        now = time.monotonic()
+        deadline, changed = now + DRAIN_TIMEOUT, now
+        while now < deadline and now - changed < DRAIN_QUIET:
             before = len(self._queue) + sum(self.counts.values())
             executor.spin_once(timeout_sec=0.02)
-            idle = idle + 1 if len(self._queue) + sum(self.counts.values()) == before else 0
+            now = time.monotonic()
+            if len(self._queue) + sum(self.counts.values()) != before:
+                changed = now
 
     def tally(self) -> dict[str, Any]:
         """Per-topic counts: received, lost (events + sequence gaps) and their parts."""

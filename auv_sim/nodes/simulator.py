@@ -341,8 +341,7 @@ class SimulatorNode(Node):
     def _flush(self) -> None:
         """Before exiting: let every reliable subscriber acknowledge the last messages, so that
         a recorder gets the final step too."""
-        late = wait_acked((self.pub_pressure, self.pub_imu, self.pub_odom, self.pub_thrust, self.pub_status),
-                          FLUSH_TIMEOUT)
+        late = wait_acked((*self.step_pubs, self.pub_status), FLUSH_TIMEOUT)  # /clock too: it leaves after the samples
         if late:
             self.get_logger().warn(f'{", ".join(late)}: the last messages were not all acknowledged within '
                                    f'{FLUSH_TIMEOUT:g} s')
