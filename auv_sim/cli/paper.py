@@ -2,7 +2,12 @@
 each, recorded to MCAP in lockstep) and as a Monte Carlo over seeds on the batch core, then
 tables, figures and a report whose first screen is the claims judged over the seeds.
 
-    paper [--out DIR] [--duration S] [--jobs N] [--mc-seeds N] [--plant-profile NAME] [--tune]
+    paper [--out DIR] [--duration S] [--jobs N] [--separate] [--mc-seeds N] [--plant-profile NAME] [--tune]
+
+Each node-suite run is composed in one process (`bringup --compose`, the faster way here: the
+node-suite runs of this job took 86 s composed against 162 s as separate processes, and a run's
+bag is the same either way, test_compose_bags.py; docs/performance.md); `--separate` runs one
+process per node.
 
 Gains: config/params/controller_<law>_tuned.yaml when both laws have one (the node-suite
 runs take it as a params file; the Monte Carlo runs once with it and once with the defaults,
@@ -191,8 +196,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--out', type=Path, default=Path('out/paper'))
     ap.add_argument('--duration', type=float, default=None, help='override every scenario\'s duration (s)')
     ap.add_argument('--jobs', type=int, default=2, help='runs in parallel (each on its own ROS domain)')
-    ap.add_argument('--compose', action='store_true',
-                    help='the nodes of each run composed in one process (default: one process per node)')
+    ap.add_argument('--separate', action='store_true',
+                    help='each node of a run its own process (default: composed in one process per run, the '
+                    'faster here; the bags are the same)')
     ap.add_argument('--report-only', action='store_true',
                     help='re-analyse the bags already in --out (the Monte Carlo runs again)')
     ap.add_argument('--mc-seeds', type=int, default=100,
@@ -240,14 +246,15 @@ def main(argv: list[str] | None = None) -> int:
     failed = []
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         for n, (sc, ctrl, code, wall) in enumerate(pool.map(
-                lambda j: _run_one(j, args.out, args.duration, args.compose, params, args.plant_profile), jobs), 1):
+                lambda j: _run_one(j, args.out, args.duration, not args.separate, params, args.plant_profile), jobs),
+                1):
             print(f'paper: [{n}/{len(jobs)}] {sc} {ctrl}: {"ok" if code == 0 else f"exit {code}"} ({wall:.1f} s)',
                   file=sys.stderr)
             if code != 0:
                 failed.append((sc, ctrl, code))
     walls['node-suite runs'] = time.monotonic() - t_start
     print(f'paper: node-suite runs: {walls["node-suite runs"]:.0f} s', file=sys.stderr)
-    return write_report(args.out, failed, walls, args.compose, args, params)
+    return write_report(args.out, failed, walls, not args.separate, args, params)
 
 
 def _gain_files(params: dict[str, Path]) -> str:

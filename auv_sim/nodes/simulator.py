@@ -286,8 +286,8 @@ class SimulatorNode(Node):
         if idle > RESEND:
             self._publish(self.step_msgs)  # unanswered: the same messages again (a lost sample cannot stall)
 
-    def _try_advance(self) -> None:
-        if self.have_cmd and ((self.have_dist and self.have_current) or not self.lockstep_disturbance):
+    def _try_advance(self) -> None:  # never once done: composed, the other nodes still answer the last step
+        if not self.done and self.have_cmd and ((self.have_dist and self.have_current) or not self.lockstep_disturbance):
             self._advance()
 
     def _advance(self) -> None:

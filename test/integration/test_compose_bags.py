@@ -57,7 +57,8 @@ def test_a_recorded_run_is_the_same_bag_composed_and_as_separate_processes(tmp_p
     steps = round(DURATION / 0.01)
     for topic in ('/clock', 'sensors/imu', 'thrusters/state', 'controller/wrench', 'thrusters/command',
                   'disturbance/wrench'):
-        assert len(separate[topic.lstrip('/')]) == steps + (topic not in ANSWERS), topic  # every step, in both
+        for bag in bags:  # every step, and none after the run's end
+            assert len(bag[topic.lstrip('/')]) == steps + (topic not in ANSWERS), topic
     for topic in separate:
         assert separate[topic].keys() == composed[topic].keys(), topic
         assert separate[topic] == composed[topic], topic
