@@ -4,10 +4,10 @@ tables, figures and a report whose first screen is the claims judged over the se
 
     paper [--out DIR] [--duration S] [--jobs N] [--separate] [--mc-seeds N] [--plant-profile NAME] [--tune]
 
-Each node-suite run is composed in one process (`bringup --compose`, the faster way here: the
-node-suite runs of this job took 86 s composed against 162 s as separate processes, and a run's
-bag is the same either way, test_compose_bags.py; docs/performance.md); `--separate` runs one
-process per node.
+Each node-suite run is composed in one process (`bringup --compose`): faster here in every
+measurement (on 2 cores a composed run needs one, with no middleware hops between processes;
+docs/performance.md, the lockstep graph), and a run's bag is the same either way
+(test_compose_bags.py). `--separate` runs one process per node.
 
 Gains: config/params/controller_<law>_tuned.yaml when both laws have one (the node-suite
 runs take it as a params file; the Monte Carlo runs once with it and once with the defaults,
