@@ -21,10 +21,10 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from auv_control.allocation.allocator.allocator import Allocator
+from auv_control.allocation.allocator import Allocator
 from auv_control.config.node_params import AllocatorNodeParams
-from auv_control.estimation.estimator.validation import guard_thrust
-from auv_control.model.dynamics.vehicle import load_vehicle
+from auv_control.estimation.validation import guard_thrust
+from auv_control.model.vehicle import load_vehicle
 from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, exit_node, run_node, stamp_to_ns
 from auv_control.nodes.convert import joint_state, wrench_stamped, wrench_to_array
 from auv_control.nodes.kernel_load import load_kernels

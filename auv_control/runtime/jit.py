@@ -13,7 +13,7 @@
   (everything `JIT_CALLED` made LLVM 74 % of a longer compile). With `JIT_CALLED` the batch
   core's cached object rounds differently from the code its compiling process runs (its
   parallel region, optimised twice): every process loads it from the cache instead
-  (`auv_sim.batch.core.core.cache`).
+  (`auv_sim.batch.cache`).
 * Node entry points (`node_entries`): the single-vehicle kernels that the public core
   functions (and so the ROS nodes) call from Python are compiled without numba's IR-level
   inlining of the big helpers marked `node_called`. `inline='always'` makes numba type the

@@ -23,7 +23,7 @@ from pathlib import Path
 from auv_control.config.params import CONTROLLER_TYPES
 from auv_control.config.paths import config_dir
 from auv_control.errors import ConfigError
-from auv_control.model.dynamics.vehicle import load_vehicle
+from auv_control.model.vehicle import load_vehicle
 from auv_control.runtime.stop import STOP
 from auv_sim.scenario import load_scenario
 

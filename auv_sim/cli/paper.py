@@ -2,7 +2,12 @@
 each, recorded to MCAP in lockstep) and as a Monte Carlo over seeds on the batch core, then
 tables, figures and a report whose first screen is the claims judged over the seeds.
 
-    paper [--out DIR] [--duration S] [--jobs N] [--mc-seeds N] [--plant-profile NAME] [--tune]
+    paper [--out DIR] [--duration S] [--jobs N] [--separate] [--mc-seeds N] [--plant-profile NAME] [--tune]
+
+Each node-suite run is composed in one process (`bringup --compose`): faster here in every
+measurement (on 2 cores a composed run needs one, with no middleware hops between processes;
+docs/performance.md, the lockstep graph), and a run's bag is the same either way
+(test_compose_bags.py). `--separate` runs one process per node.
 
 Gains: config/params/controller_<law>_tuned.yaml when both laws have one (the node-suite
 runs take it as a params file; the Monte Carlo runs once with it and once with the defaults,
@@ -34,7 +39,7 @@ from auv_control.config.paths import config_dir
 
 __all__ = ['GAIN_TAIL', 'RUNS', 'beside_paper', 'claims', 'main', 'tuned_files']
 
-#: The plant profile of the Monte Carlo (auv_sim.plant.plant.plant.realism): the batch core runs its
+#: The plant profile of the Monte Carlo (auv_sim.plant.realism): the batch core runs its
 #: hydrodynamic draw and its thruster and sensor hardware (LoopConfig.plant_profile).
 DEFAULT_PROFILE = 'pool'
 MAX_DOMAIN_ID = 232  # the largest ROS_DOMAIN_ID Fast DDS accepts
@@ -191,8 +196,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--out', type=Path, default=Path('out/paper'))
     ap.add_argument('--duration', type=float, default=None, help='override every scenario\'s duration (s)')
     ap.add_argument('--jobs', type=int, default=2, help='runs in parallel (each on its own ROS domain)')
-    ap.add_argument('--compose', action='store_true',
-                    help='the nodes of each run composed in one process (default: one process per node)')
+    ap.add_argument('--separate', action='store_true',
+                    help='each node of a run its own process (default: composed in one process per run, the '
+                    'faster here; the bags are the same)')
     ap.add_argument('--report-only', action='store_true',
                     help='re-analyse the bags already in --out (the Monte Carlo runs again)')
     ap.add_argument('--mc-seeds', type=int, default=100,
@@ -207,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.mc_seeds < 0:
         ap.error('--mc-seeds must be >= 0')
     from auv_control.errors import ConfigError
-    from auv_sim.plant.plant.plant.realism import load_profile
+    from auv_sim.plant.realism import load_profile
     try:
         load_profile(args.plant_profile)
         from auv_sim.experiment.montecarlo import mc_seeds
@@ -241,14 +247,15 @@ def main(argv: list[str] | None = None) -> int:
     failed = []
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         for n, (sc, ctrl, code, wall) in enumerate(pool.map(
-                lambda j: _run_one(j, args.out, args.duration, args.compose, params, args.plant_profile), jobs), 1):
+                lambda j: _run_one(j, args.out, args.duration, not args.separate, params, args.plant_profile), jobs),
+                1):
             print(f'paper: [{n}/{len(jobs)}] {sc} {ctrl}: {"ok" if code == 0 else f"exit {code}"} ({wall:.1f} s)',
                   file=sys.stderr)
             if code != 0:
                 failed.append((sc, ctrl, code))
     walls['node-suite runs'] = time.monotonic() - t_start
     print(f'paper: node-suite runs: {walls["node-suite runs"]:.0f} s', file=sys.stderr)
-    return write_report(args.out, failed, walls, args.compose, args, params, core=core)
+    return write_report(args.out, failed, walls, not args.separate, args, params, core=core)
 
 
 def _compile_batch_core_beside() -> subprocess.Popen | None:
@@ -256,9 +263,9 @@ def _compile_batch_core_beside() -> subprocess.Popen | None:
     or a kernel edit: about 130 s of compile), compiled in a process of its own while the
     node-suite runs execute, instead of after them: ``python -m auv_sim.warmup --batch-core``,
     which holds the core's compile lock, so the Monte Carlo waits for it and loads the core from
-    the cache (`auv_sim.batch.core.cache.ensure_cached`). None when the cache holds it."""
-    from auv_sim.batch.core.cache import is_cached
-    from auv_sim.batch.core.kernels import run_chunk_k
+    the cache (`auv_sim.batch.cache.ensure_cached`). None when the cache holds it."""
+    from auv_sim.batch.cache import is_cached
+    from auv_sim.batch.kernels import run_chunk_k
     if is_cached(run_chunk_k):
         return None
     print('paper: compiling the batch core beside the node-suite runs (not cached)', file=sys.stderr)
@@ -277,7 +284,7 @@ def _monte_carlo(args, params: dict[str, Path] | None, walls: dict[str, float], 
     from auv_sim.experiment.montecarlo import gains_from_params_file, run_montecarlo
     if core is not None:
         t0 = time.monotonic()
-        if core.wait() != 0:  # the Monte Carlo then compiles it (auv_sim.batch.core.cache)
+        if core.wait() != 0:  # the Monte Carlo then compiles it (auv_sim.batch.cache)
             print(f'paper: the batch core\'s compile beside the runs exited {core.returncode}', file=sys.stderr)
         walls['batch core compile, waited for after the runs and the bag analysis'] = time.monotonic() - t0
     if not args.mc_seeds:

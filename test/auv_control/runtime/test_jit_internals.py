@@ -111,7 +111,7 @@ def test_a_package_kernel_called_with_constants_is_compiled_for_their_types_once
     import numpy as np
     from numba import njit
 
-    from auv_control.model.dynamics.dynamics.dynamics_kernels import PV_LEN, damping_s
+    from auv_control.model.dynamics_kernels import PV_LEN, damping_s
 
     @njit
     def caller(pv):

@@ -5,10 +5,10 @@ import pytest
 from reference_loop import reference_loop
 
 from auv_control.config.params import params_from_flat
-from auv_control.model.dynamics.vehicle import load_vehicle
-from auv_sim.batch.core.core import BatchCase, simulate_batch
-from auv_sim.batch.core.loop import LoopConfig
-from auv_sim.plant.plant.realism import load_profile
+from auv_control.model.vehicle import load_vehicle
+from auv_sim.batch.core import BatchCase, simulate_batch
+from auv_sim.batch.loop import LoopConfig
+from auv_sim.plant.realism import load_profile
 from auv_sim.scenario import load_scenario
 
 FIELDS = ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'lam', 'tau', 'unmet',
@@ -98,7 +98,7 @@ def test_full_tiles_equal_the_reference_loop(name):
 def test_vehicle_at_the_euler_singularity_stops_alone():
     import dataclasses
 
-    from auv_sim.plant.plant.plant import initial_state
+    from auv_sim.plant.plant import initial_state
     sc, cfg, cases = _cases('nominal', ('iagsta',) * 17, duration=2.0)
     cfg = dataclasses.replace(cfg, noise=dataclasses.replace(cfg.noise, attitude=0.0))  # theta sensed exactly
     bad = (0.0, 0.0, 0.5, 0.0, np.pi / 2, 0.0)
@@ -121,7 +121,7 @@ def test_a_batch_leaves_its_cases_as_they_were():
 
 @pytest.mark.parametrize('name', ['nominal', 'pushes', 'parametric', 'current', 'thruster_failure'])
 def test_batch_equals_the_reference_loop_under_the_pool_profile(name):
-    # the profile's stages in the kernel = the numpy functions of auv_sim.plant.plant.realism in the
+    # the profile's stages in the kernel = the numpy functions of auv_sim.plant.realism in the
     # reference loop; cases without a plant get the profile's hydrodynamic draw of their seed
     # (drawn again around the changed parameters after a parametric change)
     pool = load_profile('pool')

@@ -1,4 +1,4 @@
-"""`auv_sim.batch.core.cache`: a kernel missing from numba's cache is compiled by another process,
+"""`auv_sim.batch.cache`: a kernel missing from numba's cache is compiled by another process,
 and the caller loads it from the cache (so that no process runs a batch core it compiled)."""
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ def probe(x):
 DRIVER = '''
 import sys
 import probe_mod
-from auv_sim.batch.core.cache import ensure_cached, is_cached
+from auv_sim.batch.cache import ensure_cached, is_cached
 before = is_cached(probe_mod.probe)
 ensure_cached(probe_mod.probe, sys.argv[1:] or None)
 after = is_cached(probe_mod.probe)
@@ -67,7 +67,7 @@ HOLDER = '''
 import sys, time
 from pathlib import Path
 import probe_mod
-from auv_sim.batch.core.cache import compile_lock
+from auv_sim.batch.cache import compile_lock
 held, release = Path(sys.argv[1]), Path(sys.argv[2])
 with compile_lock(probe_mod.probe) as locked:
     assert locked

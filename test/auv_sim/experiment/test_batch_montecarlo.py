@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from auv_control.errors import ConfigError
-from auv_sim.batch.core.core.core import case_plant
+from auv_sim.batch.core import case_plant
 from auv_sim.campaigns.campaign_task import _build
 from auv_sim.experiment.montecarlo import LAWS, MC_SCENARIOS, gains_from_params_file, mc_cases, run_montecarlo
-from auv_sim.plant.plant.plant.realism import draw_plant, load_profile
+from auv_sim.plant.realism import draw_plant, load_profile
 
 
 def test_both_laws_of_a_seed_run_the_same_plant_draw_and_seeds_differ():
@@ -58,7 +58,7 @@ def test_a_params_file_gives_the_gains_of_its_law_and_refuses_what_the_batch_can
 
 def test_the_loop_result_error_is_tracking_error_on_every_row():
     from auv_control.control.law import tracking_error
-    from auv_sim.batch.core.core.loop import LoopResult
+    from auv_sim.batch.loop import LoopResult
     rng = np.random.default_rng(3)
     eta, eta_d = rng.uniform(-7, 7, (50, 6)), rng.uniform(-7, 7, (50, 6))
     z = np.zeros((50, 6))
@@ -75,9 +75,9 @@ def short_mc():
 def test_a_monte_carlo_row_is_the_headless_loop_on_that_seed_and_plant(short_mc):
     from auv_control.analysis.metrics import rmse
     from auv_control.config.params import params_from_flat
-    from auv_control.model.dynamics.dynamics.vehicle import load_vehicle
-    from auv_sim.batch.core.core.closed_loop import simulate
-    from auv_sim.batch.core.core.loop import LoopConfig
+    from auv_control.model.vehicle import load_vehicle
+    from auv_sim.batch.closed_loop import simulate
+    from auv_sim.batch.loop import LoopConfig
     from auv_sim.scenario import load_scenario
     assert not short_mc.failed()
     sc = load_scenario('nominal')
@@ -159,7 +159,7 @@ def test_with_tuned_files_the_paper_job_also_runs_the_defaults_and_says_how_much
 def test_a_first_paper_job_compiles_the_batch_core_while_its_node_suite_runs_execute(tmp_path, monkeypatch):
     """Uncached, the batch core's compile (a process of its own, holding the core's compile lock)
     starts before the first node-suite run and is waited for before the Monte Carlo; cached, none."""
-    from auv_sim.batch.core import cache as batch_cache
+    from auv_sim.batch import cache as batch_cache
     from auv_sim.cli import paper
     events: list = []
 
