@@ -16,16 +16,6 @@ def mass_matrix(p: VehicleParams) -> np.ndarray:
     return p.M
 
 
-def coriolis(M: np.ndarray, nu: np.ndarray) -> np.ndarray:
-    """C(nu) derived from M (C_RB + C_A when M = M_RB + M_A)  [Fossen 2011 eq. 6.43].
-
-    Skew-symmetric by construction, so nu^T C(nu) nu = 0.
-    """
-    C = np.empty((6, 6))
-    K.coriolis_into(np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(nu, dtype=float), C)
-    return C
-
-
 def damping(p: VehicleParams, nu: np.ndarray) -> np.ndarray:
     """D(nu) = D_L + D_NL |nu| (diagonal, positive), times the plant's damping scale."""
     d = np.empty(6)

@@ -59,30 +59,6 @@ def vehicle_vector(p) -> np.ndarray:
 
 # --- dynamics [P eq. 1] -------------------------------------------------------------------
 
-@njit(**JIT_INLINE)
-def _ms_nu(M, nu, i):
-    """Row i of Ms nu with Ms = (M + M^T) / 2."""
-    s = 0.0
-    for j in range(6):
-        s += 0.5 * (M[i, j] + M[j, i]) * nu[j]
-    return s
-
-
-@njit(**JIT_INLINE)
-def coriolis_into(M, nu, C):
-    """C(nu) derived from M  [Fossen 2011 eq. 6.43]: [[0, -S(a)], [-S(a), -S(b)]], [a; b] = Ms nu."""
-    a0, a1, a2 = _ms_nu(M, nu, 0), _ms_nu(M, nu, 1), _ms_nu(M, nu, 2)
-    b0, b1, b2 = _ms_nu(M, nu, 3), _ms_nu(M, nu, 4), _ms_nu(M, nu, 5)
-    C[:, :] = 0.0
-    for off_r, off_c, x0, x1, x2 in ((0, 3, a0, a1, a2), (3, 0, a0, a1, a2), (3, 3, b0, b1, b2)):
-        C[off_r + 0, off_c + 1] = x2      # -S(x)
-        C[off_r + 0, off_c + 2] = -x1
-        C[off_r + 1, off_c + 0] = -x2
-        C[off_r + 1, off_c + 2] = x0
-        C[off_r + 2, off_c + 0] = x1
-        C[off_r + 2, off_c + 1] = -x0
-
-
 # The dynamics below read a vehicle's parameters from the lane array pv (PV_LEN * L): entry c
 # of vehicle l is pv[c * L + l].
 
@@ -103,8 +79,8 @@ def mat_row_s(pv, base, l, L, i, h0, h1, h2, h3, h4, h5):
 
 @njit(**JIT_CALLED)
 def coriolis_force_s(pv, l, L, u, v, w, p, q, r):
-    """C(nu) nu = [-a x omega; -a x v - b x omega], [a; b] = Ms nu  [Fossen 2011 eq. 6.43]
-    (C itself is `coriolis_into`)."""
+    """C(nu) nu = [-a x omega; -a x v - b x omega], [a; b] = Ms nu, of C(nu) =
+    [[0, -S(a)], [-S(a), -S(b)]]  [Fossen 2011 eq. 6.43]."""
     a0 = _ms_row_s(pv, l, L, 0, u, v, w, p, q, r)
     a1 = _ms_row_s(pv, l, L, 1, u, v, w, p, q, r)
     a2 = _ms_row_s(pv, l, L, 2, u, v, w, p, q, r)
@@ -216,4 +192,4 @@ def depth_from_pressure_k(pressure, rho, gravity):
 
 # --- node entry points: what the public core functions call from Python ------------------
 # (see `auv_control.runtime.jit.node_entries`; the batch core calls the lane kernels above, inlined)
-node_entries(globals(), ('coriolis_into', 'damping_diag_into', 'restoring_into', 'nu_dot_into'))
+node_entries(globals(), ('damping_diag_into', 'restoring_into', 'nu_dot_into'))

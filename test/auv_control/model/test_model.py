@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from auv_control.errors import ConfigError, SingularityError
-from auv_control.model.dynamics import coriolis, damping, kinetic_energy, mass_matrix, restoring
+from auv_control.model.dynamics import damping, kinetic_energy, mass_matrix, restoring
+from auv_control.model.dynamics_kernels import coriolis_force_s
 from auv_control.model.kinematics import J, J_inv, Rzyx, Tzyx, euler_from_quat, quat_from_euler, rotation_from_quat
 from auv_control.model.vehicle import load_vehicle, vehicle_from_config
 from auv_sim.plant.plant import NU, eta_of, initial_state, plant_step
@@ -23,13 +24,13 @@ def test_mass_matrix_is_symmetric_positive_definite(name):
 
 
 @pytest.mark.parametrize('name', VEHICLES)
-def test_coriolis_from_mass_matrix_is_skew_symmetric(name):
+def test_coriolis_force_does_no_work(name):
+    """C(nu) is skew-symmetric (Fossen 2011 eq. 6.43), so nu^T C(nu) nu = 0."""
     p = load_vehicle(name)
     for _ in range(50):
         nu = rng.normal(size=6)
-        C = coriolis(p.M, nu)
-        assert np.allclose(C, -C.T)
-        assert abs(nu @ C @ nu) < 1e-12
+        f = np.array(coriolis_force_s(p.pv, 0, 1, *nu))
+        assert abs(nu @ f) < 1e-12 * max(1.0, np.abs(f).max())
 
 
 def test_damping_is_positive_definite():

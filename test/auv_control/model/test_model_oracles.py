@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from auv_control.control.law import model_wrench
-from auv_control.model.dynamics import coriolis, nu_dot
+from auv_control.model.dynamics import nu_dot
 from auv_control.model.dynamics_kernels import coriolis_force_s
 from auv_control.model.kinematics import J, J_dot, Rzyx
 from auv_control.model.vehicle import load_vehicle
@@ -57,7 +57,6 @@ def test_plant_coriolis_force_equals_the_matrix_form(name):
         want = _coriolis_matrix(v.M, nu) @ nu
         got = np.array(coriolis_force_s(v.pv, 0, 1, *nu))
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
-        np.testing.assert_allclose(coriolis(v.M, nu), _coriolis_matrix(v.M, nu), rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize('name', VEHICLES)
