@@ -20,6 +20,7 @@ from auv_control.model.dynamics_kernels import PV_M, coriolis_force_s, damping_s
 from auv_control.model.kinematics_kernels import (
     euler_trig_s,
     j_dot_s,
+    j_inv_s,
     rzyx_s,
     t_inv_s,
     tzyx_s,
@@ -28,7 +29,7 @@ from auv_control.model.kinematics_kernels import (
     wraps_plainly_s,
 )
 from auv_control.model.vecmath import sgn
-from auv_control.runtime.jit import JIT, JIT_CALLED, JIT_INLINE, lazy_vectorize, node_called, node_entries
+from auv_control.runtime.jit import JIT, JIT_INLINE, lazy_vectorize, node_called, node_entries
 
 # controller_type codes, and the gains in the order of the rows of a gain array G (16, 6 L)
 IAGSTA, AGSTA, GSTA, PID = 0, 1, 2, 3
@@ -155,14 +156,6 @@ def euler_trig_t(eta, trig, L):
          trig[6 * L + l]) = euler_trig_s(eta[3 * L + l], eta[4 * L + l], eta[5 * L + l])
 
 
-@njit(**JIT_CALLED)
-def _j_inv_s(R, Ti, y0, y1, y2, y3, y4, y5):
-    """J(eta)^-1 y = [R^T y[:3]; T^-1 y[3:]] for R, T^-1 row-major 9-tuples."""
-    return (0.0 + R[0] * y0 + R[3] * y1 + R[6] * y2, 0.0 + R[1] * y0 + R[4] * y1 + R[7] * y2,
-            0.0 + R[2] * y0 + R[5] * y1 + R[8] * y2,
-            y3 + Ti[2] * y5, Ti[4] * y4 + Ti[5] * y5, Ti[7] * y4 + Ti[8] * y5)
-
-
 @node_called
 @njit(**JIT_INLINE)
 def model_wrench_t(pv, eta, eta_dot, a, out, trig, trig_ready, L):
@@ -176,8 +169,8 @@ def model_wrench_t(pv, eta, eta_dot, a, out, trig, trig_ready, L):
         cp, sp, ict = trig[4 * L + l], trig[5 * L + l], trig[6 * L + l]
         R = rzyx_s(cf, sf, ct, st, cp, sp)
         Ti = t_inv_s(cf, sf, ct, st)
-        nu = _j_inv_s(R, Ti, eta_dot[l], eta_dot[L + l], eta_dot[2 * L + l], eta_dot[3 * L + l],
-                      eta_dot[4 * L + l], eta_dot[5 * L + l])
+        nu = j_inv_s(R, Ti, eta_dot[l], eta_dot[L + l], eta_dot[2 * L + l], eta_dot[3 * L + l],
+                     eta_dot[4 * L + l], eta_dot[5 * L + l])
         rs, td = j_dot_s(cf, sf, st, ict, R, nu[3], nu[4], nu[5])
         y0 = a[l] - (0.0 + rs[0] * nu[0] + rs[1] * nu[1] + rs[2] * nu[2])    # a - J_dot nu
         y1 = a[L + l] - (0.0 + rs[3] * nu[0] + rs[4] * nu[1] + rs[5] * nu[2])
@@ -185,7 +178,7 @@ def model_wrench_t(pv, eta, eta_dot, a, out, trig, trig_ready, L):
         y3 = a[3 * L + l] - (td[0] * nu[4] + td[1] * nu[5])
         y4 = a[4 * L + l] - (td[2] * nu[4] + td[3] * nu[5])
         y5 = a[5 * L + l] - (td[4] * nu[4] + td[5] * nu[5])
-        z = _j_inv_s(R, Ti, y0, y1, y2, y3, y4, y5)
+        z = j_inv_s(R, Ti, y0, y1, y2, y3, y4, y5)
         f = coriolis_force_s(pv, l, L, nu[0], nu[1], nu[2], nu[3], nu[4], nu[5])
         g = restoring_s(pv, l, L, R[6], R[7], R[8])
         z0, z1, z2, z3, z4, z5 = z   # unrolled: a tuple indexed by a loop variable is a switch

@@ -68,14 +68,6 @@ def J(eta: np.ndarray) -> np.ndarray:
     return out
 
 
-def J_inv(eta: np.ndarray) -> np.ndarray:
-    """Inverse of J(eta): R^T and T^-1 blocks (closed form)."""
-    cos_theta_checked(eta[4])
-    out = np.empty((6, 6))
-    K.j_inv_into(_vec(eta), out)
-    return out
-
-
 def J_dot(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
     """Time derivative of J(eta) along eta_dot = J(eta) nu."""
     cos_theta_checked(eta[4])

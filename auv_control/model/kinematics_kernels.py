@@ -108,17 +108,12 @@ def t_inv_s(cf, sf, ct, st):
     return (1.0, 0.0, -st, 0.0, cf, ct * sf, 0.0, -sf, ct * cf)
 
 
-@njit(**JIT_INLINE)
-def j_inv_into(eta, out):
-    """J(eta)^-1: R^T and the closed-form T^-1."""
-    cf, sf, ct, st, cp, sp, _ = euler_trig_s(eta[3], eta[4], eta[5])
-    R = rzyx_s(cf, sf, ct, st, cp, sp)
-    Ti = t_inv_s(cf, sf, ct, st)
-    out[:, :] = 0.0
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = R[3 * j + i]
-            out[3 + i, 3 + j] = Ti[3 * i + j]
+@njit(**JIT_CALLED)
+def j_inv_s(R, Ti, y0, y1, y2, y3, y4, y5):
+    """J(eta)^-1 y = [R^T y[:3]; T^-1 y[3:]] for R, T^-1 row-major 9-tuples (`rzyx_s`, `t_inv_s`)  [P eq. 2]."""
+    return (0.0 + R[0] * y0 + R[3] * y1 + R[6] * y2, 0.0 + R[1] * y0 + R[4] * y1 + R[7] * y2,
+            0.0 + R[2] * y0 + R[5] * y1 + R[8] * y2,
+            y3 + Ti[2] * y5, Ti[4] * y4 + Ti[5] * y5, Ti[7] * y4 + Ti[8] * y5)
 
 
 @njit(**JIT_INLINE)
@@ -240,5 +235,5 @@ def quat_rate_into(q, omega, out):
 # --- node entry points: what the public core functions call from Python ------------------
 # (see `auv_control.runtime.jit.node_entries`; the batch core calls the kernels above, inlined)
 node_entries(globals(), (
-    'rzyx_into', 'tzyx_into', 'j_into', 'j_inv_into', 'j_dot_into', 'quat_from_euler_into', 'euler_from_quat_into',
+    'rzyx_into', 'tzyx_into', 'j_into', 'j_dot_into', 'quat_from_euler_into', 'euler_from_quat_into',
     'rotation_from_quat_into', 'quat_multiply_into', 'quat_rate_into'))

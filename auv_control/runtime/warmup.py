@@ -97,7 +97,7 @@ def warm_api() -> None:
     for name in ('leonard', 'bluerov2_heavy'):
         v = load_vehicle(name)
         R = k.Rzyx(float(eta[3]), float(eta[4]), float(eta[5]))
-        k.wrap_angle(3.5), k.wrap_angle(eta), k.skew(nu[:3]), k.Tzyx(0.1, 0.2), k.J(eta), k.J_inv(eta)
+        k.wrap_angle(3.5), k.wrap_angle(eta), k.skew(nu[:3]), k.Tzyx(0.1, 0.2), k.J(eta)
         k.J_dot(eta, nu), k.euler_from_quat(q), k.rotation_from_quat(q), k.quat_multiply(q, q), k.quat_rate(q, nu[3:])
         m.damping(v, nu), m.restoring_R(v, R), m.restoring(v, eta), m.kinetic_energy(v, nu)
         m.nu_dot(v, R, nu, np.zeros(6)), m.nu_dot(v, R, nu, np.zeros(6), np.array([0.1, 0.0, 0.0]), np.zeros(3))

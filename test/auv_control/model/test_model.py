@@ -8,7 +8,8 @@ import pytest
 from auv_control.errors import ConfigError, SingularityError
 from auv_control.model.dynamics import damping, kinetic_energy, mass_matrix, restoring
 from auv_control.model.dynamics_kernels import coriolis_force_s
-from auv_control.model.kinematics import J, J_inv, Rzyx, Tzyx, euler_from_quat, quat_from_euler, rotation_from_quat
+from auv_control.model.kinematics import J, Rzyx, Tzyx, euler_from_quat, quat_from_euler, rotation_from_quat
+from auv_control.model.kinematics_kernels import euler_trig_s, j_inv_s, rzyx_s, t_inv_s
 from auv_control.model.vehicle import load_vehicle, vehicle_from_config
 from auv_sim.plant.plant import NU, eta_of, initial_state, plant_step
 
@@ -84,11 +85,14 @@ def test_restoring_matches_fossen_closed_form():
     assert np.allclose(restoring(p, np.array([0, 0, 0, phi, theta, 1.0])), expected)
 
 
-def test_J_times_its_inverse_is_identity_away_from_gimbal_lock():
+def test_J_inverse_undoes_J_away_from_gimbal_lock():
     for _ in range(200):
         eta = np.concatenate([rng.normal(size=3), rng.uniform(-np.pi, np.pi, 1),
                               rng.uniform(-1.5, 1.5, 1), rng.uniform(-np.pi, np.pi, 1)])
-        assert np.allclose(J(eta) @ J_inv(eta), np.eye(6), atol=1e-9)
+        y = rng.normal(size=6)
+        cf, sf, ct, st, cp, sp, _ = euler_trig_s(*eta[3:])
+        z = np.array(j_inv_s(rzyx_s(cf, sf, ct, st, cp, sp), t_inv_s(cf, sf, ct, st), *y))
+        assert np.allclose(J(eta) @ z, y, atol=1e-9)
 
 
 def test_T_is_singular_at_gimbal_lock():
