@@ -8,7 +8,7 @@ import numpy as np
 
 from auv_control.config.params import AXES, ControllerParams
 from auv_control.control import law_kernels as K
-from auv_control.model.kinematics import cos_theta_checked, wrap_angle
+from auv_control.model.kinematics import cos_theta_checked
 from auv_control.model.vehicle import VehicleParams
 
 
@@ -60,17 +60,19 @@ def initial_state(p: ControllerParams) -> ControllerState:
     return ControllerState(k1=k1, lam=np.zeros(6), integral=np.zeros(6))
 
 
+_EVERY_AXIS = np.ones(6, dtype=bool)
+
+
 def tracking_error(eta_d: np.ndarray, eta: np.ndarray) -> np.ndarray:
-    """e = eta_d - eta with the angle errors wrapped to (-pi, pi]; one pose (6,) or a run of
-    poses (N, 6) at once (wrap_angle is elementwise)."""
-    e = eta_d - eta
-    e[..., 3:] = wrap_angle(e[..., 3:])
-    return e
-
-
-def sliding_surface(e: np.ndarray, e_dot: np.ndarray, Lambda: np.ndarray) -> np.ndarray:
-    """sigma = e_dot + Lambda e  [P eq. 15]."""
-    return e_dot + Lambda * e
+    """e = eta_d - eta with the angle errors wrapped to (-pi, pi] (`law_kernels.tracking_error_t`
+    on every axis); one pose (6,) or a run of poses (N, 6) at once."""
+    d, a = np.broadcast_arrays(np.asarray(eta_d, dtype=float), np.asarray(eta, dtype=float))
+    rows = d.reshape(-1, 6)
+    L = rows.shape[0]
+    e = np.empty((6, L))
+    K.tracking_error_t(_EVERY_AXIS, np.ascontiguousarray(rows.T).reshape(-1),
+                       np.ascontiguousarray(a.reshape(-1, 6).T).reshape(-1), e.reshape(-1), L)
+    return np.ascontiguousarray(e.T).reshape(d.shape)
 
 
 def model_wrench(model: VehicleParams, eta: np.ndarray, eta_dot: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -107,4 +109,4 @@ def control_step(table: GainTable, model: VehicleParams, ref: tuple[np.ndarray, 
 
 
 __all__ = ['AXES', 'ControllerState', 'GainTable', 'Internals', 'control_step', 'initial_state',
-           'model_wrench', 'sliding_surface', 'tracking_error']
+           'model_wrench', 'tracking_error']

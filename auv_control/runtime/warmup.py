@@ -77,7 +77,7 @@ def warm_api() -> None:
     """Every public core function of the controller once, on the argument types the nodes pass."""
     from auv_control.allocation.allocator import Allocator
     from auv_control.control import gsta
-    from auv_control.control.law import model_wrench
+    from auv_control.control.law import model_wrench, tracking_error
     from auv_control.estimation.estimator import (
         DepthObserverState,
         depth_from_pressure,
@@ -106,6 +106,7 @@ def warm_api() -> None:
         th = v.thrusters
         Allocator(th.positions, th.directions, th.f_min, th.f_max).allocate(np.full(6, 1e3))  # bounded path
         model_wrench(v, eta, nu, np.zeros(6))
+        tracking_error(eta, eta)
         a_z = vertical_acceleration(q, np.array([0.0, 0.0, -v.gravity]), v.gravity)
         o = depth_observer_step(DepthObserverState(), 0.5, a_z, 0.01, 2.0)
         d = levant_step(differentiator_init(), 0.5, 0.01, 5.0)
