@@ -11,7 +11,6 @@ and the current advanced by one period (not at step 0), both held (zero-order ho
 """
 from __future__ import annotations
 
-import math
 from collections import namedtuple
 
 import numpy as np
@@ -35,6 +34,7 @@ from auv_control.model.kinematics import GIMBAL_TOL
 from auv_control.model.kinematics_kernels import euler_s, rotation_from_wxyz_into
 from auv_control.runtime.jit import JIT, JIT_INLINE
 from auv_sim.plant.kernels import (
+    current_velocity_s,
     gauss_markov_current_s,
     imu_t,
     lag_gain_k,
@@ -129,11 +129,8 @@ def allocate_t(alloc, alive, tau, u, need, tau1, u1, L):
 @njit(**JIT_INLINE)
 def current_velocity_l(dist, ST, l, VC, L):
     """Vehicle l's NED current (lane l of VC, 3 L) from its state: speed V and direction beta
-    (`auv_sim.disturbance.schedule.GaussMarkovCurrent.velocity`)."""
-    V, beta = ST[S_CV * L + l], ST[S_CB * L + l]
-    VC[l] = V * math.cos(beta)
-    VC[L + l] = V * math.sin(beta)
-    VC[2 * L + l] = dist.CUR[l, C_VERTICAL]
+    (`current_velocity_s`, as `auv_sim.disturbance.schedule.GaussMarkovCurrent.velocity`)."""
+    VC[l], VC[L + l], VC[2 * L + l] = current_velocity_s(ST[S_CV * L + l], ST[S_CB * L + l], dist.CUR[l, C_VERTICAL])
 
 
 @njit(**JIT_INLINE)

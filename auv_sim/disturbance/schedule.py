@@ -168,9 +168,10 @@ class GaussMarkovCurrent:
             float(self.direction_sigma), float(dt), float(noise[0]), float(noise[1])))
 
     def velocity(self, state: CurrentState) -> Vec:
-        """NED current velocity (3,) m/s in the given state."""
-        return np.array([state.speed * math.cos(state.direction), state.speed * math.sin(state.direction),
-                         float(self.vertical)])
+        """NED current velocity (3,) m/s in the given state: `auv_sim.plant.kernels.current_velocity_s`,
+        as the batch core computes it."""
+        from auv_sim.plant import kernels as K  # here: checking a scenario needs no numba
+        return np.array(K.current_velocity_s(float(state.speed), float(state.direction), float(self.vertical)))
 
     def noise(self) -> np.random.Generator:
         """A new generator of the process's noise stream (two normals per step, from ``seed``)."""

@@ -319,6 +319,13 @@ def gauss_markov_current_s(V, beta, mean_speed, mean_direction, mu, sigma, v_min
 
 
 @njit(**JIT_INLINE)
+def current_velocity_s(V, beta, vertical):
+    """NED current velocity (m/s) of horizontal speed V towards direction beta (from north to
+    east) and the vertical component."""
+    return V * math.cos(beta), V * math.sin(beta), vertical
+
+
+@njit(**JIT_INLINE)
 def push_shape_k(t, start, duration, ramp_fraction):
     """Raised-cosine-edged pulse envelope in [0, 1] at time t."""
     u = (t - start) / duration
