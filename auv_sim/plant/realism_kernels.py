@@ -2,7 +2,7 @@
 (component c of vehicle l at c * L + l, `auv_sim.plant.kernels`), written once: the batch
 core inlines the ``*_t`` kernels, the simulator node calls the one-vehicle ``*_into`` ones.
 
-The numpy functions of `auv_sim.plant.realism` are their specification and test oracle
+The numpy functions of test/oracles/realism_oracle.py are their specification and test oracle
 (test/auv_sim/plant/test_realism_kernels.py); docs/realism.md gives the source of every value.
 Every stage is skipped when the profile leaves it neutral (`ideal` leaves all neutral), so
 a run under `ideal` is the nominal plant, bit for bit.
@@ -61,7 +61,7 @@ def curve_active_k(prof):
 
 @njit(**JIT_INLINE)
 def command_from_force_k(f, f_min, f_max):
-    """The driver's linear map of force f (N) to ESC command u in [-1, 1] (`realism.command_from_force`)."""
+    """The driver's linear map of force f (N) to ESC command u in [-1, 1] (`realism_oracle.command_from_force`)."""
     u = f / f_max if f >= 0.0 else f / -f_min
     return min(max(u, -1.0), 1.0)
 
@@ -69,7 +69,7 @@ def command_from_force_k(f, f_min, f_max):
 @njit(**JIT_INLINE)
 def compensate_deadband_k(u, deadband):
     """u moved past the deadband, sign(u) (deadband + (1 - deadband) |u|); 0 stays 0
-    (`realism.compensate_deadband`)."""
+    (`realism_oracle.compensate_deadband`)."""
     if u == 0.0:
         return 0.0
     m = deadband + (1.0 - deadband) * abs(u)
@@ -78,13 +78,13 @@ def compensate_deadband_k(u, deadband):
 
 @njit(**JIT_INLINE)
 def quantise_k(x, step):
-    """x on the grid of step, nearest, ties to even (`realism.quantise`); step 0: x."""
+    """x on the grid of step, nearest, ties to even (`realism_oracle.quantise`); step 0: x."""
     return x if step == 0.0 else np.rint(x / step) * step
 
 
 @njit(**JIT_INLINE)
 def thrust_from_command_k(u, f_min, f_max, deadband, exponent):
-    """T200-like bollard thrust of command u (`realism.thrust_from_command`): zero within the
+    """T200-like bollard thrust of command u (`realism_oracle.thrust_from_command`): zero within the
     deadband, F s^p beyond, s = (|u| - deadband) / (1 - deadband), F = f_max or f_min."""
     u = min(max(u, -1.0), 1.0)
     mag = (max(abs(u) - deadband, 0.0) / (1.0 - deadband)) ** exponent
@@ -144,8 +144,8 @@ def sensor_chain_t(prof, p, q, omega, f, n_bias, bias, buf, k, L):
     """In place, the samples of step k (lane arrays: pressure p (L), attitude q (4 L), rates
     omega (3 L), specific force f (3 L)): p on the ADC grid prof.pressure_step (S1); omega plus
     the gyro bias b_k, then b_{k+1} = b_k + sigma_rw sqrt(dt) z_k with z = n_bias (3 L) (S4,
-    `realism.gyro_bias_step`); p held between the sensor's readings, a new one at every
-    prof.pressure_period-th step (S7, `realism.sample_and_hold`: the noise of the reading is
+    `realism_oracle.gyro_bias_step`); p held between the sensor's readings, a new one at every
+    prof.pressure_period-th step (S7, `realism_oracle.sample_and_hold`: the noise of the reading is
     that of its own step), then delayed by prof.pressure_latency steps (S8); the IMU sample
     delayed by prof.sensor_delay steps (S6). State in buf (`sensor_state_len` L); a latency
     line is filled with the sample of step 0 at k = 0."""

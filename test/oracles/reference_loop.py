@@ -4,13 +4,23 @@ one step after the other, written apart from the kernel that production runs
 each), scipy's allocation (`alloc_oracle`), the disturbances as the disturbance node gives
 them (`auv_sim.nodes.disturbance`: once per control period and held over it, the current
 advanced by the schedule's generator from the second period on); the plant profile's stages
-from the numpy functions of `auv_sim.plant.realism`, not its kernels."""
+from the numpy functions of `realism_oracle`, not the kernels of `auv_sim.plant.realism_kernels`."""
 from __future__ import annotations
 
 from typing import Any
 
 import alloc_oracle
 import numpy as np
+from realism_oracle import (
+    command_from_force,
+    compensate_deadband,
+    delay_line,
+    delay_step,
+    gyro_bias_step,
+    quantise,
+    sample_and_hold,
+    thrust_from_command,
+)
 
 from auv_control.allocation.allocator import Allocator
 from auv_control.config.params import ControllerParams, EstimatorParams
@@ -33,20 +43,12 @@ from auv_sim.plant.plant import NU, Q, eta_of, plant_dynamics, plant_step, speci
 from auv_sim.plant.plant import initial_state as plant_initial_state
 from auv_sim.plant.realism import (
     IDEAL,
-    command_from_force,
-    compensate_deadband,
-    delay_line,
     delay_samples,
-    delay_step,
     draw_plant,
-    gyro_bias_step,
     heading_noise,
     plant_thrusters,
     pressure_latency,
-    quantise,
-    sample_and_hold,
     sensor_noise,
-    thrust_from_command,
 )
 from auv_sim.plant.sensors import NoiseStream, imu_reading, pressure_reading
 from auv_sim.plant.thrusters import thrust_wrench, thruster_step

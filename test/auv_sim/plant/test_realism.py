@@ -1,4 +1,5 @@
-"""Plant profiles (auv_sim.plant.realism): per-seed draws, thruster and sensor models."""
+"""Plant profiles (auv_sim.plant.realism): per-seed draws, and the numpy oracle of the thruster and
+sensor stages (test/oracles/realism_oracle.py) that the kernels are checked against."""
 import math
 import subprocess
 import sys
@@ -8,6 +9,17 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from realism_oracle import (
+    command_from_force,
+    delay_line,
+    delay_step,
+    gyro_bias_step,
+    pressure_measurement,
+    quantise,
+    reading_is_new,
+    sample_and_hold,
+    thrust_from_command,
+)
 
 from auv_control.errors import ConfigError
 from auv_control.model.vehicle import load_vehicle
@@ -15,23 +27,14 @@ from auv_sim.plant.realism import (
     IDEAL,
     PlantProfile,
     check_vehicle,
-    command_from_force,
     damping_factor,
-    delay_line,
     delay_samples,
-    delay_step,
     draw_plant,
-    gyro_bias_step,
     heading_noise,
     load_profile,
     plant_thrusters,
     pressure_latency,
-    pressure_measurement,
     profile_from_config,
-    quantise,
-    reading_is_new,
-    sample_and_hold,
-    thrust_from_command,
 )
 
 NOMINAL = load_vehicle('leonard')  # the vehicle `pool` models

@@ -1,9 +1,10 @@
 """The profile's numba stages (auv_sim.plant.realism_kernels) against their numpy oracle
-(auv_sim.plant.realism), lane kernels against the one-vehicle ones, and `ideal` as no stage at all."""
+(test/oracles/realism_oracle.py), lane kernels against the one-vehicle ones, and `ideal` as no stage at all."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
+import realism_oracle as O
 
 from auv_control.model.vehicle import load_vehicle
 from auv_sim.plant import realism as R
@@ -20,15 +21,15 @@ def _oracle_thrust_targets(profile, forces):
     """command_from_force -> (compensate_deadband) -> quantise -> delay line ->
     thrust_from_command, step by step."""
     n_d = R.delay_samples(profile.thruster_delay, DT)
-    line = R.delay_line(n_d, np.zeros(TH.n))
+    line = O.delay_line(n_d, np.zeros(TH.n))
     out = []
     for f in forces:
-        u = R.command_from_force(f, TH.f_min, TH.f_max)
+        u = O.command_from_force(f, TH.f_min, TH.f_max)
         if profile.deadband_compensation:
-            u = R.compensate_deadband(u, profile.deadband)
-        u = R.quantise(u, profile.esc_step)
-        u, line = R.delay_step(line, u)
-        out.append(R.thrust_from_command(u, TH.f_max, TH.f_min, profile.deadband, profile.curve_exponent))
+            u = O.compensate_deadband(u, profile.deadband)
+        u = O.quantise(u, profile.esc_step)
+        u, line = O.delay_step(line, u)
+        out.append(O.thrust_from_command(u, TH.f_max, TH.f_min, profile.deadband, profile.curve_exponent))
     return np.array(out)
 
 
@@ -136,15 +137,15 @@ def _oracle_sensor_chain(prof, p, q, omega, f, z):
     b, held = np.zeros(3), 0.0
     out = np.empty((p.shape[0], WIDTH))
     for k in range(p.shape[0]):
-        pk = float(R.pressure_measurement(p[k], 0.0, prof.pressure_step, np.zeros(1))[0])
-        held = R.sample_and_hold(held, pk, k, n_period)
+        pk = float(O.pressure_measurement(p[k], 0.0, prof.pressure_step, np.zeros(1))[0])
+        held = O.sample_and_hold(held, pk, k, n_period)
         sample = np.concatenate([q[k], omega[k] + b, f[k]])
-        b = R.gyro_bias_step(b, prof.gyro_bias_walk, DT, z[k])
+        b = O.gyro_bias_step(b, prof.gyro_bias_walk, DT, z[k])
         if imu_line is None:
-            imu_line = R.delay_line(R.delay_samples(prof.sensor_delay, DT), sample)
-            p_line = R.delay_line(R.delay_samples(R.pressure_latency(prof), DT), np.array([held]))
-        imu, imu_line = R.delay_step(imu_line, sample)
-        pr, p_line = R.delay_step(p_line, np.array([held]))
+            imu_line = O.delay_line(R.delay_samples(prof.sensor_delay, DT), sample)
+            p_line = O.delay_line(R.delay_samples(R.pressure_latency(prof), DT), np.array([held]))
+        imu, imu_line = O.delay_step(imu_line, sample)
+        pr, p_line = O.delay_step(p_line, np.array([held]))
         out[k] = np.concatenate([pr, imu])
     return out, b
 
@@ -207,14 +208,14 @@ def test_sensor_chain_lanes_equal_one_vehicle_each():
 def test_deadband_compensation_moves_the_smallest_command_just_past_the_deadband():
     d = 0.075
     u = np.linspace(-1.0, 1.0, 4001)
-    c = R.compensate_deadband(u, d)
+    c = O.compensate_deadband(u, d)
     assert np.all(np.diff(c) > 0)  # strictly monotone: 0 jumps to +-d from either side
-    assert R.compensate_deadband(np.array([0.0]), d)[0] == 0.0
+    assert O.compensate_deadband(np.array([0.0]), d)[0] == 0.0
     tiny = np.array([1e-9, -1e-9])
-    np.testing.assert_allclose(R.compensate_deadband(tiny, d), [d + (1 - d) * 1e-9, -d - (1 - d) * 1e-9], rtol=0,
+    np.testing.assert_allclose(O.compensate_deadband(tiny, d), [d + (1 - d) * 1e-9, -d - (1 - d) * 1e-9], rtol=0,
                                atol=1e-15)
-    assert np.all(np.abs(R.thrust_from_command(R.compensate_deadband(tiny, d), 30.0, -25.0, d, 1.3)) > 0)
-    np.testing.assert_array_equal(R.compensate_deadband(np.array([-1.0, 1.0]), d), [-1.0, 1.0])
+    assert np.all(np.abs(O.thrust_from_command(O.compensate_deadband(tiny, d), 30.0, -25.0, d, 1.3)) > 0)
+    np.testing.assert_array_equal(O.compensate_deadband(np.array([-1.0, 1.0]), d), [-1.0, 1.0])
     k = np.array([RK.compensate_deadband_k(x, d) for x in u])
     np.testing.assert_allclose(k, c, rtol=0, atol=1e-15)
 
