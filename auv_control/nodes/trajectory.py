@@ -61,7 +61,7 @@ class TrajectoryGenerator(Node):
         self._pub_path = self.create_publisher(Path, 'reference/path', QOS_LATCHED) if path_horizon > 0 else None
         self._path = PathMessage()
         self._publish(0)
-        self._sub = subscribe_clock(self, self._on_clock, QOS_CLOCK)  # and the node's clock
+        subscribe_clock(self, self._on_clock, QOS_CLOCK)  # and the node's clock (the node keeps the subscription)
         until = 'forever' if self._end_ns is None else f'until t = {self._end_ns / NS} s'
         hold = f'; after t = {sc.duration:g} s its last point is held' if run <= 0 or run > sc.duration else ''
         self.get_logger().info(

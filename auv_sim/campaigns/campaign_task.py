@@ -41,7 +41,6 @@ METRIC_COLUMNS = tuple(f'{m}_{axis}' for axis in METRIC_AXES for m in ('rmse', '
 #: gain claims' input); not part of the finiteness check of a row
 GAIN_COLUMNS = tuple(f'k1_drift_{axis}' for axis in METRIC_AXES)
 COLUMNS = CASE_COLUMNS + ('status', 'reason') + METRIC_COLUMNS + GAIN_COLUMNS  # one row per case, in this order
-STATUSES = ('ok', 'diverged', 'error')
 
 
 def run_task(cases: Sequence[dict[str, Any]], duration: float | None, threads: int = 1,

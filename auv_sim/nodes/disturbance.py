@@ -72,7 +72,7 @@ class DisturbanceInjector(Node):
         self._match_report = MatchReport(self, subscribers_matched((self._pub_wrench, self._pub_current)))
         # A steady-clock timer: with use_sim_time a lockstep sim clock stands still while we wait.
         self._retry = self.create_timer(RETRY_PERIOD, self._pump, clock=self._steady, autostart=False)
-        self._sub = self.create_subscription(Odometry, 'odometry/ground_truth', self._on_odom, QOS_DATA_IN)
+        self.create_subscription(Odometry, 'odometry/ground_truth', self._on_odom, QOS_DATA_IN)  # the node keeps it
         load_kernels(self, 'the disturbances', self._warm_kernels)  # while discovery runs
         s = self._schedule
         self.get_logger().info(

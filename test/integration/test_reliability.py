@@ -213,10 +213,6 @@ def _stop(procs: dict[str, subprocess.Popen]) -> None:
             p.wait()
 
 
-def _all_zero(m: JointState) -> bool:
-    return len(m.effort) == TH.n and all(v == 0.0 for v in m.effort)
-
-
 # --- sensor dropout ----------------------------------------------------------------------------
 
 class _FakeSensors:

@@ -85,11 +85,6 @@ class Cycle:
     A: float
     accel: float
 
-    @property
-    def frequency(self) -> float:
-        """Hz."""
-        return self.w / (2 * math.pi)
-
 
 def _amplitude_at(w: float, loop: ReducedLoop) -> float:
     """A with |loop gain| = 1 at w (|loop gain| falls monotonically with A); nan if none."""

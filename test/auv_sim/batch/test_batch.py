@@ -42,10 +42,6 @@ def test_batch_equals_the_reference_loop(name):
             np.testing.assert_allclose(getattr(got, f), getattr(one, f), rtol=0, atol=1e-9, err_msg=f'{name} {i} {f}')
 
 
-def sc_duration(name):
-    return load_scenario(name).duration
-
-
 def test_levant_estimator_and_one_vehicle():
     sc, cfg, cases = _cases('nominal', ('iagsta',), duration=5.0)
     cfg = LoopConfig(**{**cfg.__dict__, 'depth_rate': 'levant'})
