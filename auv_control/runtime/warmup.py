@@ -77,7 +77,7 @@ def warm_api() -> None:
     """Every public core function of the controller once, on the argument types the nodes pass."""
     from auv_control.allocation.allocator import Allocator
     from auv_control.control import gsta
-    from auv_control.control.law import model_wrench
+    from auv_control.control.law import model_wrench, tracking_error
     from auv_control.estimation.estimator import (
         DepthObserverState,
         depth_from_pressure,
@@ -97,15 +97,16 @@ def warm_api() -> None:
     for name in ('leonard', 'bluerov2_heavy'):
         v = load_vehicle(name)
         R = k.Rzyx(float(eta[3]), float(eta[4]), float(eta[5]))
-        k.wrap_angle(3.5), k.wrap_angle(eta), k.skew(nu[:3]), k.Tzyx(0.1, 0.2), k.J(eta), k.J_inv(eta)
+        k.wrap_angle(3.5), k.wrap_angle(eta), k.skew(nu[:3]), k.Tzyx(0.1, 0.2), k.J(eta)
         k.J_dot(eta, nu), k.euler_from_quat(q), k.rotation_from_quat(q), k.quat_multiply(q, q), k.quat_rate(q, nu[3:])
-        m.coriolis(v.M, nu), m.damping(v, nu), m.restoring_R(v, R), m.restoring(v, eta), m.kinetic_energy(v, nu)
+        m.damping(v, nu), m.restoring_R(v, R), m.restoring(v, eta), m.kinetic_energy(v, nu)
         m.nu_dot(v, R, nu, np.zeros(6)), m.nu_dot(v, R, nu, np.zeros(6), np.array([0.1, 0.0, 0.0]), np.zeros(3))
         p = P_ATM + v.rho * v.gravity * 0.5
         depth_from_pressure(p, v.rho, v.gravity), depth_from_pressure(np.float64(p), v.rho, v.gravity)
         th = v.thrusters
         Allocator(th.positions, th.directions, th.f_min, th.f_max).allocate(np.full(6, 1e3))  # bounded path
         model_wrench(v, eta, nu, np.zeros(6))
+        tracking_error(eta, eta)
         a_z = vertical_acceleration(q, np.array([0.0, 0.0, -v.gravity]), v.gravity)
         o = depth_observer_step(DepthObserverState(), 0.5, a_z, 0.01, 2.0)
         d = levant_step(differentiator_init(), 0.5, 0.01, 5.0)
