@@ -11,8 +11,8 @@ from __future__ import annotations
 from harness import bringup
 from rosbags.typesys import Stores, get_typestore
 
-from auv_control.analysis.mcap_io import read_messages
 from auv_control.analysis.bag_format import CONTRACT_TOPICS
+from auv_control.analysis.mcap_io import read_messages
 
 #: wall-clock or process dependent: status figures, diagnostics, logs, parameter events
 NOT_COMPARED = {'simulator/status', 'diagnostics', '/parameter_events', '/rosout'}
