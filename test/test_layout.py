@@ -141,9 +141,9 @@ def test_no_two_modules_import_each_other_even_through_others():
 
 _CORE = {'errors', 'config', 'runtime', 'model', 'estimation', 'control', 'allocation', 'guidance'}
 #: what each subpackage (or top-level module) may import, bottom up; a name of the other package
-#: is written in full. `runtime.jit` and `runtime.stop` import nothing of the package, so any
-#: module may import them (`RUNTIME_SHARED`); the rest of `runtime` (entry points, warm-up)
-#: imports the core to start or warm it up.
+#: is written in full. `runtime.jit` and `runtime.stop` import nothing of the package, and
+#: `runtime.lanes` only `runtime.jit`, so any module may import them (`RUNTIME_SHARED`); the rest
+#: of `runtime` (entry points, warm-up) imports the core to start or warm it up.
 ALLOWED: dict[str, set[str]] = {
     'auv_control.errors': set(),
     'auv_control.config': {'errors'},
@@ -168,7 +168,7 @@ ALLOWED: dict[str, set[str]] = {
     'auv_sim.experiment': {'plant', 'disturbance', 'scenario', 'batch', 'campaigns', 'auv_control.errors',
                            'auv_control.config', 'auv_control.model', 'auv_control.control', 'auv_control.analysis'},
 }
-RUNTIME_SHARED = {'auv_control.runtime.jit', 'auv_control.runtime.stop'}
+RUNTIME_SHARED = {'auv_control.runtime.jit', 'auv_control.runtime.lanes', 'auv_control.runtime.stop'}
 #: modules at a package's root and the command lines, which start things: any import of their package
 #: or of auv_control
 FREE = {'auv_sim.cli', 'auv_sim.entry', 'auv_sim.warmup'}
@@ -201,7 +201,8 @@ def test_every_subpackage_imports_only_what_the_table_allows():
 def test_the_table_check_sees_a_wrong_import(tmp_path):
     sub = tmp_path / 'auv_control' / 'model'
     sub.mkdir(parents=True)
-    (sub / 'probe.py').write_text('from auv_control.control.law import GainTable\nfrom auv_control.runtime.jit import JIT\n')
+    (sub / 'probe.py').write_text('from auv_control.control.law import GainTable\n'
+                                  'from auv_control.runtime.jit import JIT\n')
     found = [mod for _l, mod, _n in imports_under(sub / 'probe.py', tmp_path)]
     assert unit('auv_control.control.law') not in {f'auv_control.{a}' for a in ALLOWED['auv_control.model']}
     assert 'auv_control.runtime.jit' in found and 'auv_control.runtime.jit' in RUNTIME_SHARED
