@@ -123,7 +123,8 @@ class AllocationPlan:
     def thrust(self, tau: Vec) -> Vec:
         """Thrusts (n,) for the wrench tau (6,), finite: `auv_control.allocation.allocator_kernels.allocate_into`."""
         u = np.empty(self.P.shape[0])
-        K.allocate_into(self.P, self.WB, self.w, self.lo, self.hi, self.active, self.N, tau, u, SAT_TOL)
+        K.allocate_into(self.P, self.WB, self.w, self.lo, self.hi, self.active, self.N,
+                        np.ascontiguousarray(tau, dtype=float), u, SAT_TOL)
         return u
 
 

@@ -10,6 +10,7 @@ import numpy as np
 from numba import njit
 
 from auv_control.runtime.jit import JIT, JIT_INLINE
+from auv_control.runtime.lanes import lane_rows
 
 
 @njit(**JIT)
@@ -155,18 +156,18 @@ def least_norm_k(u0, N, lo, hi):
 @njit(**JIT_INLINE)
 def allocate_fast_t(P, tau, u, lo, hi, sat_tol, need, L):
     """Fast path of `allocate_into` for lane arrays tau (6 L), u (n L): u = pinv(W B_a) W tau;
-    need[l] is set where a thrust leaves its limits (the bounded path must run there)."""
-    for l in range(L):
-        need[l] = False
+    need[j] is set where a thrust of vehicle j leaves its limits (the bounded path must run there)."""
+    T, U = lane_rows(tau, 6, L), lane_rows(u, P.shape[0], L)  # rows: wrench components, thrusters
+    for j in range(L):
+        need[j] = False
     for i in range(P.shape[0]):
         p0, p1, p2, p3, p4, p5 = P[i, 0], P[i, 1], P[i, 2], P[i, 3], P[i, 4], P[i, 5]
         lo_i, hi_i = lo[i], hi[i]
-        for l in range(L):
-            s = (0.0 + p0 * tau[l] + p1 * tau[L + l] + p2 * tau[2 * L + l] + p3 * tau[3 * L + l]
-                 + p4 * tau[4 * L + l] + p5 * tau[5 * L + l])
-            u[i * L + l] = s
+        for j in range(L):
+            s = 0.0 + p0 * T[0, j] + p1 * T[1, j] + p2 * T[2, j] + p3 * T[3, j] + p4 * T[4, j] + p5 * T[5, j]
+            U[i, j] = s
             if ((s <= lo_i + sat_tol) or (s >= hi_i - sat_tol)) and (s < lo_i or s > hi_i):
-                need[l] = True
+                need[j] = True
 
 
 @njit(**JIT)

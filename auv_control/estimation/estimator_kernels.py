@@ -8,10 +8,11 @@ from collections import namedtuple
 
 from numba import njit
 
-from auv_control.model.dynamics_kernels import PV_G
+from auv_control.model.dynamics_kernels import PV_G, lane3_s, lane_s
 from auv_control.model.kinematics_kernels import euler_s, euler_trig_s, rotation_wxyz_s, tzyx_s
 from auv_control.model.vecmath import sgn
 from auv_control.runtime.jit import JIT_INLINE, node_entries
+from auv_control.runtime.lanes import lane_rows
 
 # Levant (2003) second-order differentiator constants (non-recursive form): lambda_2, lambda_1, lambda_0
 LEVANT_LAMBDA = (2.0, 2.12, 1.1)
@@ -20,28 +21,28 @@ LEVANT_LAMBDA = (2.0, 2.12, 1.1)
 # --- estimation ---------------------------------------------------------------------------
 
 @njit(**JIT_INLINE)
-def eta_from_sensors_l(depth, depth_rate, q, omega, eta, eta_dot, trig, l, L):
-    """Vehicle l of lane arrays: eta = [0, 0, z, phi, theta, psi] and eta_dot = [0, 0, z_dot,
-    T(Theta) omega]  [P eq. 2] from depth, depth rate, orientation q (4 L) and rates omega (3 L);
-    trig (7 L) gets `euler_trig_s` of the angles (for `control_step_t`)."""
-    phi, theta, psi = euler_s(q[l], q[L + l], q[2 * L + l], q[3 * L + l])
-    eta[l], eta[L + l], eta[2 * L + l] = 0.0, 0.0, depth
-    eta[3 * L + l], eta[4 * L + l], eta[5 * L + l] = phi, theta, psi
+def eta_from_sensors_l(depth, depth_rate, q, omega, E, ED, TR, j, L):
+    """Vehicle j: eta = [0, 0, z, phi, theta, psi] into E and eta_dot = [0, 0, z_dot,
+    T(Theta) omega] into ED (rows (6, L) of lane arrays)  [P eq. 2] from depth, depth rate,
+    orientation q (4 L) and rates omega (3 L); TR (7, L) gets `euler_trig_s` of the angles (for
+    `control_step_t`)."""
+    phi, theta, psi = euler_s(lane_s(q, 0, j, L), lane_s(q, 1, j, L), lane_s(q, 2, j, L), lane_s(q, 3, j, L))
+    E[0, j], E[1, j], E[2, j], E[3, j], E[4, j], E[5, j] = 0.0, 0.0, depth, phi, theta, psi
     cf, sf, ct, st, cp, sp, ict = euler_trig_s(phi, theta, psi)
-    trig[l], trig[L + l], trig[2 * L + l], trig[3 * L + l] = cf, sf, ct, st
-    trig[4 * L + l], trig[5 * L + l], trig[6 * L + l] = cp, sp, ict
+    TR[0, j], TR[1, j], TR[2, j], TR[3, j], TR[4, j], TR[5, j], TR[6, j] = cf, sf, ct, st, cp, sp, ict
     T = tzyx_s(cf, sf, st, ict)
-    p, qq, r = omega[l], omega[L + l], omega[2 * L + l]
-    eta_dot[l], eta_dot[L + l], eta_dot[2 * L + l] = 0.0, 0.0, depth_rate
-    eta_dot[3 * L + l] = T[0] * p + T[1] * qq + T[2] * r
-    eta_dot[4 * L + l] = T[3] * p + T[4] * qq + T[5] * r
-    eta_dot[5 * L + l] = T[6] * p + T[7] * qq + T[8] * r
+    p, qq, r = lane3_s(omega, 0, j, L)
+    ED[0, j], ED[1, j], ED[2, j] = 0.0, 0.0, depth_rate
+    ED[3, j] = T[0] * p + T[1] * qq + T[2] * r
+    ED[4, j] = T[3] * p + T[4] * qq + T[5] * r
+    ED[5, j] = T[6] * p + T[7] * qq + T[8] * r
 
 
 @njit(**JIT_INLINE)
 def eta_from_sensors_into(depth, depth_rate, orientation, angular_velocity, eta, eta_dot, T):
     """`eta_from_sensors_l` of one vehicle; T (3, 3) scratch."""
-    eta_from_sensors_l(depth, depth_rate, orientation, angular_velocity, eta, eta_dot, T.reshape(-1), 0, 1)
+    eta_from_sensors_l(depth, depth_rate, orientation, angular_velocity, lane_rows(eta, 6, 1), lane_rows(eta_dot, 6, 1),
+                       lane_rows(T.reshape(-1), 7, 1), 0, 1)
 
 
 @njit(**JIT_INLINE)
@@ -102,28 +103,31 @@ def estimate_t(est, x, sensors, pv, dt, eta, eta_dot, trig, L):
     the loop: every step corrects with it, no prediction between readings
     (`auv_control.estimation.estimator`, docs/realism.md S7)."""
     q, f = sensors.q, sensors.f
-    for l in range(L):
-        depth = sensors.depth[l]
-        first = x[E_INIT * L + l] == 0.0
+    X, E, ED = lane_rows(x, EST_LEN, L), lane_rows(eta, 6, L), lane_rows(eta_dot, 6, L)
+    for j in range(L):
+        depth = sensors.depth[j]
+        first = X[E_INIT, j] == 0.0
         if est.mode == DEPTH_LEVANT:
             if first:
                 z0, z1, z2 = depth, 0.0, 0.0
             else:
-                z0, z1, z2 = levant_k(x[E_L0 * L + l], x[E_L1 * L + l], x[E_L2 * L + l], depth, dt, est.levant_L)
-            x[E_L0 * L + l], x[E_L1 * L + l], x[E_L2 * L + l] = z0, z1, z2
+                z0, z1, z2 = levant_k(X[E_L0, j], X[E_L1, j], X[E_L2, j], depth, dt, est.levant_L)
+            X[E_L0, j], X[E_L1, j], X[E_L2, j] = z0, z1, z2
             z_hat, w_hat = z0, z1
         else:
-            a_z = vertical_acceleration_s(q[l], q[L + l], q[2 * L + l], q[3 * L + l], f[l], f[L + l], f[2 * L + l],
-                                          pv[PV_G * L + l])
+            qw, qx, qy, qz = lane_s(q, 0, j, L), lane_s(q, 1, j, L), lane_s(q, 2, j, L), lane_s(q, 3, j, L)
+            f0, f1, f2 = lane3_s(f, 0, j, L)
+            a_z = vertical_acceleration_s(qw, qx, qy, qz, f0, f1, f2, lane_s(pv, PV_G, j, L))
             if first:
                 z_hat, w_hat = depth, 0.0
             else:
-                z_hat, w_hat = depth_observer_k(x[E_Z * L + l], x[E_W * L + l], depth, a_z, dt, est.bandwidth)
-            x[E_Z * L + l], x[E_W * L + l] = z_hat, w_hat
-        x[E_INIT * L + l] = 1.0
-        eta[2 * L + l], eta_dot[2 * L + l] = z_hat, w_hat
-    for l in range(L):  # a loop of its own, straight-line code: SIMD
-        eta_from_sensors_l(eta[2 * L + l], eta_dot[2 * L + l], q, sensors.omega, eta, eta_dot, trig, l, L)
+                z_hat, w_hat = depth_observer_k(X[E_Z, j], X[E_W, j], depth, a_z, dt, est.bandwidth)
+            X[E_Z, j], X[E_W, j] = z_hat, w_hat
+        X[E_INIT, j] = 1.0
+        E[2, j], ED[2, j] = z_hat, w_hat
+    TR = lane_rows(trig, 7, L)
+    for j in range(L):  # a loop of its own, straight-line code: SIMD
+        eta_from_sensors_l(E[2, j], ED[2, j], q, sensors.omega, E, ED, TR, j, L)
 
 
 # --- node entry points (`auv_control.runtime.jit.node_entries`) ------------------------------------------

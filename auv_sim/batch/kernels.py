@@ -1,5 +1,6 @@
 """The batch core's kernels: the closed-loop step of one tile of TILE vehicles in lane arrays
-(component c of vehicle l at c * TILE + l, `auv_sim.plant.kernels`), written once. `run_tile_k`
+(component c of vehicle j at c * TILE + j, viewed as rows: `auv_control.runtime.lanes`),
+written once. `run_tile_k`
 runs, per control period: sensors (with the plant profile's sensor stages), the controller
 step (the one the controller node runs: `auv_control.control.step_kernels.controller_step_t`),
 constrained allocation, the log, the profile's thruster chain (`auv_sim.plant.realism_kernels`), and
@@ -34,6 +35,7 @@ from auv_control.model.dynamics_kernels import PV_G, PV_RHO, depth_from_pressure
 from auv_control.model.kinematics import GIMBAL_TOL
 from auv_control.model.kinematics_kernels import euler_s, rotation_from_wxyz_into
 from auv_control.runtime.jit import JIT, JIT_INLINE
+from auv_control.runtime.lanes import lane_rows
 from auv_sim.plant.kernels import (
     gauss_markov_current_s,
     imu_t,
@@ -99,17 +101,17 @@ def sense_t(t_k, tile, par, pv, v_c, loop, prof, scratch, sensors, L):
     from the pressure."""
     XD, FSP, NZ, Z3, PR = scratch
     normals_t(par.KEY, t_k * loop.cols.shape[0], loop.cols, NZ, L)
-    plant_dynamics_t(tile.X, 0, pv, tile.TT, v_c, Z3, XD, 0, L)
+    plant_dynamics_t(tile.X, pv, tile.TT, v_c, Z3, XD, L)
     specific_force_t(pv, tile.X, XD, FSP, L)
     sd = loop.sd
     imu_t(tile.X, FSP, sd[1], sd[4], sd[2], sd[3], NZ, sensors.q, sensors.omega, sensors.f, L)
-    for l in range(L):
-        PR[l] = pressure_k(tile.X[2 * L + l], lane_s(pv, PV_RHO, l, L), lane_s(pv, PV_G, l, L), sd[0],
-                           NZ[9 * L + l])
+    for j in range(L):
+        PR[j] = pressure_k(lane_s(tile.X, 2, j, L), lane_s(pv, PV_RHO, j, L), lane_s(pv, PV_G, j, L), sd[0],
+                           lane_s(NZ, 9, j, L))
     sensor_chain_t(prof, PR, sensors.q, sensors.omega, sensors.f, NZ[BIAS_ROWS[0] * L:N_ROWS * L],
                    tile.ST[S_BG * L:(S_BG + 3) * L], tile.SD, t_k, L)
-    for l in range(L):
-        sensors.depth[l] = depth_from_pressure_k(PR[l], lane_s(par.PVM, PV_RHO, l, L), lane_s(par.PVM, PV_G, l, L))
+    for j in range(L):
+        sensors.depth[j] = depth_from_pressure_k(PR[j], lane_s(par.PVM, PV_RHO, j, L), lane_s(par.PVM, PV_G, j, L))
 
 
 @njit(**JIT_INLINE)
@@ -117,47 +119,46 @@ def allocate_t(alloc, alive, tau, u, need, tau1, u1, L):
     """Thrust commands u (n L) for the wrenches tau (6 L): the fast path for every lane, the
     bounded one (`allocate_bounded_into`) for the live lanes that need it."""
     allocate_fast_t(alloc.P, tau, u, alloc.lo, alloc.hi, SAT_TOL_K, need, L)
-    for l in range(L):
-        if need[l] and alive[l]:
-            for i in range(6):
-                tau1[i] = tau[i * L + l]
+    T, U = lane_rows(tau, 6, L), lane_rows(u, u1.shape[0], L)
+    for j in range(L):
+        if need[j] and alive[j]:
+            tau1[:] = T[:, j]
             allocate_bounded_into(alloc.WB, alloc.w, alloc.lo, alloc.hi, alloc.active, alloc.N, tau1, u1)
-            for j in range(u1.shape[0]):
-                u[j * L + l] = u1[j]
+            U[:, j] = u1
 
 
 @njit(**JIT_INLINE)
-def current_velocity_l(dist, ST, l, VC, L):
-    """Vehicle l's NED current (lane l of VC, 3 L) from its state: speed V and direction beta
+def current_velocity_l(dist, ST, j, VC, L):
+    """Vehicle j's NED current (lane j of VC, 3 L) from its state: speed V and direction beta
     (`auv_sim.disturbance.schedule.GaussMarkovCurrent.velocity`)."""
-    V, beta = ST[S_CV * L + l], ST[S_CB * L + l]
-    VC[l] = V * math.cos(beta)
-    VC[L + l] = V * math.sin(beta)
-    VC[2 * L + l] = dist.CUR[l, C_VERTICAL]
+    V, beta = lane_s(ST, S_CV, j, L), lane_s(ST, S_CB, j, L)
+    V3 = lane_rows(VC, 3, L)
+    V3[0, j] = V * math.cos(beta)
+    V3[1, j] = V * math.sin(beta)
+    V3[2, j] = dist.CUR[j, C_VERTICAL]
 
 
 @njit(**JIT_INLINE)
-def disturbance_l(dist, l, c, k, dt, tile, R3, dw, DW, VC, L):
-    """Vehicle l's disturbances of control period k, as the disturbance node publishes them for
+def disturbance_l(dist, j, c, k, dt, tile, R3, dw, DW, VC, L):
+    """Vehicle j's disturbances of control period k, as the disturbance node publishes them for
     t_k: the wrench of pushes and waves at t_k from the state at t_k into DW (6 L), and the
     current (Gauss-Markov speed and direction, `gauss_markov_current_s`, advanced by dt with
     noise column c of the chunk; not advanced at step 0) into VC (3 L)."""
-    X, ST = tile.X, tile.ST
+    X, S = lane_rows(tile.X, 13, L), lane_rows(tile.ST, S_LEN, L)
     t = k * dt
-    rotation_from_wxyz_into(X[3 * L + l], X[4 * L + l], X[5 * L + l], X[6 * L + l], R3)
+    rotation_from_wxyz_into(X[3, j], X[4, j], X[5, j], X[6, j], R3)
     dw[:] = 0.0
-    push_wrench_add(dist.PUSH[l, :dist.NPUSH[l]], t, R3, dw)
-    wave_wrench_add(dist.WAVES[l, :dist.NWAVES[l]], t, R3, X[2 * L + l], dw)
-    for i in range(6):
-        DW[i * L + l] = dw[i]
-    cur = dist.CUR[l]
+    push_wrench_add(dist.PUSH[j, :dist.NPUSH[j]], t, R3, dw)
+    wave_wrench_add(dist.WAVES[j, :dist.NWAVES[j]], t, R3, X[2, j], dw)
+    lane_rows(DW, 6, L)[:, j] = dw
+    cur = dist.CUR[j]
     if cur[C_SPEED] >= 0.0:
         if k > 0:
-            n2 = dist.CNZ[dist.CROW[l], c]
-            ST[S_CV * L + l], ST[S_CB * L + l] = gauss_markov_current_s(
-                ST[S_CV * L + l], ST[S_CB * L + l], cur[C_SPEED], cur[C_DIRECTION], cur[C_MU], cur[C_SIGMA],
+            n2 = dist.CNZ[dist.CROW[j], c]
+            S[S_CV, j], S[S_CB, j] = gauss_markov_current_s(
+                S[S_CV, j], S[S_CB, j], cur[C_SPEED], cur[C_DIRECTION], cur[C_MU], cur[C_SIGMA],
                 cur[C_VMIN], cur[C_VMAX], cur[C_DIRECTION_MU], cur[C_DIRECTION_SIGMA], dt, n2[0], n2[1])
-        current_velocity_l(dist, ST, l, VC, L)
+        current_velocity_l(dist, tile.ST, j, VC, L)
 
 
 @njit(**JIT_INLINE)
@@ -167,24 +168,25 @@ def plant_period_t(c, k, loop, tile, par, dist, thr, cmd, gain, alive, scratch, 
     disturbance wrench, RK4 with the current (a stopped vehicle keeps its state)."""
     THN, VC, Z3, XN, KS, R3, dw, DW = scratch
     h = loop.dt / loop.substeps
-    X = tile.X
+    X, Y = lane_rows(tile.X, 13, L), lane_rows(XN, 13, L)
+    TT, D6 = lane_rows(tile.TT, 6, L), lane_rows(DW, 6, L)
     VC[:] = 0.0
-    for l in range(L):
-        if dist.HAS[l]:
-            disturbance_l(dist, l, c, k, loop.dt, tile, R3, dw, DW, VC, L)
+    for j in range(L):
+        if dist.HAS[j]:
+            disturbance_l(dist, j, c, k, loop.dt, tile, R3, dw, DW, VC, L)
     for _ in range(loop.substeps):
         thruster_lag_t(tile.TH, cmd, thr.f_min, thr.f_max, gain, thr.failed, THN, L)
         tile.TH[:] = THN
         thrust_wrench_t(thr.B, tile.TH, tile.TT, L)
-        for l in range(L):
-            if dist.HAS[l]:
+        for j in range(L):
+            if dist.HAS[j]:
                 for i in range(6):
-                    tile.TT[i * L + l] = tile.TT[i * L + l] + DW[i * L + l]
-        plant_step_t(X, par.PVP, tile.TT, h, VC, Z3, XN, KS, L)
+                    TT[i, j] = TT[i, j] + D6[i, j]
+        plant_step_t(tile.X, par.PVP, tile.TT, h, VC, Z3, XN, KS, L)
         for i in range(13):
-            for l in range(L):
-                if alive[l]:
-                    X[i * L + l] = XN[i * L + l]
+            for j in range(L):
+                if alive[j]:
+                    X[i, j] = Y[i, j]
 
 
 @njit(**JIT)
@@ -219,32 +221,33 @@ def run_tile_k(k0, k1, loop, prof, tile, par, dist, alloc, thr, REF, LOG, do_log
     NEED, ALIVE = np.zeros(L, np.bool_), np.zeros(L, np.bool_)
     tau1, u1 = np.zeros(6), np.zeros(n)
     ST = tile.ST
+    S, RF18 = lane_rows(ST, S_LEN, L), lane_rows(RF, 18, L)
     for k in range(k0, k1):
         alive = 0
-        for l in range(L):
-            ALIVE[l] = ST[S_FAIL * L + l] == 0.0
-            alive += ALIVE[l]
+        for j in range(L):
+            ALIVE[j] = S[S_FAIL, j] == 0.0
+            alive += ALIVE[j]
         if alive == 0:
             break
         c = k - k0
-        for l in range(L):
-            if k > 0 and dist.CUR[l, C_SPEED] >= 0.0:
-                current_velocity_l(dist, ST, l, VS, L)
+        for j in range(L):
+            if k > 0 and dist.CUR[j, C_SPEED] >= 0.0:
+                current_velocity_l(dist, ST, j, VS, L)
         sense_t(k, tile, par, par.PVS if k == k0 else par.PVP, VS, loop, prof, sense_scratch, sensors, L)
         for r in range(18):
             v = REF[c, r // 6, r % 6]
-            for l in range(L):
-                RF[r * L + l] = v
+            for j in range(L):
+                RF18[r, j] = v
         controller_step_t(law, est, ST[:EST_LEN * L], ref, sensors, pose, state, nxt, out, loop.dt, True, L)
-        for l in range(L):
-            if ALIVE[l] and abs(out.trig[2 * L + l]) < GIMBAL_TOL_K:  # cos theta
-                ST[S_FAIL * L + l] = 1.0
-                ALIVE[l] = False
+        for j in range(L):
+            if ALIVE[j] and abs(lane_s(out.trig, 2, j, L)) < GIMBAL_TOL_K:  # cos theta
+                S[S_FAIL, j] = 1.0
+                ALIVE[j] = False
         allocate_t(alloc, ALIVE, out.tau, CMD, NEED, tau1, u1, L)
         if do_log:
-            for l in range(L):
-                if ALIVE[l]:
-                    _log_row(LOG[l, k], l, L, tile, RF, pose, out, CMD, thr.B)
+            for j in range(L):
+                if ALIVE[j]:
+                    _log_row(LOG[j, k], j, L, tile, RF, pose, out, CMD, thr.B)
         state.k1[:] = nxt.k1
         state.lam[:] = nxt.lam
         state.integral[:] = nxt.integral
@@ -253,31 +256,32 @@ def run_tile_k(k0, k1, loop, prof, tile, par, dist, alloc, thr, REF, LOG, do_log
 
 
 @njit(**JIT_INLINE)
-def _log_row(row, l, L, tile, RF, pose, out, CMD, B):
-    """One log row of vehicle l (LOG6 blocks, then thrust_cmd and thrust)."""
+def _log_row(row, j, L, tile, RF, pose, out, CMD, B):
+    """One log row of vehicle j (LOG6 blocks, then thrust_cmd and thrust)."""
     n = B.shape[1]
-    X, inner, tau = tile.X, out.inner, out.tau
+    X, inner = lane_rows(tile.X, 13, L), out.inner
+    U, TH = lane_rows(CMD, n, L), lane_rows(tile.TH, n, L)
     for i in range(3):
-        row[i] = X[i * L + l]
-    row[3], row[4], row[5] = euler_s(X[3 * L + l], X[4 * L + l], X[5 * L + l], X[6 * L + l])
+        row[i] = X[i, j]
+    row[3], row[4], row[5] = euler_s(X[3, j], X[4, j], X[5, j], X[6, j])
     for i in range(6):
-        j = i * L + l
-        row[6 + i] = X[(7 + i) * L + l]
-        row[12 + i] = RF[j]
-        row[18 + i] = pose.eta[j]
-        row[24 + i] = pose.eta_dot[j]
-        row[30 + i] = inner.sigma[j]
-        row[36 + i] = inner.k1[j]
-        row[42 + i] = inner.k2[j]
-        row[48 + i] = inner.lam[j]
-        row[54 + i] = tau[j]
+        row[6 + i] = X[7 + i, j]
+        row[12 + i] = lane_s(RF, i, j, L)
+        row[18 + i] = lane_s(pose.eta, i, j, L)
+        row[24 + i] = lane_s(pose.eta_dot, i, j, L)
+        row[30 + i] = lane_s(inner.sigma, i, j, L)
+        row[36 + i] = lane_s(inner.k1, i, j, L)
+        row[42 + i] = lane_s(inner.k2, i, j, L)
+        row[48 + i] = lane_s(inner.lam, i, j, L)
+        tau = lane_s(out.tau, i, j, L)
+        row[54 + i] = tau
         s = 0.0
         for u in range(n):
-            s += B[i, u] * CMD[u * L + l]
-        row[60 + i] = tau[j] - s
+            s += B[i, u] * U[u, j]
+        row[60 + i] = tau - s
     for u in range(n):
-        row[66 + u] = CMD[u * L + l]
-        row[66 + n + u] = tile.TH[u * L + l]
+        row[66 + u] = U[u, j]
+        row[66 + n + u] = TH[u, j]
 
 
 @njit(cache=True, error_model='numpy', parallel=True)

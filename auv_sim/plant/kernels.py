@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-from auv_control.model.dynamics_kernels import P_ATM, PV_G, nu_dot_s
+from auv_control.model.dynamics_kernels import P_ATM, PV_G, lane_s, nu_dot_s
 from auv_control.model.kinematics_kernels import (
     quat_from_euler_s,
     quat_multiply_s,
@@ -26,78 +26,89 @@ from auv_control.model.kinematics_kernels import (
 )
 from auv_control.model.vecmath import log_s
 from auv_control.runtime.jit import JIT, JIT_CALLED, JIT_INLINE, node_called, node_entries  # numba set-up first
+from auv_control.runtime.lanes import lane_rows
 
 # --- rigid-body state [p, q, nu] and its integration [P eqs. 1-2] ---------------------------
 
 @node_called
 @njit(**JIT_CALLED)
-def dynamics_s(pv, tau, v_c, v_c_dot, l, L, px, py, pz, qw, qx, qy, qz, u, v, w, p, q, r):
-    """x_dot (13-tuple) of the plant state [p, q, nu] of vehicle l  [P eqs. 1-2]; tau (6 L),
-    v_c, v_c_dot (3 L) lane arrays."""
+def dynamics_s(pv, tau, v_c, v_c_dot, j, L, x):
+    """x_dot (13-tuple) of the plant state x = [p, q, nu] (13-tuple) of vehicle j  [P eqs. 1-2];
+    tau (6 L), v_c, v_c_dot (3 L) lane arrays."""
+    px, py, pz, qw, qx, qy, qz, u, v, w, p, q, r = x
     R = rotation_scaled_s(qw, qx, qy, qz, 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz))
     qd = quat_rate_s(qw, qx, qy, qz, p, q, r)                               # [P eq. 2], angular part
-    nd = nu_dot_s(pv, tau, v_c, v_c_dot, l, L, R, u, v, w, p, q, r)         # [P eq. 1]
+    nd = nu_dot_s(pv, tau, v_c, v_c_dot, j, L, R, u, v, w, p, q, r)         # [P eq. 1]
     return (R[0] * u + R[1] * v + R[2] * w, R[3] * u + R[4] * v + R[5] * w,  # [P eq. 2]: p_dot = R v
             R[6] * u + R[7] * v + R[8] * w, qd[0], qd[1], qd[2], qd[3], nd[0], nd[1], nd[2], nd[3], nd[4], nd[5])
 
 
+# The plant's lane kernels view a lane array of plant states (13 L) as its rows, X (13, L):
+# X[c, j] is component c of vehicle j (`lane_rows`); RK4's stages likewise, k1 .. k4 (13, L).
+
 @njit(**JIT_CALLED)
-def _put13(out, o, L, l, d):
-    """Components o..o+12 of lane l of out = the 13-tuple d."""
-    out[o * L + l], out[(o + 1) * L + l], out[(o + 2) * L + l], out[(o + 3) * L + l] = d[0], d[1], d[2], d[3]
-    out[(o + 4) * L + l], out[(o + 5) * L + l], out[(o + 6) * L + l] = d[4], d[5], d[6]
-    out[(o + 7) * L + l], out[(o + 8) * L + l], out[(o + 9) * L + l] = d[7], d[8], d[9]
-    out[(o + 10) * L + l], out[(o + 11) * L + l], out[(o + 12) * L + l] = d[10], d[11], d[12]
+def _state_s(X, j):
+    """The plant state [p, q, nu] (13-tuple) of vehicle j of X (13, L)."""
+    return (X[0, j], X[1, j], X[2, j], X[3, j], X[4, j], X[5, j], X[6, j],
+            X[7, j], X[8, j], X[9, j], X[10, j], X[11, j], X[12, j])
+
+
+@njit(**JIT_CALLED)
+def _stage_state_s(X, a, Kd, j):
+    """x + a k (13-tuple) of vehicle j: X its plant states, Kd an RK4 stage (13, L)."""
+    return (X[0, j] + a * Kd[0, j], X[1, j] + a * Kd[1, j], X[2, j] + a * Kd[2, j], X[3, j] + a * Kd[3, j],
+            X[4, j] + a * Kd[4, j], X[5, j] + a * Kd[5, j], X[6, j] + a * Kd[6, j], X[7, j] + a * Kd[7, j],
+            X[8, j] + a * Kd[8, j], X[9, j] + a * Kd[9, j], X[10, j] + a * Kd[10, j],
+            X[11, j] + a * Kd[11, j], X[12, j] + a * Kd[12, j])
+
+
+@njit(**JIT_CALLED)
+def _put13(Y, j, d):
+    """Vehicle j of Y (13, L) = the 13-tuple d."""
+    Y[0, j], Y[1, j], Y[2, j], Y[3, j], Y[4, j], Y[5, j], Y[6, j] = d[0], d[1], d[2], d[3], d[4], d[5], d[6]
+    Y[7, j], Y[8, j], Y[9, j], Y[10, j], Y[11, j], Y[12, j] = d[7], d[8], d[9], d[10], d[11], d[12]
 
 
 @njit(**JIT_INLINE)
-def plant_dynamics_t(x, i, pv, tau, v_c, v_c_dot, out, o, L):
-    """x_dot of the plant states [p, q, nu] (components i..i+12 of lane array x) into
-    components o..o+12 of out  [P eqs. 1-2]; tau (6 L), v_c, v_c_dot (3 L)."""
-    for l in range(L):
-        _put13(out, o, L, l, dynamics_s(pv, tau, v_c, v_c_dot, l, L, x[i * L + l], x[(i + 1) * L + l],
-                                        x[(i + 2) * L + l], x[(i + 3) * L + l], x[(i + 4) * L + l],
-                                        x[(i + 5) * L + l], x[(i + 6) * L + l], x[(i + 7) * L + l],
-                                        x[(i + 8) * L + l], x[(i + 9) * L + l], x[(i + 10) * L + l],
-                                        x[(i + 11) * L + l], x[(i + 12) * L + l]))
+def plant_dynamics_t(x, pv, tau, v_c, v_c_dot, out, L):
+    """x_dot of the plant states [p, q, nu] of lane array x (13 L) into out (13 L)  [P eqs. 1-2];
+    tau (6 L), v_c, v_c_dot (3 L)."""
+    X, XD = lane_rows(x, 13, L), lane_rows(out, 13, L)
+    for j in range(L):
+        _put13(XD, j, dynamics_s(pv, tau, v_c, v_c_dot, j, L, _state_s(X, j)))
 
 
 @njit(**JIT_INLINE)
 def plant_dynamics_into(x, pv, tau, v_c, v_c_dot, out):
     """x_dot (13,) of `plant_dynamics_t` for one vehicle."""
-    plant_dynamics_t(x, 0, pv, tau, v_c, v_c_dot, out, 0, 1)
+    plant_dynamics_t(x, pv, tau, v_c, v_c_dot, out, 1)
 
 
 @njit(**JIT_INLINE)
-def _rk4_stage_t(x, K, ks, a, pv, tau, v_c, v_c_dot, o, L):
-    """RK4 stage: x_dot at x + a K[stage ks] into K[stage o] (stages of 13 components)."""
-    for l in range(L):
-        _put13(K, o, L, l, dynamics_s(
-            pv, tau, v_c, v_c_dot, l, L, x[l] + a * K[ks * L + l], x[L + l] + a * K[(ks + 1) * L + l],
-            x[2 * L + l] + a * K[(ks + 2) * L + l], x[3 * L + l] + a * K[(ks + 3) * L + l],
-            x[4 * L + l] + a * K[(ks + 4) * L + l], x[5 * L + l] + a * K[(ks + 5) * L + l],
-            x[6 * L + l] + a * K[(ks + 6) * L + l], x[7 * L + l] + a * K[(ks + 7) * L + l],
-            x[8 * L + l] + a * K[(ks + 8) * L + l], x[9 * L + l] + a * K[(ks + 9) * L + l],
-            x[10 * L + l] + a * K[(ks + 10) * L + l], x[11 * L + l] + a * K[(ks + 11) * L + l],
-            x[12 * L + l] + a * K[(ks + 12) * L + l]))
+def _rk4_stage_t(X, k_prev, a, pv, tau, v_c, v_c_dot, k, L):
+    """RK4 stage: k = x_dot at x + a k_prev; X, k_prev, k (13, L)."""
+    for j in range(L):
+        _put13(k, j, dynamics_s(pv, tau, v_c, v_c_dot, j, L, _stage_state_s(X, a, k_prev, j)))
 
 
 @njit(**JIT_INLINE)
 def plant_step_t(x, pv, tau, h, v_c, v_c_dot, out, K, L):
     """One classical RK4 step of the plant states of lane array x (13 L), wrench and current
     held; quaternion renormalised. K (>= 52 L) is scratch; out may not alias x."""
-    plant_dynamics_t(x, 0, pv, tau, v_c, v_c_dot, K, 0, L)   # stages at 0, 13, 26, 39
-    _rk4_stage_t(x, K, 0, 0.5 * h, pv, tau, v_c, v_c_dot, 13, L)
-    _rk4_stage_t(x, K, 13, 0.5 * h, pv, tau, v_c, v_c_dot, 26, L)
-    _rk4_stage_t(x, K, 26, h, pv, tau, v_c, v_c_dot, 39, L)
+    X, Y = lane_rows(x, 13, L), lane_rows(out, 13, L)
+    k1, k2 = lane_rows(K, 13, L), lane_rows(K[13 * L:], 13, L)
+    k3, k4 = lane_rows(K[26 * L:], 13, L), lane_rows(K[39 * L:], 13, L)
+    plant_dynamics_t(x, pv, tau, v_c, v_c_dot, K, L)   # k1
+    _rk4_stage_t(X, k1, 0.5 * h, pv, tau, v_c, v_c_dot, k2, L)
+    _rk4_stage_t(X, k2, 0.5 * h, pv, tau, v_c, v_c_dot, k3, L)
+    _rk4_stage_t(X, k3, h, pv, tau, v_c, v_c_dot, k4, L)
     for c in range(13):
-        for l in range(L):
-            out[c * L + l] = x[c * L + l] + (h / 6.0) * (K[c * L + l] + 2.0 * K[(13 + c) * L + l]
-                                                         + 2.0 * K[(26 + c) * L + l] + K[(39 + c) * L + l])
-    for l in range(L):
-        q0, q1, q2, q3 = out[3 * L + l], out[4 * L + l], out[5 * L + l], out[6 * L + l]
+        for j in range(L):
+            Y[c, j] = X[c, j] + (h / 6.0) * (k1[c, j] + 2.0 * k2[c, j] + 2.0 * k3[c, j] + k4[c, j])
+    for j in range(L):
+        q0, q1, q2, q3 = Y[3, j], Y[4, j], Y[5, j], Y[6, j]
         g = 1.0 / math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
-        out[3 * L + l], out[4 * L + l], out[5 * L + l], out[6 * L + l] = q0 * g, q1 * g, q2 * g, q3 * g
+        Y[3, j], Y[4, j], Y[5, j], Y[6, j] = q0 * g, q1 * g, q2 * g, q3 * g
 
 
 @njit(**JIT)
@@ -108,15 +119,17 @@ def plant_step_into(x, pv, tau, h, v_c, v_c_dot, out, K):
 
 @njit(**JIT_INLINE)
 def specific_force_t(pv, x, x_dot, out, L):
-    """Accelerometer at the body origin: a_body - R^T g, a_body = nu_dot[:3] + omega x v (lane arrays)."""
-    for l in range(L):
-        R = rotation_wxyz_s(x[3 * L + l], x[4 * L + l], x[5 * L + l], x[6 * L + l])
-        u, v, w = x[7 * L + l], x[8 * L + l], x[9 * L + l]
-        p, q, r = x[10 * L + l], x[11 * L + l], x[12 * L + l]
-        g = pv[PV_G * L + l]
-        out[l] = x_dot[7 * L + l] + (q * w - r * v) - R[6] * g
-        out[L + l] = x_dot[8 * L + l] + (r * u - p * w) - R[7] * g
-        out[2 * L + l] = x_dot[9 * L + l] + (p * v - q * u) - R[8] * g
+    """Accelerometer at the body origin: a_body - R^T g, a_body = nu_dot[:3] + omega x v (lane arrays
+    x, x_dot (13 L), out (3 L))."""
+    X, XD, F = lane_rows(x, 13, L), lane_rows(x_dot, 13, L), lane_rows(out, 3, L)
+    for j in range(L):
+        R = rotation_wxyz_s(X[3, j], X[4, j], X[5, j], X[6, j])
+        u, v, w = X[7, j], X[8, j], X[9, j]
+        p, q, r = X[10, j], X[11, j], X[12, j]
+        g = lane_s(pv, PV_G, j, L)
+        F[0, j] = XD[7, j] + (q * w - r * v) - R[6] * g
+        F[1, j] = XD[8, j] + (r * u - p * w) - R[7] * g
+        F[2, j] = XD[9, j] + (p * v - q * u) - R[8] * g
 
 
 @njit(**JIT_INLINE)
@@ -137,10 +150,12 @@ def lag_gain_k(time_constant, dt):
 def thruster_lag_t(thrust, command, f_min, f_max, gain, failed, out, L):
     """Exact first-order lag towards the saturated command (lane arrays n L) with the gains
     lag_gain_k(time_constant, dt) given per thruster (gain may be out when L = 1); failed give 0."""
-    for i in range(f_min.shape[0]):
-        for l in range(L):
-            target = min(max(command[i * L + l], f_min[i]), f_max[i])
-            out[i * L + l] = 0.0 if failed[i] else thrust[i * L + l] + gain[i] * (target - thrust[i * L + l])
+    n = f_min.shape[0]
+    F, U, Y = lane_rows(thrust, n, L), lane_rows(command, n, L), lane_rows(out, n, L)
+    for i in range(n):
+        for j in range(L):
+            target = min(max(U[i, j], f_min[i]), f_max[i])
+            Y[i, j] = 0.0 if failed[i] else F[i, j] + gain[i] * (target - F[i, j])
 
 
 @njit(**JIT_INLINE)
@@ -160,13 +175,15 @@ def thruster_step_into(thrust, command, f_min, f_max, time_constant, dt, failed,
 @njit(**JIT_INLINE)
 def thrust_wrench_t(B, u, out, L):
     """Body wrenches tau = B u of thrust lane arrays u (n L) into out (6 L)."""
+    n = B.shape[1]
+    U, T = lane_rows(u, n, L), lane_rows(out, 6, L)
     for i in range(6):
-        for l in range(L):
-            out[i * L + l] = 0.0
-        for j in range(B.shape[1]):
-            b = B[i, j]
-            for l in range(L):
-                out[i * L + l] += b * u[j * L + l]
+        for j in range(L):
+            T[i, j] = 0.0
+        for k in range(n):
+            b = B[i, k]
+            for j in range(L):
+                T[i, j] += b * U[k, j]
 
 
 @njit(**JIT_INLINE)
@@ -180,16 +197,18 @@ def imu_t(x, f_specific, sd_att, sd_head, sd_gyro, sd_accel, n, q_out, omega_out
     """IMU samples (lane arrays): attitude (x) noise quaternion (roll and pitch std sd_att, yaw
     std sd_head), rates and specific force plus white noise; n (>= 9 L) standard normals
     [attitude (3), gyro (3), accel (3)]."""
-    for l in range(L):
-        qw, qx, qy, qz = x[3 * L + l], x[4 * L + l], x[5 * L + l], x[6 * L + l]
+    X, N, FS = lane_rows(x, 13, L), lane_rows(n, 9, L), lane_rows(f_specific, 3, L)
+    Q, W, A = lane_rows(q_out, 4, L), lane_rows(omega_out, 3, L), lane_rows(acc_out, 3, L)
+    for j in range(L):
+        qw, qx, qy, qz = X[3, j], X[4, j], X[5, j], X[6, j]
         if sd_att > 0 or sd_head > 0:
-            dq = quat_from_euler_s(sd_att * n[l], sd_att * n[L + l], sd_head * n[2 * L + l])
+            dq = quat_from_euler_s(sd_att * N[0, j], sd_att * N[1, j], sd_head * N[2, j])
             qw, qx, qy, qz = quat_multiply_s(qw, qx, qy, qz, dq[0], dq[1], dq[2], dq[3])
-        q_out[l], q_out[L + l], q_out[2 * L + l], q_out[3 * L + l] = qw, qx, qy, qz
+        Q[0, j], Q[1, j], Q[2, j], Q[3, j] = qw, qx, qy, qz
     for i in range(3):
-        for l in range(L):
-            omega_out[i * L + l] = x[(10 + i) * L + l] + sd_gyro * n[(3 + i) * L + l]
-            acc_out[i * L + l] = f_specific[i * L + l] + sd_accel * n[(6 + i) * L + l]
+        for j in range(L):
+            W[i, j] = X[10 + i, j] + sd_gyro * N[3 + i, j]
+            A[i, j] = FS[i, j] + sd_accel * N[6 + i, j]
 
 
 @njit(**JIT_INLINE)
@@ -284,11 +303,12 @@ def normals_into(key, start, out):
 
 @njit(**JIT_INLINE)
 def normals_t(keys, start, rows, out, L):
-    """Lane array out: row rows[j] of vehicle l = draw start + j of stream keys[l] (`normal_k`)."""
-    for j in range(rows.shape[0]):
-        o = rows[j] * L
-        for l in range(L):
-            out[o + l] = normal_k(keys[l], start + j)
+    """Lane array out: row rows[i] of vehicle j = draw start + i of stream keys[j] (`normal_k`)."""
+    Y = lane_rows(out, out.shape[0] // L, L)
+    for i in range(rows.shape[0]):
+        row = rows[i]
+        for j in range(L):
+            Y[row, j] = normal_k(keys[j], start + i)
 
 
 @njit(**JIT_INLINE)

@@ -1,5 +1,5 @@
 """The plant profile's thruster and sensor stages as numba kernels on lane arrays
-(component c of vehicle l at c * L + l, `auv_sim.plant.kernels`), written once: the batch
+(component c of vehicle j at c * L + j, `auv_sim.plant.kernels`), written once: the batch
 core inlines the ``*_t`` kernels, the simulator node calls the one-vehicle ``*_into`` ones.
 
 The numpy functions of `auv_sim.plant.realism` are their specification and test oracle
@@ -101,19 +101,19 @@ def thruster_chain_t(prof, cmd, f_min, f_max, buf, k, target, L):
     N = prof.thruster_delay
     o = (k % N) * f_min.shape[0] * L if N > 0 else 0
     for i in range(f_min.shape[0]):
-        for l in range(L):
-            j = i * L + l
-            x = cmd[j]
+        for j in range(L):
+            ij = i * L + j  # thruster i of vehicle j
+            x = cmd[ij]
             if curve:
                 x = command_from_force_k(x, f_min[i], f_max[i])
                 if prof.compensate > 0.0:
                     x = compensate_deadband_k(x, prof.deadband)
                 x = quantise_k(x, prof.esc_step)
             if N > 0:  # transport delay: out x_{k-N}, in x_k
-                x, buf[o + j] = buf[o + j], x
+                x, buf[o + ij] = buf[o + ij], x
             if curve:
                 x = thrust_from_command_k(x, f_min[i], f_max[i], prof.deadband, prof.exponent)
-            target[j] = x
+            target[ij] = x
 
 
 @njit(**JIT_INLINE)
@@ -150,8 +150,8 @@ def sensor_chain_t(prof, p, q, omega, f, n_bias, bias, buf, k, L):
     delayed by prof.sensor_delay steps (S6). State in buf (`sensor_state_len` L); a latency
     line is filled with the sample of step 0 at k = 0."""
     if prof.pressure_step > 0.0:
-        for l in range(L):
-            p[l] = quantise_k(p[l], prof.pressure_step)
+        for j in range(L):
+            p[j] = quantise_k(p[j], prof.pressure_step)
     if prof.bias_sd > 0.0:
         for j in range(3 * L):
             omega[j] = omega[j] + bias[j]
@@ -159,11 +159,11 @@ def sensor_chain_t(prof, p, q, omega, f, n_bias, bias, buf, k, L):
     P = prof.pressure_period
     if P > 1:  # zero-order hold: buf[0:L] holds the last completed reading
         if k % P == 0:
-            for l in range(L):
-                buf[l] = p[l]
+            for j in range(L):
+                buf[j] = p[j]
         else:
-            for l in range(L):
-                p[l] = buf[l]
+            for j in range(L):
+                p[j] = buf[j]
     N = prof.pressure_latency
     if N > 0:
         if k == 0:
