@@ -16,7 +16,15 @@ from collections import namedtuple
 
 from numba import njit
 
-from auv_control.model.dynamics_kernels import PV_M, coriolis_force_s, damping_s, mat_row_s, restoring_s
+from auv_control.model.dynamics_kernels import (
+    PV_M,
+    coriolis_force_s,
+    damping_force_s,
+    lane6_s,
+    lane_s,
+    mat_vec_s,
+    restoring_s,
+)
 from auv_control.model.kinematics_kernels import (
     euler_trig_s,
     j_dot_s,
@@ -29,6 +37,7 @@ from auv_control.model.kinematics_kernels import (
 )
 from auv_control.model.vecmath import sgn
 from auv_control.runtime.jit import JIT, JIT_CALLED, JIT_INLINE, lazy_vectorize, node_called, node_entries
+from auv_control.runtime.lanes import lane_rows
 
 # controller_type codes, and the gains in the order of the rows of a gain array G (16, 6 L)
 IAGSTA, AGSTA, GSTA, PID = 0, 1, 2, 3
@@ -145,60 +154,77 @@ def lambda_rate_k(s, k2, mu1, mu2):
 
 # --- model-based wrench [P eq. 11] and one control step -------------------------------------
 # Lane kernels (``*_t``) as in `auv_control.model.dynamics_kernels`: lane arrays hold L vehicles, component c of
-# vehicle l at c * L + l; the single-vehicle kernels call them with L = 1.
+# vehicle j at c * L + j (``lane_rows(a, n, L)[c, j]``); the single-vehicle kernels call them
+# with L = 1.
 
 @njit(**JIT_INLINE)
 def euler_trig_t(eta, trig, L):
     """trig (7 L) = `euler_trig_s` of the angles of eta (6 L)."""
-    for l in range(L):
-        (trig[l], trig[L + l], trig[2 * L + l], trig[3 * L + l], trig[4 * L + l], trig[5 * L + l],
-         trig[6 * L + l]) = euler_trig_s(eta[3 * L + l], eta[4 * L + l], eta[5 * L + l])
+    E, TR = lane_rows(eta, 6, L), lane_rows(trig, 7, L)
+    for j in range(L):
+        TR[0, j], TR[1, j], TR[2, j], TR[3, j], TR[4, j], TR[5, j], TR[6, j] = euler_trig_s(E[3, j], E[4, j], E[5, j])
 
 
 @njit(**JIT_CALLED)
-def _j_inv_s(R, Ti, y0, y1, y2, y3, y4, y5):
-    """J(eta)^-1 y = [R^T y[:3]; T^-1 y[3:]] for R, T^-1 row-major 9-tuples."""
+def _trig_s(trig, j, L):
+    """The `euler_trig_s` 7-tuple (cos phi, sin phi, cos theta, sin theta, cos psi, sin psi,
+    1 / cos theta) of vehicle j of the lane array trig (7 L)."""
+    c = lane6_s(trig, 0, j, L)
+    return c[0], c[1], c[2], c[3], c[4], c[5], lane_s(trig, 6, j, L)
+
+
+@njit(**JIT_CALLED)
+def _j_inv_s(R, Ti, y):
+    """J(eta)^-1 y = [R^T y[:3]; T^-1 y[3:]] for R, T^-1 row-major 9-tuples and the 6-tuple y."""
+    y0, y1, y2, y3, y4, y5 = y
     return (0.0 + R[0] * y0 + R[3] * y1 + R[6] * y2, 0.0 + R[1] * y0 + R[4] * y1 + R[7] * y2,
             0.0 + R[2] * y0 + R[5] * y1 + R[8] * y2,
             y3 + Ti[2] * y5, Ti[4] * y4 + Ti[5] * y5, Ti[7] * y4 + Ti[8] * y5)
 
 
+@njit(**JIT_CALLED)
+def _j_dot_nu_s(cf, sf, st, ict, R, nu):
+    """J_dot(eta, nu) nu (6-tuple) from `j_dot_s`: its R_dot (row-major 9-tuple) and the rows of
+    T_dot below the first (which is 0)."""
+    rs, td = j_dot_s(cf, sf, st, ict, R, nu[3], nu[4], nu[5])
+    return (0.0 + rs[0] * nu[0] + rs[1] * nu[1] + rs[2] * nu[2], 0.0 + rs[3] * nu[0] + rs[4] * nu[1] + rs[5] * nu[2],
+            0.0 + rs[6] * nu[0] + rs[7] * nu[1] + rs[8] * nu[2],
+            td[0] * nu[4] + td[1] * nu[5], td[2] * nu[4] + td[3] * nu[5], td[4] * nu[4] + td[5] * nu[5])
+
+
 @node_called
 @njit(**JIT_INLINE)
 def model_wrench_t(pv, eta, eta_dot, a, out, trig, trig_ready, L):
-    """tau = M J^-1 (a - J_dot nu) + C(nu) nu + D(nu) nu + g(eta), nu = J^-1 eta_dot  [P eq. 11],
+    """The wrench tau = J^T M_eta(eta) [a - F(x)] of the nominal model  [P eq. 11], where a is
+    the desired eta_ddot = eta_d_ddot + Lambda e_dot - v (`gsta_step_t`). With M_eta, C_eta,
+    D_eta, g_eta of [P eq. 3] and F of [P eq. 9], in the body frame:
+
+        tau = M nu_dot_d + C(nu) nu + D(nu) nu + g(eta),   nu_dot_d = J^-1 (a - J_dot nu),
+        nu = J^-1 eta_dot,
+
     for lane arrays eta, eta_dot, a, out (6 L); trig (7 L) scratch, or `euler_trig_t` of eta
     already when trig_ready."""
     if not trig_ready:
         euler_trig_t(eta, trig, L)
-    for l in range(L):
-        cf, sf, ct, st = trig[l], trig[L + l], trig[2 * L + l], trig[3 * L + l]
-        cp, sp, ict = trig[4 * L + l], trig[5 * L + l], trig[6 * L + l]
-        R = rzyx_s(cf, sf, ct, st, cp, sp)
-        Ti = t_inv_s(cf, sf, ct, st)
-        nu = _j_inv_s(R, Ti, eta_dot[l], eta_dot[L + l], eta_dot[2 * L + l], eta_dot[3 * L + l],
-                      eta_dot[4 * L + l], eta_dot[5 * L + l])
-        rs, td = j_dot_s(cf, sf, st, ict, R, nu[3], nu[4], nu[5])
-        y0 = a[l] - (0.0 + rs[0] * nu[0] + rs[1] * nu[1] + rs[2] * nu[2])    # a - J_dot nu
-        y1 = a[L + l] - (0.0 + rs[3] * nu[0] + rs[4] * nu[1] + rs[5] * nu[2])
-        y2 = a[2 * L + l] - (0.0 + rs[6] * nu[0] + rs[7] * nu[1] + rs[8] * nu[2])
-        y3 = a[3 * L + l] - (td[0] * nu[4] + td[1] * nu[5])
-        y4 = a[4 * L + l] - (td[2] * nu[4] + td[3] * nu[5])
-        y5 = a[5 * L + l] - (td[4] * nu[4] + td[5] * nu[5])
-        z = _j_inv_s(R, Ti, y0, y1, y2, y3, y4, y5)
-        f = coriolis_force_s(pv, l, L, nu[0], nu[1], nu[2], nu[3], nu[4], nu[5])
-        g = restoring_s(pv, l, L, R[6], R[7], R[8])
-        z0, z1, z2, z3, z4, z5 = z   # unrolled: a tuple indexed by a loop variable is a switch
-        out[l] = mat_row_s(pv, PV_M, l, L, 0, z0, z1, z2, z3, z4, z5) + f[0] + damping_s(pv, l, L, 0, nu[0]) * nu[0] + g[0]
-        out[L + l] = mat_row_s(pv, PV_M, l, L, 1, z0, z1, z2, z3, z4, z5) + f[1] + damping_s(pv, l, L, 1, nu[1]) * nu[1] + g[1]
-        out[2 * L + l] = (mat_row_s(pv, PV_M, l, L, 2, z0, z1, z2, z3, z4, z5) + f[2]
-                          + damping_s(pv, l, L, 2, nu[2]) * nu[2] + g[2])
-        out[3 * L + l] = (mat_row_s(pv, PV_M, l, L, 3, z0, z1, z2, z3, z4, z5) + f[3]
-                          + damping_s(pv, l, L, 3, nu[3]) * nu[3] + g[3])
-        out[4 * L + l] = (mat_row_s(pv, PV_M, l, L, 4, z0, z1, z2, z3, z4, z5) + f[4]
-                          + damping_s(pv, l, L, 4, nu[4]) * nu[4] + g[4])
-        out[5 * L + l] = (mat_row_s(pv, PV_M, l, L, 5, z0, z1, z2, z3, z4, z5) + f[5]
-                          + damping_s(pv, l, L, 5, nu[5]) * nu[5] + g[5])
+    TAU = lane_rows(out, 6, L)
+    for j in range(L):
+        cf, sf, ct, st, cp, sp, ict = _trig_s(trig, j, L)
+        R, Ti = rzyx_s(cf, sf, ct, st, cp, sp), t_inv_s(cf, sf, ct, st)
+        nu = _j_inv_s(R, Ti, lane6_s(eta_dot, 0, j, L))
+        A, Jd_nu = lane6_s(a, 0, j, L), _j_dot_nu_s(cf, sf, st, ict, R, nu)
+        nu_dot_d = _j_inv_s(R, Ti, (A[0] - Jd_nu[0], A[1] - Jd_nu[1], A[2] - Jd_nu[2],
+                                    A[3] - Jd_nu[3], A[4] - Jd_nu[4], A[5] - Jd_nu[5]))
+        M_nu_dot = mat_vec_s(pv, PV_M, j, L, nu_dot_d)
+        C_nu = coriolis_force_s(pv, j, L, nu)
+        D_nu = damping_force_s(pv, j, L, nu)
+        g = restoring_s(pv, j, L, R[6], R[7], R[8])
+        # one line per axis: a tuple indexed by a loop variable would be a switch
+        TAU[0, j] = M_nu_dot[0] + C_nu[0] + D_nu[0] + g[0]
+        TAU[1, j] = M_nu_dot[1] + C_nu[1] + D_nu[1] + g[1]
+        TAU[2, j] = M_nu_dot[2] + C_nu[2] + D_nu[2] + g[2]
+        TAU[3, j] = M_nu_dot[3] + C_nu[3] + D_nu[3] + g[3]
+        TAU[4, j] = M_nu_dot[4] + C_nu[4] + D_nu[4] + g[4]
+        TAU[5, j] = M_nu_dot[5] + C_nu[5] + D_nu[5] + g[5]
 
 
 @njit(**JIT_INLINE)
@@ -209,7 +235,7 @@ def model_wrench_into(pv, eta, eta_dot, a, out, w):
 
 # --- the control law, one function per equation --------------------------------------------
 # Lane kernels (``*_t``) as in `auv_control.model.dynamics_kernels`: lane arrays hold L vehicles, component i of
-# vehicle l at i * L + l (the index j below); the single-vehicle kernels call them with L = 1.
+# vehicle j at i * L + j (the index ij below); the single-vehicle kernels call them with L = 1.
 
 @njit(**JIT_INLINE)
 def gains_of(G):
@@ -226,16 +252,16 @@ def tracking_error_t(mask, eta_d, eta, e, L):
     SIMD); a second pass wraps the rare lanes out of range with `wrap_s`."""
     for i in range(6):
         m = mask[i]
-        for l in range(L):
-            j = i * L + l
-            d = eta_d[j] - eta[j] if m else 0.0
-            e[j] = wrap_in_range_s(d) if i >= 3 else d
+        for j in range(L):
+            ij = i * L + j  # axis i of vehicle j
+            d = eta_d[ij] - eta[ij] if m else 0.0
+            e[ij] = wrap_in_range_s(d) if i >= 3 else d
         if i >= 3 and m:
-            for l in range(L):
-                j = i * L + l
-                d = eta_d[j] - eta[j]
+            for j in range(L):
+                ij = i * L + j
+                d = eta_d[ij] - eta[ij]
                 if not wraps_plainly_s(d):
-                    e[j] = wrap_s(d)
+                    e[ij] = wrap_s(d)
 
 
 @njit(**JIT_INLINE)
@@ -273,9 +299,10 @@ def pid_integral_step_s(integral, e, dt, i_max):
 
 
 @njit(**JIT_INLINE)
-def j_transpose_s(R, T, a0, a1, a2, a3, a4, a5):
+def j_transpose_s(R, T, a):
     """tau = J(eta)^T a = [R^T a[:3]; T^T a[3:]]  [P eq. 2] for R, T(Theta) row-major 9-tuples
-    (T's first column is e_1)."""
+    (T's first column is e_1) and the 6-tuple a."""
+    a0, a1, a2, a3, a4, a5 = a
     return (0.0 + R[0] * a0 + R[3] * a1 + R[6] * a2, 0.0 + R[1] * a0 + R[4] * a1 + R[7] * a2,
             0.0 + R[2] * a0 + R[5] * a1 + R[8] * a2,
             a3, T[1] * a3 + T[4] * a4 + T[7] * a5, T[2] * a3 + T[5] * a4 + T[8] * a5)
@@ -295,23 +322,23 @@ def gsta_step_t(law, ref, eta_dot, state, nxt, inner, a, dt, adapt, L):
     g, mask, code = law.gains, law.mask, law.code
     for i in range(6):
         m = mask[i]
-        for l in range(L):
-            j = i * L + l
-            e = inner.e[j]
-            e_dot = ref.eta_d_dot[j] - eta_dot[j] if m else 0.0
-            sigma = sliding_surface_s(e, e_dot, g.Lambda[j])                           # [P eq. 15]
-            k1, lam = state.k1[j], state.lam[j]
-            k2 = k2_of_k1_s(k1, g.eps[j], g.beta[j])                                    # [P eq. 14]
-            v = gsta_output_s(sigma, k1, lam, g.mu1[j], g.mu2[j])                       # [P eq. 12]
+        for j in range(L):
+            ij = i * L + j  # axis i of vehicle j
+            e = inner.e[ij]
+            e_dot = ref.eta_d_dot[ij] - eta_dot[ij] if m else 0.0
+            sigma = sliding_surface_s(e, e_dot, g.Lambda[ij])                          # [P eq. 15]
+            k1, lam = state.k1[ij], state.lam[ij]
+            k2 = k2_of_k1_s(k1, g.eps[ij], g.beta[ij])                                 # [P eq. 14]
+            v = gsta_output_s(sigma, k1, lam, g.mu1[ij], g.mu2[ij])                    # [P eq. 12]
             k1_next, lam_next = k1, lam
             if adapt:
-                rate = k1_rate_s(code[l], sigma, k1, g.omega[j], g.varsigma[j], g.mu[j], g.k_min[j],
-                                 g.eta_bar[j])                                         # [P eqs. 13, 43]
-                k1_next = k1_step_s(k1, rate, dt, g.k_max[j]) if m else k1
-                lam_next = lam + dt * lambda_rate_s(sigma, k2, g.mu1[j], g.mu2[j]) if m else 0.0
-            inner.sigma[j], inner.k1[j], inner.k2[j], inner.lam[j], inner.v[j] = sigma, k1, k2, lam, v
-            a[j] = ref.eta_d_ddot[j] + g.Lambda[j] * e_dot - v if m else 0.0
-            nxt.k1[j], nxt.lam[j], nxt.integral[j] = k1_next, lam_next, state.integral[j]
+                rate = k1_rate_s(code[j], sigma, k1, g.omega[ij], g.varsigma[ij], g.mu[ij], g.k_min[ij],
+                                 g.eta_bar[ij])                                        # [P eqs. 13, 43]
+                k1_next = k1_step_s(k1, rate, dt, g.k_max[ij]) if m else k1
+                lam_next = lam + dt * lambda_rate_s(sigma, k2, g.mu1[ij], g.mu2[ij]) if m else 0.0
+            inner.sigma[ij], inner.k1[ij], inner.k2[ij], inner.lam[ij], inner.v[ij] = sigma, k1, k2, lam, v
+            a[ij] = ref.eta_d_ddot[ij] + g.Lambda[ij] * e_dot - v if m else 0.0
+            nxt.k1[ij], nxt.lam[ij], nxt.integral[ij] = k1_next, lam_next, state.integral[ij]
 
 
 @njit(**JIT_INLINE)
@@ -321,17 +348,17 @@ def pid_step_t(law, ref, eta_dot, state, nxt, inner, a, dt, adapt, L):
     g, mask, code = law.gains, law.mask, law.code
     for i in range(6):
         m = mask[i]
-        for l in range(L):
-            if code[l] == PID:
-                j = i * L + l
-                e = inner.e[j]
-                e_dot = ref.eta_d_dot[j] - eta_dot[j] if m else 0.0
-                integral = state.integral[j]
+        for j in range(L):
+            if code[j] == PID:
+                ij = i * L + j  # axis i of vehicle j
+                e = inner.e[ij]
+                e_dot = ref.eta_d_dot[ij] - eta_dot[ij] if m else 0.0
+                integral = state.integral[ij]
                 if adapt:
-                    integral = pid_integral_step_s(integral, e, dt, g.i_max[j])
-                a[j] = pid_s(e, e_dot, integral, g.kp[j], g.ki[j], g.kd[j]) if m else 0.0
-                inner.k1[j], inner.k2[j], inner.lam[j], inner.v[j] = 0.0, 0.0, 0.0, 0.0
-                nxt.k1[j], nxt.lam[j], nxt.integral[j] = state.k1[j], state.lam[j], integral
+                    integral = pid_integral_step_s(integral, e, dt, g.i_max[ij])
+                a[ij] = pid_s(e, e_dot, integral, g.kp[ij], g.ki[ij], g.kd[ij]) if m else 0.0
+                inner.k1[ij], inner.k2[ij], inner.lam[ij], inner.v[ij] = 0.0, 0.0, 0.0, 0.0
+                nxt.k1[ij], nxt.lam[ij], nxt.integral[ij] = state.k1[ij], state.lam[ij], integral
 
 
 @njit(**JIT_INLINE)
@@ -347,19 +374,17 @@ def control_step_t(law, ref, eta, eta_dot, state, nxt, out, dt, adapt, trig_read
     gsta_step_t(law, ref, eta_dot, state, nxt, inner, a, dt, adapt, L)
     pid_step_t(law, ref, eta_dot, state, nxt, inner, a, dt, adapt, L)
     model_wrench_t(law.pv, eta, eta_dot, a, tau, trig, trig_ready, L)                  # [P eq. 11]
-    for l in range(L):
-        if law.code[l] == PID:
-            cf, sf, ct, st = trig[l], trig[L + l], trig[2 * L + l], trig[3 * L + l]
-            R = rzyx_s(cf, sf, ct, st, trig[4 * L + l], trig[5 * L + l])
-            T = tzyx_s(cf, sf, st, trig[6 * L + l])
-            (tau[l], tau[L + l], tau[2 * L + l], tau[3 * L + l], tau[4 * L + l],
-             tau[5 * L + l]) = j_transpose_s(R, T, a[l], a[L + l], a[2 * L + l], a[3 * L + l], a[4 * L + l],
-                                             a[5 * L + l])
+    TAU = lane_rows(tau, 6, L)
+    for j in range(L):
+        if law.code[j] == PID:
+            cf, sf, ct, st, cp, sp, ict = _trig_s(trig, j, L)
+            R, T = rzyx_s(cf, sf, ct, st, cp, sp), tzyx_s(cf, sf, st, ict)
+            TAU[0, j], TAU[1, j], TAU[2, j], TAU[3, j], TAU[4, j], TAU[5, j] = j_transpose_s(R, T, lane6_s(a, 0, j, L))
     for i in range(6):
         m = law.mask[i]
-        for l in range(L):
-            j = i * L + l
-            tau[j] = saturate_s(tau[j] if m else 0.0, law.limit[j])
+        for j in range(L):
+            ij = i * L + j  # axis i of vehicle j
+            tau[ij] = saturate_s(tau[ij] if m else 0.0, law.limit[ij])
 
 
 @njit(**JIT)

@@ -49,8 +49,10 @@ def vehicle_vector(p) -> np.ndarray:
 
 
 # --- lanes ----------------------------------------------------------------------------------
-# The batch core keeps L vehicles side by side: component c of vehicle l is element c * L + l
-# of a flat "lane array" (structure of arrays). Lane kernels (``*_t``, last argument L) loop
+# The batch core keeps L vehicles side by side: component c of vehicle j is element c * L + j
+# of a flat "lane array" (structure of arrays): `lane_s`, `lane3_s` and `lane6_s` below read
+# it, and a lane kernel that loops over components views it as rows,
+# ``auv_control.runtime.lanes.lane_rows(a, n, L)[c, j]``. Lane kernels (``*_t``, last argument L) loop
 # over the vehicles innermost around straight-line code, which LLVM compiles to SIMD
 # instructions; scalar helpers (``*_s``) return tuples so that their results stay in
 # registers. The single-vehicle kernels (``*_into``) are the same code with L = 1, where a
@@ -84,33 +86,49 @@ def coriolis_into(M, nu, C):
 
 
 # The dynamics below read a vehicle's parameters from the lane array pv (PV_LEN * L): entry c
-# of vehicle l is pv[c * L + l].
+# of vehicle j is `lane_s(pv, c, j, L)`.
 
 @njit(**JIT_CALLED)
-def _ms_row_s(pv, l, L, i, n0, n1, n2, n3, n4, n5):
-    """Row i of Ms nu, Ms = (M + M^T) / 2."""
-    return mat_row_s(pv, PV_MS, l, L, i, n0, n1, n2, n3, n4, n5)
+def lane_s(a, c, j, L):
+    """Component c of vehicle j of the lane array a (e.g. ``lane_s(pv, PV_W, j, L)``: its weight W)."""
+    return a[c * L + j]
+
+
+@njit(**JIT_CALLED)
+def lane3_s(a, c, j, L):
+    """Components c, c + 1, c + 2 of vehicle j of the lane array a (a 3-vector such as r_g at PV_RG)."""
+    return lane_s(a, c, j, L), lane_s(a, c + 1, j, L), lane_s(a, c + 2, j, L)
+
+
+@njit(**JIT_CALLED)
+def lane6_s(a, c, j, L):
+    """Components c .. c + 5 of vehicle j of the lane array a (a 6-vector such as tau, eta or nu)."""
+    return (lane_s(a, c, j, L), lane_s(a, c + 1, j, L), lane_s(a, c + 2, j, L), lane_s(a, c + 3, j, L),
+            lane_s(a, c + 4, j, L), lane_s(a, c + 5, j, L))
 
 
 @node_called
 @njit(**JIT_CALLED)
-def mat_row_s(pv, base, l, L, i, h0, h1, h2, h3, h4, h5):
-    """Row i of the 6x6 matrix stored row-major at pv[base:] times h."""
+def mat_row_s(pv, base, j, L, i, h):
+    """Row i of the 6x6 matrix stored row-major at pv[base:] (vehicle j) times the 6-tuple h."""
     b = base + 6 * i
-    return (0.0 + pv[b * L + l] * h0 + pv[(b + 1) * L + l] * h1 + pv[(b + 2) * L + l] * h2
-            + pv[(b + 3) * L + l] * h3 + pv[(b + 4) * L + l] * h4 + pv[(b + 5) * L + l] * h5)
+    return (0.0 + lane_s(pv, b, j, L) * h[0] + lane_s(pv, b + 1, j, L) * h[1] + lane_s(pv, b + 2, j, L) * h[2]
+            + lane_s(pv, b + 3, j, L) * h[3] + lane_s(pv, b + 4, j, L) * h[4] + lane_s(pv, b + 5, j, L) * h[5])
 
 
 @njit(**JIT_CALLED)
-def coriolis_force_s(pv, l, L, u, v, w, p, q, r):
+def mat_vec_s(pv, base, j, L, h):
+    """The 6x6 matrix stored row-major at pv[base:] (vehicle j) times the 6-tuple h (a 6-tuple)."""
+    return (mat_row_s(pv, base, j, L, 0, h), mat_row_s(pv, base, j, L, 1, h), mat_row_s(pv, base, j, L, 2, h),
+            mat_row_s(pv, base, j, L, 3, h), mat_row_s(pv, base, j, L, 4, h), mat_row_s(pv, base, j, L, 5, h))
+
+
+@njit(**JIT_CALLED)
+def coriolis_force_s(pv, j, L, nu):
     """C(nu) nu = [-a x omega; -a x v - b x omega], [a; b] = Ms nu  [Fossen 2011 eq. 6.43]
-    (C itself is `coriolis_into`)."""
-    a0 = _ms_row_s(pv, l, L, 0, u, v, w, p, q, r)
-    a1 = _ms_row_s(pv, l, L, 1, u, v, w, p, q, r)
-    a2 = _ms_row_s(pv, l, L, 2, u, v, w, p, q, r)
-    b0 = _ms_row_s(pv, l, L, 3, u, v, w, p, q, r)
-    b1 = _ms_row_s(pv, l, L, 4, u, v, w, p, q, r)
-    b2 = _ms_row_s(pv, l, L, 5, u, v, w, p, q, r)
+    for the 6-tuple nu (C itself is `coriolis_into`)."""
+    u, v, w, p, q, r = nu
+    a0, a1, a2, b0, b1, b2 = mat_vec_s(pv, PV_MS, j, L, nu)
     return (-(a1 * r - a2 * q), -(a2 * p - a0 * r), -(a0 * q - a1 * p),
             -(a1 * w - a2 * v) - (b1 * r - b2 * q),
             -(a2 * u - a0 * w) - (b2 * p - b0 * r),
@@ -118,21 +136,17 @@ def coriolis_force_s(pv, l, L, u, v, w, p, q, r):
 
 
 @njit(**JIT_CALLED)
-def lane_s(a, c, l, L):
-    """Component c of vehicle l of the lane array a (e.g. ``lane_s(pv, PV_W, l, L)``: its weight W)."""
-    return a[c * L + l]
-
-
-@njit(**JIT_CALLED)
-def lane3_s(a, c, l, L):
-    """Components c, c + 1, c + 2 of vehicle l of the lane array a (a 3-vector such as r_g at PV_RG)."""
-    return a[c * L + l], a[(c + 1) * L + l], a[(c + 2) * L + l]
-
-
-@njit(**JIT_CALLED)
-def damping_s(pv, l, L, i, nu_i):
+def damping_s(pv, j, L, i, nu_i):
     """Diagonal entry i of D(nu) = damping scale * (D_L + D_NL |nu|)."""
-    return lane_s(pv, PV_DS + i, l, L) * (lane_s(pv, PV_DL + i, l, L) + lane_s(pv, PV_DQ + i, l, L) * abs(nu_i))
+    return lane_s(pv, PV_DS + i, j, L) * (lane_s(pv, PV_DL + i, j, L) + lane_s(pv, PV_DQ + i, j, L) * abs(nu_i))
+
+
+@njit(**JIT_CALLED)
+def damping_force_s(pv, j, L, nu):
+    """D(nu) nu (6-tuple) for the 6-tuple nu; D(nu) is diagonal (`damping_s`)."""
+    return (damping_s(pv, j, L, 0, nu[0]) * nu[0], damping_s(pv, j, L, 1, nu[1]) * nu[1],
+            damping_s(pv, j, L, 2, nu[2]) * nu[2], damping_s(pv, j, L, 3, nu[3]) * nu[3],
+            damping_s(pv, j, L, 4, nu[4]) * nu[4], damping_s(pv, j, L, 5, nu[5]) * nu[5])
 
 
 @njit(**JIT_INLINE)
@@ -149,13 +163,13 @@ def damping_diag_into(pv, nu, d):
 
 
 @njit(**JIT_CALLED)
-def restoring_s(pv, l, L, r20, r21, r22):
+def restoring_s(pv, j, L, r20, r21, r22):
     """g(eta) for the last row (r20, r21, r22) of R body -> NED: weight W at r_g, buoyancy B at r_b  [P eq. 1]."""
-    W, B = lane_s(pv, PV_W, l, L), lane_s(pv, PV_B, l, L)
+    W, B = lane_s(pv, PV_W, j, L), lane_s(pv, PV_B, j, L)
     fg0, fg1, fg2 = r20 * W, r21 * W, r22 * W      # R^T (W e_z)
     fb0, fb1, fb2 = -r20 * B, -r21 * B, -r22 * B   # -R^T (B e_z)
-    gx, gy, gz = lane3_s(pv, PV_RG, l, L)   # r_g
-    bx, by, bz = lane3_s(pv, PV_RB, l, L)   # r_b
+    gx, gy, gz = lane3_s(pv, PV_RG, j, L)   # r_g
+    bx, by, bz = lane3_s(pv, PV_RB, j, L)   # r_b
     return (-(fg0 + fb0), -(fg1 + fb1), -(fg2 + fb2),
             -((gy * fg2 - gz * fg1) + (by * fb2 - bz * fb1)),
             -((gz * fg0 - gx * fg2) + (bz * fb0 - bx * fb2)),
@@ -169,30 +183,32 @@ def restoring_into(pv, R, g):
 
 
 @njit(**JIT_INLINE)
-def nu_dot_s(pv, tau, v_c, v_c_dot, l, L, R, u, v, w, p, q, r):
+def nu_dot_s(pv, tau, v_c, v_c_dot, j, L, R, u, v, w, p, q, r):
     """Body acceleration from M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r + g = tau  [P eq. 1] for
-    nu = (u, v, w, p, q, r), rotation R (9-tuple) and nu_r = nu - nu_c, NED current v_c (zeros: none)."""
-    vc0, vc1, vc2 = v_c[l], v_c[L + l], v_c[2 * L + l]
+    nu = (u, v, w, p, q, r), rotation R (9-tuple) and nu_r = nu - nu_c, NED current v_c (zeros: none);
+    vehicle j of the lane arrays tau (6 L), v_c, v_c_dot (3 L)."""
+    vc0, vc1, vc2 = lane3_s(v_c, 0, j, L)
     c0 = R[0] * vc0 + R[3] * vc1 + R[6] * vc2   # nu_c = [R^T v_c; 0]
     c1 = R[1] * vc0 + R[4] * vc1 + R[7] * vc2
     c2 = R[2] * vc0 + R[5] * vc1 + R[8] * vc2
     n0, n1, n2 = u - c0, v - c1, w - c2
-    f = coriolis_force_s(pv, l, L, n0, n1, n2, p, q, r)
-    g = restoring_s(pv, l, L, R[6], R[7], R[8])
-    h0 = tau[l] - f[0] - damping_s(pv, l, L, 0, n0) * n0 - g[0]
-    h1 = tau[L + l] - f[1] - damping_s(pv, l, L, 1, n1) * n1 - g[1]
-    h2 = tau[2 * L + l] - f[2] - damping_s(pv, l, L, 2, n2) * n2 - g[2]
-    h3 = tau[3 * L + l] - f[3] - damping_s(pv, l, L, 3, p) * p - g[3]
-    h4 = tau[4 * L + l] - f[4] - damping_s(pv, l, L, 4, q) * q - g[4]
-    h5 = tau[5 * L + l] - f[5] - damping_s(pv, l, L, 5, r) * r - g[5]
-    d0, d1, d2 = v_c_dot[l], v_c_dot[L + l], v_c_dot[2 * L + l]
+    f = coriolis_force_s(pv, j, L, (n0, n1, n2, p, q, r))
+    g = restoring_s(pv, j, L, R[6], R[7], R[8])
+    t0, t1, t2 = lane3_s(tau, 0, j, L)
+    t3, t4, t5 = lane3_s(tau, 3, j, L)
+    h = (t0 - f[0] - damping_s(pv, j, L, 0, n0) * n0 - g[0],
+         t1 - f[1] - damping_s(pv, j, L, 1, n1) * n1 - g[1],
+         t2 - f[2] - damping_s(pv, j, L, 2, n2) * n2 - g[2],
+         t3 - f[3] - damping_s(pv, j, L, 3, p) * p - g[3],
+         t4 - f[4] - damping_s(pv, j, L, 4, q) * q - g[4],
+         t5 - f[5] - damping_s(pv, j, L, 5, r) * r - g[5])
+    d0, d1, d2 = lane3_s(v_c_dot, 0, j, L)
+    a = mat_vec_s(pv, PV_MI, j, L, h)
     # M^-1 rhs + nu_c_dot, nu_c_dot = [-omega x nu_c + R^T v_c_dot; 0]
-    return (mat_row_s(pv, PV_MI, l, L, 0, h0, h1, h2, h3, h4, h5) + (-(q * c2 - r * c1) + R[0] * d0 + R[3] * d1 + R[6] * d2),
-            mat_row_s(pv, PV_MI, l, L, 1, h0, h1, h2, h3, h4, h5) + (-(r * c0 - p * c2) + R[1] * d0 + R[4] * d1 + R[7] * d2),
-            mat_row_s(pv, PV_MI, l, L, 2, h0, h1, h2, h3, h4, h5) + (-(p * c1 - q * c0) + R[2] * d0 + R[5] * d1 + R[8] * d2),
-            mat_row_s(pv, PV_MI, l, L, 3, h0, h1, h2, h3, h4, h5),
-            mat_row_s(pv, PV_MI, l, L, 4, h0, h1, h2, h3, h4, h5),
-            mat_row_s(pv, PV_MI, l, L, 5, h0, h1, h2, h3, h4, h5))
+    return (a[0] + (-(q * c2 - r * c1) + R[0] * d0 + R[3] * d1 + R[6] * d2),
+            a[1] + (-(r * c0 - p * c2) + R[1] * d0 + R[4] * d1 + R[7] * d2),
+            a[2] + (-(p * c1 - q * c0) + R[2] * d0 + R[5] * d1 + R[8] * d2),
+            a[3], a[4], a[5])
 
 
 @njit(**JIT_INLINE)

@@ -55,7 +55,7 @@ def test_plant_coriolis_force_equals_the_matrix_form(name):
     for _ in range(200):
         nu = rng.normal(size=6) * rng.choice([0.1, 1.0, 3.0])
         want = _coriolis_matrix(v.M, nu) @ nu
-        got = np.array(coriolis_force_s(v.pv, 0, 1, *nu))
+        got = np.array(coriolis_force_s(v.pv, 0, 1, tuple(float(x) for x in nu)))
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
         np.testing.assert_allclose(coriolis(v.M, nu), _coriolis_matrix(v.M, nu), rtol=0, atol=1e-12)
 
