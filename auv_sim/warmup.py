@@ -13,10 +13,11 @@ node-like inputs (the controller's, `auv_control.runtime.warmup.warm_api`, and t
 over DDS (a private domain, localhost only), which takes the nodes' own code paths with
 their own argument types. The batch core, the longest compile, runs in a second process
 beside the other passes (the machine's second core), which then start with allocation: the
-batch core loads that from the cache (`warm_allocation`). A stamp (a hash of the sources of both packages, Python and numba
-versions) next to the cache skips the whole warm-up when nothing changed since the last one,
-and the parts an earlier run did (``./dev`` runs the node path and the batch core beside the
-rest of a first install, which they do not need, and the suite pass after it).
+batch core loads that from the cache (`warm_allocation`). A stamp (a hash of the sources of
+both packages, Python and numba versions) next to the cache skips the whole warm-up when
+nothing changed since the last one, and the parts an earlier run did (``./dev`` runs the node
+path and the batch core beside the rest of a first install, which they do not need, and the
+suite pass after it).
 
 It prints what it does: one line at the start, then one line per kernel group with the
 number of kernels compiled and their compile seconds (`auv_control.runtime.jit.compile_log`), so that

@@ -65,7 +65,8 @@ def one(n: int, steps: int, threads: int, profile: str = 'ideal') -> dict:
 def main() -> None:
     ap = parser(__doc__)
     ap.add_argument('--n', type=int, nargs='+', default=[1, 100, 10000])
-    ap.add_argument('--steps', type=int, default=0, help='control steps per run (default: 6000 for N < 1000, else 2000)')
+    ap.add_argument('--steps', type=int, default=0,
+                    help='control steps per run (default: 6000 for N < 1000, else 2000)')
     ap.add_argument('--threads', type=int, default=2)
     ap.add_argument('--profile', default='ideal', help='plant profile of the batch (default: ideal)')
     ap.add_argument('--baseline', nargs='+', default=[], help='other checkouts measured alternately')
@@ -84,8 +85,8 @@ def main() -> None:
             for tag, root in roots:
                 env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get('PYTHONPATH', ''))
                 out = subprocess.run([sys.executable, __file__, '--child', str(n), '--steps', str(steps),
-                                      '--threads', str(args.threads), '--profile', args.profile], check=True, capture_output=True, text=True,
-                                     env=env, cwd=root).stdout
+                                      '--threads', str(args.threads), '--profile', args.profile],
+                                     check=True, capture_output=True, text=True, env=env, cwd=root).stdout
                 runs.setdefault(f'batch N={n}{tag}', []).append(json.loads(out.strip().splitlines()[-1]))
     figs = {k: {f: (float(np.median([r[f] for r in rs])) if isinstance(rs[0][f], float) else rs[0][f])
                 for f in rs[0]} for k, rs in runs.items()}

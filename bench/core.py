@@ -69,7 +69,8 @@ def main() -> None:
     plant_step(x, v, tau, 0.005)
     figs = {}
     for name, us in (
-        ('controller step IAGSTA 6 axes, Python API', per_call_us(lambda: control_step(table, v, ref, eta, eta_dot, st, 0.01), 200)),
+        ('controller step IAGSTA 6 axes, Python API',
+         per_call_us(lambda: control_step(table, v, ref, eta, eta_dot, st, 0.01), 200)),
         ('controller step IAGSTA 6 axes, kernel', _kernel_us(_ctrl_loop, 20000, table.law(v),
                                                               CK.ReferenceSample(*ref), eta, eta_dot)),
         ('plant RK4 step, Python API', per_call_us(lambda: plant_step(x, v, tau, 0.005), 200)),

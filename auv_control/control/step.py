@@ -80,7 +80,8 @@ def controller_step(table: GainTable, model: VehicleParams, estimator: Estimator
     nxt = K.LawState(np.empty(6), np.empty(6), np.empty(6))
     inner = np.empty((6, 6))
     out = K.LawOut(np.empty(6), K.LawInternals(*inner), np.empty(6), np.empty(7))
-    SK.controller_step_into(table.law(model), estimator_record(estimator), x, K.ReferenceSample(*(f(r, dtype=float) for r in ref)),
+    ref_sample = K.ReferenceSample(*(f(r, dtype=float) for r in ref))
+    SK.controller_step_into(table.law(model), estimator_record(estimator), x, ref_sample,
                            sensors, pose, K.LawState(st.k1, st.lam, st.integral), nxt, out, float(dt), bool(adapt))
     state = ControllerState(*nxt) if adapt else st
     return StepResult(out.tau, EstimatorState(x), state, Internals(*inner), pose.eta, pose.eta_dot)

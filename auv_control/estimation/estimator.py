@@ -50,7 +50,8 @@ def levant_step(st: DifferentiatorState, f: float, dt: float, L: float) -> Diffe
     if not st.initialised:
         return DifferentiatorState(np.array([f, 0.0, 0.0]), True)
     z0, z1, z2 = st.z
-    return DifferentiatorState(np.array(K.levant_k(float(z0), float(z1), float(z2), float(f), float(dt), float(L))), True)
+    z = K.levant_k(float(z0), float(z1), float(z2), float(f), float(dt), float(L))
+    return DifferentiatorState(np.array(z), True)
 
 
 def eta_from_sensors(depth: float, depth_rate: float, orientation: np.ndarray,

@@ -200,7 +200,8 @@ def vehicle_from_config(cfg: Mapping, where: str = '<config>') -> VehicleParams:
     if not np.allclose(p.M, p.M.T, atol=1e-9):
         raise ConfigError(f'{where}: key \'inertia\' gives a non-symmetric mass matrix M')
     if np.min(np.linalg.eigvalsh(0.5 * (p.M + p.M.T))) <= 0:
-        raise ConfigError(f'{where}: keys \'inertia\'/\'added_mass\' give a mass matrix M that is not positive definite')
+        raise ConfigError(f'{where}: keys \'inertia\'/\'added_mass\' give a mass matrix M that is not '
+                          'positive definite')
     return p
 
 

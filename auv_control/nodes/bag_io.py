@@ -33,8 +33,8 @@ DEPTH = 1000  # history depth of KEEP_LAST subscriptions (best-effort) and of tr
 
 _DISTRO_LINE = re.compile(r'^(\s*)ros_distro: .*$', re.MULTILINE)
 
-__all__ = ['BagWriter', 'bag_qos', 'cdr_stamp_ns', 'compatible_profile', 'flush_chunk', 'has_leading_stamp', 'message_class',
-           'profile', 'provenance_arg', 'string_data', 'supports_flush']
+__all__ = ['BagWriter', 'bag_qos', 'cdr_stamp_ns', 'compatible_profile', 'flush_chunk', 'has_leading_stamp',
+           'message_class', 'profile', 'provenance_arg', 'string_data', 'supports_flush']
 
 _QOS_REL = {ReliabilityPolicy.RELIABLE: QosReliability.RELIABLE,
             ReliabilityPolicy.BEST_EFFORT: QosReliability.BEST_EFFORT}

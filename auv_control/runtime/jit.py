@@ -80,7 +80,8 @@ JIT_CALLED: dict[str, Any] = dict(JIT, forceinline=True)
 
 _ROOT = Path(__file__).resolve().parents[2]
 _PACKAGES = ('auv_sim', 'auv_control')
-_IMPORT = re.compile(r'^[ \t]*(?:from[ \t]+(\.*[\w.]*)[ \t]+import[ \t]+(\([^)]*\)|[^#\n]+)|import[ \t]+([^#\n]+))', re.M)
+_IMPORT = re.compile(r'^[ \t]*(?:from[ \t]+(\.*[\w.]*)[ \t]+import[ \t]+(\([^)]*\)|[^#\n]+)'
+                     r'|import[ \t]+([^#\n]+))', re.M)
 
 
 def prefer_512_bit_vectors() -> None:

@@ -49,7 +49,8 @@ def main(argv: list[str] | None = None) -> int:
     cases = {'nominal': model,
              'parametric': model.with_changes(buoyancy_offset=8.0,
                                               damping_scale=[1, 1, 1, 1, 1, 2.5])}
-    rows = ['| scenario | controller | RMSE depth (m) | RMSE yaw (deg) | INT depth | INT yaw | k1 depth final | k1 yaw final |',
+    rows = ['| scenario | controller | RMSE depth (m) | RMSE yaw (deg) | INT depth | INT yaw '
+            '| k1 depth final | k1 yaw final |',
             '|---|---|---|---|---|---|---|---|']
     for case, plant in cases.items():
         series_z, series_psi = [], []

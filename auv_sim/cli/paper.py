@@ -263,11 +263,13 @@ def _monte_carlo(args, params: dict[str, Path] | None, walls: dict[str, float]):
     runs = {}
     gain_sets: list[tuple[str, dict[str, Any] | None]] = [('defaults', None)]
     if params:
-        gain_sets.insert(0, (f'tuned ({_gain_files(params)})', {law: gains_from_params_file(p, law) for law, p in params.items()}))
+        tuned = {law: gains_from_params_file(p, law) for law, p in params.items()}
+        gain_sets.insert(0, (f'tuned ({_gain_files(params)})', tuned))
     for label, gains in gain_sets:
         t0 = time.monotonic()
         runs[label] = run_montecarlo(args.mc_seeds, args.plant_profile, gains, label, args.duration)
-        key = 'Monte Carlo' + ({'tuned': ' (tuned gains)', 'defaults': ' (default gains)'}[label.split(' ')[0]] if params else '')
+        suffix = {'tuned': ' (tuned gains)', 'defaults': ' (default gains)'}[label.split(' ')[0]] if params else ''
+        key = 'Monte Carlo' + suffix
         walls[key] = time.monotonic() - t0
         n = sum(len(r) for r in runs[label].seeds.values()) * 2
         print(f'paper: {key}: {n} batch-core runs in {walls[key]:.1f} s', file=sys.stderr)

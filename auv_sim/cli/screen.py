@@ -142,7 +142,8 @@ def summary_md(run: ScreenRun, summ: dict[str, Any], paper: dict[str, tuple[floa
              'Effect: Hodges-Lehmann shift of IAGSTA - AGSTA over the seeds, relative to the median of AGSTA '
              '(metric claims); share of seeds (gain claims). mu* is the mean |elementary effect| over the '
              'trajectories, per unit of the factor\'s range; sigma their spread (docs/screening.md).', '',
-             '| claim | paper | median over points | top factors (mu*, sigma) | paper region |', '|---|---|---|---|---|']
+             '| claim | paper | median over points | top factors (mu*, sigma) | paper region |',
+             '|---|---|---|---|---|']
     for c, v in summ['claims'].items():
         y = run.Y(c)
         med = float(np.nanmedian(y)) if np.isfinite(y).any() else float('nan')

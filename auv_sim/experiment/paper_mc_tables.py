@@ -70,8 +70,10 @@ def metric_table(mc: MonteCarlo) -> list[str]:
                 sa, sb, t = spread(a), spread(b), paired_test(a, b)
                 ps.append(t.p)
                 rows.append([sc, f'{title} {AXIS_NAME[axis]} ({unit[axis]})', str(a.size),
-                             f'{fmt_g(sa.median)} [{fmt_g(sa.ci_lo)}, {fmt_g(sa.ci_hi)}]', f'{fmt_g(sa.q_lo)} - {fmt_g(sa.q_hi)}',
-                             f'{fmt_g(sb.median)} [{fmt_g(sb.ci_lo)}, {fmt_g(sb.ci_hi)}]', f'{fmt_g(sb.q_lo)} - {fmt_g(sb.q_hi)}',
+                             f'{fmt_g(sa.median)} [{fmt_g(sa.ci_lo)}, {fmt_g(sa.ci_hi)}]',
+                             f'{fmt_g(sa.q_lo)} - {fmt_g(sa.q_hi)}',
+                             f'{fmt_g(sb.median)} [{fmt_g(sb.ci_lo)}, {fmt_g(sb.ci_hi)}]',
+                             f'{fmt_g(sb.q_lo)} - {fmt_g(sb.q_hi)}',
                              f'{fmt_g(t.hl)} [{fmt_g(t.hl_lo)}, {fmt_g(t.hl_hi)}]', format_p(t.p)])
     for r, h in zip(rows, holm(ps), strict=True):
         r.append(format_p(float(h)))
@@ -217,5 +219,5 @@ def tuning_table(tuned: MonteCarlo, defaults: MonteCarlo) -> list[str]:
                              format_p(t.p)])
     for r, h in zip(rows, holm(ps), strict=True):
         r.append(format_p(float(h)))
-    return md_table(['scenario', 'law', 'metric', 'median, defaults', 'median, tuned', 'tuned - defaults (HL [95 % CI])',
-                'Wilcoxon p', 'Holm p (this table)'], rows)
+    return md_table(['scenario', 'law', 'metric', 'median, defaults', 'median, tuned',
+                     'tuned - defaults (HL [95 % CI])', 'Wilcoxon p', 'Holm p (this table)'], rows)

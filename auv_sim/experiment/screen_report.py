@@ -84,7 +84,8 @@ def _point_effects(rows: Sequence[Mapping[str, Any]], s: Screening, sc: str) -> 
              .reshape(len(seeds), 2) for law in s.laws}
     ok = np.all(np.isfinite(drift[a_law]), axis=1) & np.all(np.isfinite(drift[b_law]), axis=1)
     n = int(ok.sum())
-    out[f'{sc}:gains_settle'] = float(np.all(np.abs(drift[a_law][ok]) < crit.settled_drift, axis=1).mean()) if n else math.nan
+    settle = np.all(np.abs(drift[a_law][ok]) < crit.settled_drift, axis=1)
+    out[f'{sc}:gains_settle'] = float(settle.mean()) if n else math.nan
     out[f'{sc}:gains_grow'] = float(np.all(drift[b_law][ok] > crit.growing_drift, axis=1).mean()) if n else math.nan
     return out
 

@@ -57,7 +57,8 @@ class Position:
 
     def text(self) -> str:
         flag = f', {"pinned at the schema bound" if self.pinned else "on the edge"} ({self.edge})' if self.edge else ''
-        return f'u {self.u:.3f} in [{self.box[0]:g}, {self.box[1]:g}] (schema [{self.bounds[0]:g}, {self.bounds[1]:g}]){flag}'
+        return (f'u {self.u:.3f} in [{self.box[0]:g}, {self.box[1]:g}] '
+                f'(schema [{self.bounds[0]:g}, {self.bounds[1]:g}]){flag}')
 
 
 def position(law: str, knob: Knob, value: float, edge: float = EDGE) -> Position:
@@ -70,9 +71,11 @@ def position(law: str, knob: Knob, value: float, edge: float = EDGE) -> Position
                     pinned=pinned)
 
 
-def box_positions(results: Mapping[str, LawResult], spec: TuneSpec, edge: float = EDGE) -> dict[str, dict[str, Position]]:
+def box_positions(results: Mapping[str, LawResult], spec: TuneSpec,
+                  edge: float = EDGE) -> dict[str, dict[str, Position]]:
     """law -> flat gain -> Position of the winner in spec's boxes."""
-    return {law: {k.name: position(law, k, r.best[k.name], edge) for k in knobs_of(spec, law)} for law, r in results.items()}
+    return {law: {k.name: position(law, k, r.best[k.name], edge) for k in knobs_of(spec, law)}
+            for law, r in results.items()}
 
 
 def widened_boxes(spec: TuneSpec, positions: Mapping[str, Mapping[str, Position]],

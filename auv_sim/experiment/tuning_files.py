@@ -64,7 +64,8 @@ def params_text(res: LawResult, spec: TuneSpec, command: str, edge: float = EDGE
         f'# {res.law.upper()} with tuned gains (docs/tuning.md). Use after controller.yaml:',
         f'#   --params-file config/params/controller.yaml --params-file config/params/controller_{res.law}_tuned.yaml',
         f'# objective: {OBJECTIVE_TEXT}',
-        f'# plant profile {spec.profile}; scenarios {", ".join(spec.scenarios)}; {spec.duration:g} s per training case, '
+        f'# plant profile {spec.profile}; scenarios {", ".join(spec.scenarios)}; '
+        f'{spec.duration:g} s per training case, '
         f'{spec.held_out_duration:g} s per held-out case',
         f'# training seeds: {_seeds(spec.train_seeds)}; held-out seeds: {_seeds(spec.test_seeds)}',
         f'# budget (the same for every law): {b.sobol} Sobol candidates (the defaults first) + {b.rounds} local '
@@ -84,8 +85,8 @@ def params_text(res: LawResult, spec: TuneSpec, command: str, edge: float = EDGE
         v, d, p = res.best[k.name], res.default[k.name], pos[k.name]
         note = 'tuned, = default' if v == d else f'tuned (default {d!r})'
         flag = f', {"pinned at the schema bound" if p.pinned else "on the edge"} ({p.edge})' if p.edge else ''
-        by_axis.setdefault(axis, []).append(f'      {name}: {_yaml_float(v)}  # {note}, searched on [{k.lo:g}, {k.hi:g}]'
-                                            f', u {p.u:.2f}{flag}')
+        by_axis.setdefault(axis, []).append(f'      {name}: {_yaml_float(v)}  # {note}, '
+                                            f'searched on [{k.lo:g}, {k.hi:g}], u {p.u:.2f}{flag}')
     for axis, lines in by_axis.items():
         head += [f'    {axis}:', *lines]
     return '\n'.join(head) + '\n'
@@ -196,7 +197,8 @@ def write_outputs(results: Mapping[str, LawResult], spec: TuneSpec, out_dir: str
                                      for g, (a, b) in c.items()} for law, c in changed.items()}
                               for k, changed in enumerate(widening.rounds)],
                    # per tune (the first first): the flagged gains and their u
-                   'flagged': [{law: {g: {'u': p.u, 'edge': p.edge, 'pinned': p.pinned} for g, p in ps.items() if p.edge}
+                   'flagged': [{law: {g: {'u': p.u, 'edge': p.edge, 'pinned': p.pinned}
+                                      for g, p in ps.items() if p.edge}
                                 for law, ps in h.items()} for h in widening.history]},
                'laws': {law: {'train': r.train, 'held_out': r.held_out, 'held_out_metrics': r.held_out_metrics,
                               'tuned': r.best, 'default': r.default, 'evaluations': len(r.candidates),

@@ -389,8 +389,8 @@ class SimulatorNode(Node):
             self._report()
 
     def _report(self) -> None:
-        self.pub_diag.publish(simulator_diagnostics(self.nominal.name, self.k * self.period, self.k * self.period_ns, self.status(),
-                                                    self.rejected, self.faults, self.exit_code, self.in_fault))
+        self.pub_diag.publish(simulator_diagnostics(self.nominal.name, self.k * self.period, self.k * self.period_ns,
+            self.status(), self.rejected, self.faults, self.exit_code, self.in_fault))
 
 def main(args=None) -> int:
     return run_node(SimulatorNode, args, dds_profile='simulator')  # heartbeats every 0.2 s: a short flush

@@ -117,9 +117,11 @@ class PlantProfile:
             raise ConfigError(f'plant profile {self.name!r}: curve_exponent must be > 0, got {self.curve_exponent!r}')
         lo, hi = self.buoyancy_range
         if lo > hi:
-            raise ConfigError(f'plant profile {self.name!r}: buoyancy_range needs lo <= hi, got {self.buoyancy_range!r}')
+            raise ConfigError(f'plant profile {self.name!r}: buoyancy_range needs lo <= hi, '
+                              f'got {self.buoyancy_range!r}')
         if self.thruster_lag is not None and not self.thruster_lag > 0:
-            raise ConfigError(f'plant profile {self.name!r}: thruster_lag must be > 0 s (or null), got {self.thruster_lag!r}')
+            raise ConfigError(f'plant profile {self.name!r}: thruster_lag must be > 0 s (or null), '
+                              f'got {self.thruster_lag!r}')
 
     @property
     def draws_hydrodynamics(self) -> bool:

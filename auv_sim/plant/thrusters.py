@@ -16,7 +16,8 @@ def thruster_step(thrust: np.ndarray, command: np.ndarray, th: Thrusters, dt: fl
     fl = np.zeros(n, dtype=bool) if failed is None else np.broadcast_to(np.asarray(failed, dtype=bool), (n,))
     K.thruster_step_into(f(np.broadcast_to(np.asarray(thrust, dtype=float), (n,))),
                          f(np.broadcast_to(np.asarray(command, dtype=float), (n,))),
-                         f(np.broadcast_to(th.f_min, (n,)), dtype=float), f(np.broadcast_to(th.f_max, (n,)), dtype=float),
+                         f(np.broadcast_to(th.f_min, (n,)), dtype=float),
+                         f(np.broadcast_to(th.f_max, (n,)), dtype=float),
                          f(np.broadcast_to(th.time_constant, (n,)), dtype=float), float(dt), f(fl), out)
     return out
 

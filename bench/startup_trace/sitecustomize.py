@@ -52,7 +52,8 @@ def _process_start() -> float:
 
 def _process_name() -> str:
     """The module a ``python -m MODULE`` process runs (its last component: controller,
-    simulator, bringup ...; the executable of ``-m auv_sim.entry NAME``), else its script's name (sys.argv is not set up yet here)."""
+    simulator, bringup ...; the executable of ``-m auv_sim.entry NAME``), else its script's
+    name (sys.argv is not set up yet here)."""
     with open('/proc/self/cmdline', 'rb') as f:
         args = [a.decode(errors='replace') for a in f.read().split(b'\0') if a]
     if '-m' in args[:-1]:

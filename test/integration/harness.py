@@ -129,8 +129,8 @@ class Listener:
         deep = QoSProfile(depth=LISTENER_DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
         # the latched reference as deep too: a depth-1 reader lagging by one window (1 s) under
         # load overwrites the unread one (a CI run lost one of 4 replayed windows so)
-        latched = QoSProfile(depth=LISTENER_DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        latched = QoSProfile(depth=LISTENER_DEPTH, history=HistoryPolicy.KEEP_LAST,
+                             reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         for topic, mtype in topics.items():
             qos = latched if topic == 'reference' else deep
             self.subs.append(self.node.create_subscription(mtype, topic, self._cb(topic), qos))

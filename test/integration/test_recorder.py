@@ -43,11 +43,11 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
 from auv_control.analysis.bag import read_messages, read_run  # noqa: E402
-from auv_control.analysis.bag_format import (
-    CONTRACT_TOPICS,  # noqa: E402
-    LOG_TIME_RECEIVED,  # noqa: E402
-    LOG_TIME_SIM,  # noqa: E402
-    PROVENANCE_TOPIC,  # noqa: E402
+from auv_control.analysis.bag_format import (  # noqa: E402
+    CONTRACT_TOPICS,
+    LOG_TIME_RECEIVED,
+    LOG_TIME_SIM,
+    PROVENANCE_TOPIC,
 )
 from auv_control.nodes.bag_io import provenance_arg  # noqa: E402
 

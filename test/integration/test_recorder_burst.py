@@ -9,8 +9,9 @@
    zero drops, every message in the bag, the counts (log, counts.json, metadata.yaml) agreeing.
 2. Loss is never silent: the recorder is frozen (SIGSTOP) while a publisher with a small
    KEEP_LAST history publishes 16 MB past it, so the transport buffers overflow and the
-   middleware overwrites what the recorder has not taken; the recorder's lost count (sequence gaps) must equal published - received exactly,
-   in counts.json, metadata.yaml, its log, and as a warning of ``read_run``.
+   middleware overwrites what the recorder has not taken; the recorder's lost count (sequence
+   gaps) must equal published - received exactly, in counts.json, metadata.yaml, its log, and
+   as a warning of ``read_run``.
 """
 from __future__ import annotations
 

@@ -140,7 +140,8 @@ def test_sigint_and_sigterm_at_random_moments_end_every_node_cleanly(tmp_path, c
     trials = [first, *rest]
     with capsys.disabled():
         print(f'\nsignals: first run finished after {t_end:.1f} s; {TRIALS} trials')
-        print('| trial | signal | at (s) | held for the entry points (s) | sim finished | slowest exit (s) | exit codes |')
+        print('| trial | signal | at (s) | held for the entry points (s) | sim finished | slowest exit (s) '
+              '| exit codes |')
         print('|---|---|---|---|---|---|---|')
         for t in trials:
             slow = max(t['exit_s'], key=t['exit_s'].get)

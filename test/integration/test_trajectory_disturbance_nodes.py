@@ -1,7 +1,8 @@
 """trajectory_generator and disturbance_injector as real processes over real DDS.
 
-Each test runs on its own ROS_DOMAIN_ID (60-70, plus AUV_TEST_DOMAIN_OFFSET), localhost discovery only. The test side is an
-rclpy node in this process with its own context; every wait has a deadline.
+Each test runs on its own ROS_DOMAIN_ID (60-70, plus AUV_TEST_DOMAIN_OFFSET), localhost discovery
+only. The test side is an rclpy node in this process with its own context; every wait has a
+deadline.
 """
 from __future__ import annotations
 

@@ -125,8 +125,8 @@ def reference_loop(model: VehicleParams, params: ControllerParams, reference: Re
         depth = depth_from_pressure(pressure, model.rho, model.gravity)
         ref = reference.sample(t)
         if node_step:
-            step = controller_step(table, model, estimator, est, cst, ref,
-                                   Sample(depth, imu.orientation, imu.angular_velocity, imu.linear_acceleration), cfg.dt)
+            sample = Sample(depth, imu.orientation, imu.angular_velocity, imu.linear_acceleration)
+            step = controller_step(table, model, estimator, est, cst, ref, sample, cfg.dt)
             est, tau, cst_next, inner = step.estimator, step.tau, step.state, step.internals
             eta_hat, eta_dot_hat = step.eta, step.eta_dot
         else:

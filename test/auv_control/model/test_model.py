@@ -154,6 +154,7 @@ def test_unknown_preset_is_a_config_error():
 
 
 def test_core_is_ros_free():
-    code = ('import sys, auv_sim.batch.closed_loop, auv_control.control.law, auv_control.allocation.allocator, auv_sim.plant.plant; '
+    code = ('import sys, auv_sim.batch.closed_loop, auv_control.control.law, auv_control.allocation.allocator, '
+            'auv_sim.plant.plant; '
             'assert "rclpy" not in sys.modules')
     subprocess.run([sys.executable, '-c', code], check=True)

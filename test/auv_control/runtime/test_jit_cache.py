@@ -82,8 +82,9 @@ def test_a_process_that_compiles_says_so_in_one_line_and_a_cached_one_is_silent(
 
 NODE_PATH_IMPORTS = '''
 import sys
-import auv_control.allocation.allocator, auv_control.estimation.estimator, auv_control.control.law, auv_control.guidance.reference_window
-import auv_control.estimation.validation, auv_sim.plant.plant, auv_sim.scenario, auv_sim.plant.sensors, auv_sim.plant.thrusters, auv_control.model.vehicle
+import auv_control.allocation.allocator, auv_control.estimation.estimator, auv_control.control.law
+import auv_control.guidance.reference_window, auv_control.estimation.validation, auv_control.model.vehicle
+import auv_sim.plant.plant, auv_sim.scenario, auv_sim.plant.sensors, auv_sim.plant.thrusters
 from auv_control.runtime.jit import LazyUfunc
 import numpy as np
 from auv_control.control import law_kernels as CK
@@ -142,7 +143,8 @@ import sys
 from auv_sim.cli import bringup
 for name in ('nominal', 'pushes', 'current', 'parametric', 'thruster_failure'):
     bringup.plan(bringup.parser().parse_args(['--scenario', name, '--record', '/tmp/never-written']))
-print(sorted(m for m in ('numba', 'llvmlite', 'auv_control.model.kinematics', 'auv_sim.plant.kernels') if m in sys.modules))
+watched = ('numba', 'llvmlite', 'auv_control.model.kinematics', 'auv_sim.plant.kernels')
+print(sorted(m for m in watched if m in sys.modules))
 '''
 
 

@@ -4,7 +4,8 @@ import sys
 
 from auv_sim.cli.bringup import _stop
 
-IGNORE_SIGINT = 'import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); print("up", flush=True); time.sleep(60)'
+IGNORE_SIGINT = ('import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); print("up", flush=True); '
+                 'time.sleep(60)')
 # its own SIGINT handler: a child inherits an ignored SIGINT, and an earlier test in this worker
 # may have left it ignored (STOP.closing() ignores it in a process past its clean stop)
 EXIT_ON_SIGINT = ('import signal, time; signal.signal(signal.SIGINT, signal.default_int_handler); '

@@ -17,7 +17,8 @@ def test_both_laws_of_a_seed_run_the_same_plant_draw_and_seeds_differ():
     for sc in MC_SCENARIOS:
         mine = [c for c in cases if c['scenario'] == sc]
         batch, _, loop = _build(mine, 1.0)
-        plant = {(c['controller'], c['seed']): case_plant(b, loop.plant_profile) for c, b in zip(mine, batch, strict=True)}
+        plant = {(c['controller'], c['seed']): case_plant(b, loop.plant_profile)
+                 for c, b in zip(mine, batch, strict=True)}
         for s in seeds[sc]:
             assert np.array_equal(plant[('iagsta', s)].pv, plant[('agsta', s)].pv)
             assert np.array_equal(plant[('iagsta', s)].pv, draw_plant(batch[0].model, load_profile('pool'), s).pv)

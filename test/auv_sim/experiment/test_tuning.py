@@ -87,7 +87,8 @@ def test_the_written_files_are_valid_params_files_headed_by_how_they_were_made(t
         text = (tmp_path / f'controller_{law}_tuned.yaml').read_text()
         assert text == params_text(res[law], TINY, 'python -m auv_sim.cli.tune --out x')
         assert params_file_findings(text) == []
-        for key in ('# objective: J = ', '# training seeds: 5001; held-out seeds: 6001', '# budget', '# reproduce: python'):
+        for key in ('# objective: J = ', '# training seeds: 5001; held-out seeds: 6001', '# budget',
+                    '# reproduce: python'):
             assert key in text
         _check_file_gains(text, law, res[law].best)
 
@@ -227,11 +228,13 @@ def test_the_widening_loop_ends_when_every_gain_is_interior_or_pinned(tmp_path):
     summary = write_outputs(w.results, w.spec, tmp_path, 'python -m auv_sim.cli.tune --out x', tmp_path, widening=w)
     assert summary['spec']['boxes']['gsta']['z.beta'] == [0.001, 20.0]
     assert summary['widening']['rounds'][0]['gsta']['z.beta']['u_before'] == 0.0
-    assert [sorted(f.get('gsta', {})) for f in summary['widening']['flagged']] == [['z.beta', 'z.k1_init'], ['z.k1_init']]
+    flagged = [sorted(f.get('gsta', {})) for f in summary['widening']['flagged']]
+    assert flagged == [['z.beta', 'z.k1_init'], ['z.k1_init']]
     assert summary['laws']['gsta']['positions']['z.k1_init']['meaning'].startswith('k1 at k_min')
     text = (tmp_path / 'controller_gsta_tuned.yaml').read_text()
     assert '# search boxes (log-uniform): z.beta [0.001, 20] (declared [0.01, 20])' in text
-    assert 'pinned at the schema bound (low)' in text and 'wants to leave the schema' in (tmp_path / 'summary.md').read_text()
+    assert 'pinned at the schema bound (low)' in text
+    assert 'wants to leave the schema' in (tmp_path / 'summary.md').read_text()
     assert tune_widening(tmp_path / 'none', spec, widen_rounds=0, backend='inline').rounds == []
 
 

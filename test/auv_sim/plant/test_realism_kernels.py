@@ -70,13 +70,13 @@ def test_thruster_chain_lanes_equal_one_vehicle_each():
     lane_buf = np.zeros(rec.thruster_delay * TH.n * L)
     one_bufs = [np.zeros(rec.thruster_delay * TH.n) for _ in range(L)]
     for k in range(50):
-        cmd = np.stack([p[k] for p in per], axis=1).reshape(-1)  # component i of lane l at i L + l
+        cmd = np.stack([p[k] for p in per], axis=1).reshape(-1)  # component i of lane j at i L + j
         out = np.empty(TH.n * L)
         RK.thruster_chain_t(rec, cmd, TH.f_min, TH.f_max, lane_buf, k, out, L)
-        for l in range(L):
+        for j in range(L):
             one = np.empty(TH.n)
-            RK.thruster_chain_into(rec, np.ascontiguousarray(per[l][k]), TH.f_min, TH.f_max, one_bufs[l], k, one)
-            assert out[l::L].tobytes() == one.tobytes()
+            RK.thruster_chain_into(rec, np.ascontiguousarray(per[j][k]), TH.f_min, TH.f_max, one_bufs[j], k, one)
+            assert out[j::L].tobytes() == one.tobytes()
 
 
 def test_ideal_thruster_chain_passes_the_command_through_bit_for_bit():
@@ -190,18 +190,18 @@ def test_held_pressure_changes_every_period_and_lags_by_the_latency(period, late
 def test_sensor_chain_lanes_equal_one_vehicle_each():
     L = 3
     rec = RK.profile_record(POOL, DT)
-    per = [_sensor_samples(10 + l, 30) for l in range(L)]
+    per = [_sensor_samples(10 + j, 30) for j in range(L)]
     buf, bias = np.zeros(RK.sensor_state_len(rec) * L), np.zeros(3 * L)
     ones = [_run_sensor_chain(rec, *s)[0] for s in per]
-    def lanes(i, k, w):  # component c of lane l at c L + l
-        return np.stack([per[l][i][k].reshape(w) for l in range(L)], axis=1).reshape(-1).copy()
+    def lanes(i, k, w):  # component c of lane j at c L + j
+        return np.stack([per[j][i][k].reshape(w) for j in range(L)], axis=1).reshape(-1).copy()
 
     for k in range(30):
         pk, qk, wk, fk, zk = lanes(0, k, 1), lanes(1, k, 4), lanes(2, k, 3), lanes(3, k, 3), lanes(4, k, 3)
         RK.sensor_chain_t(rec, pk, qk, wk, fk, zk, bias, buf, k, L)
-        for l in range(L):
-            row = np.concatenate([pk[l::L], qk[l::L], wk[l::L], fk[l::L]])
-            assert row.tobytes() == ones[l][k].tobytes()
+        for j in range(L):
+            row = np.concatenate([pk[j::L], qk[j::L], wk[j::L], fk[j::L]])
+            assert row.tobytes() == ones[j][k].tobytes()
 
 
 def test_deadband_compensation_moves_the_smallest_command_just_past_the_deadband():
