@@ -79,7 +79,8 @@ def copy_sources(src: Path, dst: Path) -> None:
 
 def base_env() -> dict[str, str]:
     env = {k: v for k, v in os.environ.items()
-           if not k.startswith('COLCON_') and k not in ('PYTHONPATH', 'NUMBA_CACHE_DIR', 'FASTRTPS_DEFAULT_PROFILES_FILE')}
+           if not k.startswith('COLCON_')
+           and k not in ('PYTHONPATH', 'NUMBA_CACHE_DIR', 'FASTRTPS_DEFAULT_PROFILES_FILE')}
     env.update(AMENT_PREFIX_PATH=str(VENV), PATH=f'{VENV / "bin"}{os.pathsep}{env.get("PATH", "")}')
     return env
 

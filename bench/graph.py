@@ -370,7 +370,8 @@ def measure(args) -> None:
                             ('compose', ring_c, 'ratio: composed RTF over the composed ring')):
         if runs[key] and base:  # run i over ring i (the same window), and the ratio of the medians
             pairs = [r['rtf'] / (b / 100.0) for r, b in zip(runs[key], base, strict=True)]
-            figs[name] = {'of_medians': float(np.median([r['rtf'] for r in runs[key]])) / (float(np.median(base)) / 100.0),
+            of_medians = float(np.median([r['rtf'] for r in runs[key]])) / (float(np.median(base)) / 100.0)
+            figs[name] = {'of_medians': of_medians,
                           'pairs': [round(x, 3) for x in pairs], 'median_pair': float(np.median(pairs))}
     for key, name in (('separate', 'lockstep RTF 100 Hz, nodes as separate processes'),
                       ('single', 'baseline: the same with SingleThreadedExecutor'),

@@ -3,7 +3,8 @@
 A numba kernel is loaded from the on-disk cache (or compiled, after an install or a kernel
 edit) at its first call. The first one a process loads also builds numba's CPU target
 (0.4-0.5 s of CPU). Called from a message callback, that time lies between the
-simulator's first step and the node's first answer. Every node calls `load_kernels` at the end of its constructor instead,
+simulator's first step and the node's first answer. Every node calls `load_kernels` at the
+end of its constructor instead,
 with a function that calls its per-message kernels once on made-up inputs (results
 discarded, no state changed): the controller, the disturbance node, the allocator, and the
 simulator both step 0's kernels and a step's. Its endpoints are created by then, so discovery

@@ -2,7 +2,8 @@
 
 Vehicles run in tiles of TILE (16) lanes, or of one for a small batch (below), side by side
 in lane arrays (component c of vehicle l at c * L + l in a tile of L lanes,
-`auv_sim.plant.kernels`). `auv_sim.batch.kernels.run_tile_k` holds the closed loop's step order, written once: sensors, the controller step (depth observer or Levant,
+`auv_sim.plant.kernels`). `auv_sim.batch.kernels.run_tile_k` holds the closed loop's step
+order, written once: sensors, the controller step (depth observer or Levant,
 IAGSTA / AGSTA / GSTA / PID, eq. 11: `auv_control.control.step_kernels.controller_step_t`, which the
 controller node runs with one lane), constrained allocation, thruster lag, pushes, waves,
 the Gauss-Markov current and plant RK4 with substeps. The disturbances are the node suite's

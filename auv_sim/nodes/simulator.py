@@ -287,7 +287,7 @@ class SimulatorNode(Node):
         if idle > RESEND:
             self._publish(self.step_msgs)  # unanswered: the same messages again (a lost sample cannot stall)
 
-    def _try_advance(self) -> None:  # never once done: composed, the other nodes still answer the last step
+    def _try_advance(self) -> None:  # never once done: composed, the others still answer the last step
         if not self.done and self.have_cmd and ((self.have_dist and self.have_current) or not self.lockstep_disturbance):
             self._advance()
 
@@ -387,8 +387,8 @@ class SimulatorNode(Node):
             self._report()
 
     def _report(self) -> None:
-        self.pub_diag.publish(simulator_diagnostics(self.nominal.name, self.k * self.period, self.k * self.period_ns, self.status(),
-                                                    self.rejected, self.faults, self.exit_code, self.in_fault))
+        self.pub_diag.publish(simulator_diagnostics(self.nominal.name, self.k * self.period, self.k * self.period_ns,
+            self.status(), self.rejected, self.faults, self.exit_code, self.in_fault))
 
 def main(args=None) -> int:
     return run_node(SimulatorNode, args, dds_profile='simulator')  # heartbeats every 0.2 s: a short flush

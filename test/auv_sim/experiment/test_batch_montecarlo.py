@@ -17,7 +17,8 @@ def test_both_laws_of_a_seed_run_the_same_plant_draw_and_seeds_differ():
     for sc in MC_SCENARIOS:
         mine = [c for c in cases if c['scenario'] == sc]
         batch, _, loop = _build(mine, 1.0)
-        plant = {(c['controller'], c['seed']): case_plant(b, loop.plant_profile) for c, b in zip(mine, batch, strict=True)}
+        plant = {(c['controller'], c['seed']): case_plant(b, loop.plant_profile)
+                 for c, b in zip(mine, batch, strict=True)}
         for s in seeds[sc]:
             assert np.array_equal(plant[('iagsta', s)].pv, plant[('agsta', s)].pv)
             assert np.array_equal(plant[('iagsta', s)].pv, draw_plant(batch[0].model, load_profile('pool'), s).pv)
@@ -188,4 +189,5 @@ def test_a_first_paper_job_compiles_the_batch_core_while_its_node_suite_runs_exe
             assert events[-1][0] == 'report' and isinstance(events[-1][1], Compile)  # waited for there
     walls: dict = {}  # the Monte Carlo waits for it first (here with no seeds to run)
     assert paper._monte_carlo(type('Args', (), {'mc_seeds': 0})(), None, walls, Compile(['py'], {})) == (None, None)
-    assert events[-1] == ('waited',) and list(walls) == ['batch core compile, waited for after the runs and the bag analysis']
+    assert events[-1] == ('waited',)
+    assert list(walls) == ['batch core compile, waited for after the runs and the bag analysis']
