@@ -288,7 +288,8 @@ class SimulatorNode(Node):
             self._publish(self.step_msgs)  # unanswered: the same messages again (a lost sample cannot stall)
 
     def _try_advance(self) -> None:  # never once done: composed, the others still answer the last step
-        if not self.done and self.have_cmd and ((self.have_dist and self.have_current) or not self.lockstep_disturbance):
+        disturbed = (self.have_dist and self.have_current) or not self.lockstep_disturbance
+        if not self.done and self.have_cmd and disturbed:
             self._advance()
 
     def _advance(self) -> None:
