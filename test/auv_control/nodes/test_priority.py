@@ -91,3 +91,46 @@ def test_nodes_of_one_process_get_their_highest_priority_and_each_asking_node_lo
     else:
         assert all(p == os.SCHED_OTHER for p, _ in threads)
         assert all('not permitted' in ln for ln in lines)
+
+
+#: `apply` (one node asking 12), then `leave`; prints the (policy, prio) per thread after each
+LEAVE = """
+import os
+from auv_control.nodes.priority import apply, leave, process_threads
+class Node:
+    def has_parameter(self, name): return True
+    def get_parameter(self, name): return type('P', (), {'value': 12})()
+    def get_logger(self): return type('L', (), {'info': lambda self, text: None})()
+def now(): return [(os.sched_getscheduler(i), os.sched_getparam(i).sched_priority) for i in process_threads()]
+apply(Node())
+during = now()
+leave()
+print(repr((during, now())))
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith('linux') or not _permitted(), reason='SCHED_FIFO permitted: Linux')
+def test_leave_puts_every_thread_back_on_the_normal_scheduler():
+    out = subprocess.run([sys.executable, '-c', LEAVE], capture_output=True, text=True, check=True,
+                         env=dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path)))
+    during, after = ast.literal_eval(out.stdout)
+    assert during == [(os.SCHED_FIFO, 12)] * len(during)
+    assert after == [(os.SCHED_OTHER, 0)] * len(after)
+
+
+#: `supervise(12)`, then a child started afterwards; prints (own policy, own prio, the child's line)
+SUPERVISE = """
+import os, subprocess, sys
+from auv_control.nodes.priority import supervise
+why = supervise(12)
+child = subprocess.run([sys.executable, '-c', 'import os; print(os.sched_getscheduler(0))'], capture_output=True,
+                       text=True, check=True).stdout.strip()
+print(repr((why, os.sched_getscheduler(0) & ~os.SCHED_RESET_ON_FORK, os.sched_getparam(0).sched_priority, int(child))))
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith('linux') or not _permitted(), reason='SCHED_FIFO permitted: Linux')
+def test_supervise_runs_one_above_the_chain_and_what_it_starts_begins_on_the_normal_scheduler():
+    out = subprocess.run([sys.executable, '-c', SUPERVISE], capture_output=True, text=True, check=True,
+                         env=dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path)))
+    assert ast.literal_eval(out.stdout) == ('', os.SCHED_FIFO, 13, os.SCHED_OTHER)
