@@ -1,8 +1,11 @@
 """Reliability over real DDS: malformed sensors, a sensor dropout, a thruster failing at run
 time, a diverging plant (a killed controller: test_lockstep.py). Each test prints its
 measured figures (run with -s to see them); the only time limits are generous safety nets.
+Tracking with a thruster failed from the start is the batch core's
+(test/auv_sim/batch/test_closed_loop.py), which the node suite equals on that scenario
+(test_node_batch_agreement.py).
 
-Domains 80, 82-85.
+Domains 80, 82-84.
 """
 from __future__ import annotations
 
@@ -362,7 +365,7 @@ def test_a_thruster_failing_at_run_time_is_carried_by_the_others_within_limits(t
     use_domain(83)
     lis = Listener({**TOPICS, 'thrusters/state': JointState}, name='fault_injector')
     failed = 3
-    proc = start_bringup('--scenario', 'nominal', '--duration', '40.0', '--wait-for', 'fault_injector',
+    proc = start_bringup('--scenario', 'nominal', '--duration', '30.0', '--wait-for', 'fault_injector',
                          domain_id=83, log_dir=tmp_path)
     with bringup_session(proc, lis):
         lis.wait_for('controller/wrench', 500, timeout=300)
@@ -438,21 +441,3 @@ def test_the_simulator_rejects_bad_commands_and_stops_with_an_error_when_the_pla
     assert rejected >= 90
     assert code == 1 and 'diverged' in log and 'exit code 1' in log
     assert finite and len(odom) >= n_odom
-
-
-def test_the_thruster_failure_scenario_tracks_with_one_thruster_excluded(tmp_path):
-    use_domain(85)
-    lis = Listener(TOPICS, name='scenario_watcher')
-    proc = start_bringup('--scenario', 'thruster_failure', '--duration', '30.0', '--wait-for', 'scenario_watcher',
-                         domain_id=85, log_dir=tmp_path)
-    with bringup_session(proc, lis):
-        run_to_end(proc)
-    assert proc.returncode == 0
-    cmds = lis.get('thrusters/command')
-    assert len(cmds) > 2500 and not _unsafe_commands(cmds) and all(m.effort[3] == 0.0 for m in cmds)
-    t, e = errors(lis)
-    m = t >= 10.0
-    z_rmse, psi_rmse = rmse(e[m, 2]), np.rad2deg(rmse(e[m, 5]))
-    _report('thruster_failure scenario (v_fwd failed from the start), t = 10 .. 30 s', [
-        ('depth RMSE', f'{z_rmse:.4f} m'), ('yaw RMSE', f'{psi_rmse:.3f} deg')])
-    assert z_rmse < 0.05 and psi_rmse < 5.0

@@ -8,6 +8,7 @@ from auv_control.model.vehicle import load_vehicle
 from auv_sim.batch.closed_loop import simulate
 from auv_sim.batch.loop import LoopConfig
 from auv_sim.cli.closed_loop import paper_reference
+from auv_sim.scenario import load_scenario
 
 
 @pytest.fixture(scope='module')
@@ -46,6 +47,20 @@ def test_failed_thruster_carries_zero_thrust():
     r = simulate(load_vehicle('leonard'), params_from_flat({}), paper_reference(),
                  LoopConfig(duration=2.0, failed_thrusters=(3,)))
     assert np.all(r.thrust_cmd[:, 3] == 0) and np.all(r.thrust[:, 3] == 0)
+
+
+def test_the_thruster_failure_scenario_tracks_with_one_thruster_excluded():
+    """The scenario's own settings (seed, start, failed thruster v_fwd): the remaining
+    thrusters carry depth and yaw from t = 10 s on. The node suite runs this same loop
+    (test_node_batch_agreement.py, thruster_failure)."""
+    sc = load_scenario('thruster_failure')
+    cfg = LoopConfig(duration=30.0, seed=sc.seed, initial_eta=tuple(sc.initial_eta),
+                     failed_thrusters=sc.failed_thrusters)
+    r = simulate(load_vehicle(sc.vehicle), params_from_flat({**sc.controller, 'controller_type': 'iagsta'}),
+                 sc.reference(), cfg, disturbance=sc.disturbance())
+    assert sc.failed_thrusters == (3,) and np.all(r.thrust_cmd[:, 3] == 0)
+    m = r.t >= 10.0
+    assert rmse(r.error[m, 2]) < 0.05 and np.rad2deg(rmse(r.error[m, 5])) < 5.0
 
 
 def test_run_into_the_euler_singularity_raises():
