@@ -1,10 +1,11 @@
-"""Controller parameters: a dump of the live values reloads to the same values; real-time mode runs."""
+"""Controller parameters: a dump of the live values reloads to the same values. (Real-time pacing:
+test_realtime_load.py, whose runs are real-time runs of separate processes.)"""
 import subprocess
 import sys
 import time
 
 import yaml
-from harness import ROOT, Listener, bringup, ros_env, use_domain
+from harness import ROOT, Listener, ros_env, use_domain
 from test_suite import _get, _set
 
 
@@ -55,14 +56,3 @@ def test_dumped_parameters_reload_to_the_same_values(tmp_path):
     assert len(names) > 90
     assert again == dump
     assert dump['/**/controller']['ros__parameters']['psi.mu'] == 0.013
-
-
-def test_real_time_mode_paces_to_the_wall_clock(tmp_path):
-    t0 = time.monotonic()
-    res = bringup('--scenario', 'nominal', '--mode', 'realtime', '--duration', '3.0', domain_id=58, log_dir=tmp_path,
-                  wait=())
-    wall = time.monotonic() - t0
-    assert res.returncode == 0, res.stderr
-    assert wall >= 3.0
-    log = (tmp_path / 'simulator.log').read_text()
-    assert 'realtime simulation' in log and 'finished: 300 steps' in log

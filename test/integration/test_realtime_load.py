@@ -30,13 +30,17 @@ def _run(tmp_path, name: str) -> tuple[float, float, dict, list[float]]:
     use_domain(89)
     lis = Listener({**TOPICS, 'diagnostics': DiagnosticArray})
     try:
+        t0 = time.monotonic()
         res = bringup('--scenario', 'nominal', '--mode', 'realtime', '--rt-priority', '0', '--duration', str(DURATION),
                       domain_id=89,
                       log_dir=tmp_path / name)
+        wall = time.monotonic() - t0
         time.sleep(0.5)
     finally:
         lis.close()
     assert res.returncode == 0, res.stderr
+    # paced to the wall clock: every step made, and the run no shorter than its sim time
+    assert wall >= DURATION and f'finished: {round(DURATION * 100)} steps' in (tmp_path / name / 'simulator.log').read_text()
     t, e = errors(lis)
     m = t >= 5.0
     k1 = [dict(zip(x.name, x.position, strict=True))['k1.z'] for x in lis.get('controller/internals')]
@@ -44,6 +48,7 @@ def _run(tmp_path, name: str) -> tuple[float, float, dict, list[float]]:
 
 
 def test_two_cpu_burners_degrade_depth_tracking_by_at_most_3x(tmp_path):
+    """Stays: the only test of real-time tracking under load; its idle run also checks the pacing."""
     z_idle, psi_idle, ctl_idle, k1_idle = _run(tmp_path, 'idle')
     burners = [subprocess.Popen([sys.executable, '-c', BURN]) for _ in range(2)]
     try:
