@@ -105,6 +105,7 @@ def _run(tmp_path, domain_id: int, name: str, duration: float, stop_at: float | 
 
 
 def test_a_controller_stopped_beyond_every_timeout_gives_the_same_run_bit_for_bit(tmp_path):
+    """Stays: the only test that holds a node past every wall-clock timeout of the graph."""
     duration = 4.0
     st_a, _, lis_a = _run(tmp_path, 86, 'undisturbed', duration)
     st_b, stopped, lis_b = _run(tmp_path, 86, 'stopped', duration, stop_at=1.5, stop_for=2.5)
@@ -129,6 +130,7 @@ def test_a_controller_stopped_beyond_every_timeout_gives_the_same_run_bit_for_bi
 
 
 def test_a_killed_controller_zeroes_the_thrusters_after_the_fault_timeout_and_a_restart_resumes(tmp_path):
+    """Stays: the only test of a node lost for good in lockstep (the fault timeout, then a restart)."""
     use_domain(87)
     lis = Listener(TOPICS, name='killer')
     plan = _plan('--scenario', 'nominal', '--duration', '24.0', '--wait-for', 'killer')

@@ -86,6 +86,8 @@ def _by_stamp(msgs, values) -> dict[int, np.ndarray]:
 
 @pytest.mark.parametrize(('scenario', 'profile'), CASES)
 def test_lockstep_suite_equals_the_batch_core(tmp_path, scenario, profile):
+    """Stays, one run per case: the only link between the node suite and the batch core that the
+    tracking, Monte Carlo and tuning tests run; each case is its own scenario path or plant profile."""
     path = _scenario_file(scenario, tmp_path)
     sc = load_scenario(path)
     schedule = sc.disturbance()

@@ -41,6 +41,7 @@ def idle(tmp_path_factory):
 
 
 def test_paper_job_runs_end_to_end_and_writes_the_report(idle):
+    """Stays: the only run of the main job (node-suite runs, Monte Carlo, analysis, report)."""
     out, res, _ = idle
     assert res.returncode == 0, res.stderr
     assert '[6/6]' in res.stderr

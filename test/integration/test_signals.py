@@ -129,6 +129,8 @@ def _bag_complete(bag: Path) -> str:
 
 
 def test_sigint_and_sigterm_at_random_moments_end_every_node_cleanly(tmp_path, capsys):
+    """Stays, with its 20 trials: each trial is one moment of the run's phases; no other test
+    signals a whole process group (what `ros2 launch` and a terminal's Ctrl-C do)."""
     first = _trial(0, None, signal.SIGINT, tmp_path)  # end of run, and the time scale
     assert first['sim_finished'] and first['codes']['simulator'] == 0, first['logs']['simulator'][-2000:]
     t_end = first['at']
