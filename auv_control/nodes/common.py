@@ -208,7 +208,6 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
     finally:
         STOP.spinning = True  # from here a signal changes nothing: closing is bounded
         STOP.requested = True
-        priority.leave()  # closing is not real-time: on SCHED_FIFO it can starve what stops it
         if node is not None:
             close_nodes([node])
         STOP.teardown()

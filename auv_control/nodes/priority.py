@@ -10,16 +10,6 @@ The policy is set on every thread of the process, the middleware's receive and e
 included (they exist once the node is built), so threads created later inherit it. It needs
 CAP_SYS_NICE or an rtprio limit (``ulimit -r``); without them the node logs so and runs on the
 normal scheduler. Linux only: elsewhere the same log line.
-
-The priority covers the stepping, not the end. On a kernel with real-time throttling off
-(``sched_rt_runtime_us`` equal to ``sched_rt_period_us``, as on this machine) a runnable
-SCHED_FIFO thread keeps its core from every normal process; on two cores two busy chain
-threads (three chain processes tearing down at once, or any busy phase) leave none to the
-bringup, which forwards SIGINT and kills what has not stopped after 10 s: a stopped real-time
-run then did not end within 30 s on a loaded machine. So a chain process goes back to the
-normal scheduler when its spin ends (`leave`, before its nodes close: closing and the
-middleware's teardown are not real-time), and the bringup runs one priority above the chain
-(`supervise`): it sleeps in ``waitpid`` and gets its core back at once to signal and reap.
 """
 from __future__ import annotations
 
@@ -27,7 +17,6 @@ import os
 from pathlib import Path
 
 PARAMETER = 'thread_priority'
-_APPLIED: list[int] = []  # the priority `apply` put this process on, if it did
 
 
 def process_threads() -> list[int]:
@@ -60,32 +49,6 @@ def set_fifo(priority: int, tids: list[int] | None = None) -> str:
     return ''
 
 
-def leave() -> None:
-    """Every thread back on the normal scheduler if `apply` put them on SCHED_FIFO (the end of
-    a spin: what follows, closing and the middleware's teardown, is not real-time)."""
-    if not _APPLIED:
-        return
-    _APPLIED.clear()
-    for tid in process_threads():
-        try:
-            os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
-        except OSError:  # ended meanwhile
-            continue
-
-
-def supervise(priority: int) -> str:
-    """This process, which starts a chain at ``priority`` and must stop it, on SCHED_FIFO one
-    above (at most 99), with SCHED_RESET_ON_FORK: what it starts afterwards begins on the
-    normal scheduler. '' when done, else why not."""
-    if not hasattr(os, 'SCHED_RESET_ON_FORK'):
-        return 'SCHED_FIFO needs Linux'
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO | os.SCHED_RESET_ON_FORK, os.sched_param(min(99, priority + 1)))
-    except PermissionError:
-        return 'not permitted (needs CAP_SYS_NICE or an rtprio limit, ulimit -r)'
-    return ''
-
-
 def apply(*nodes) -> None:
     """The highest ``thread_priority`` of `nodes` (those that declare one and set it > 0) on
     every thread of their process: one node per process, or a composed suite's (`bringup
@@ -96,8 +59,6 @@ def apply(*nodes) -> None:
         return
     priority = max(p for p, _ in asking)
     why = set_fifo(priority)
-    if not why:
-        _APPLIED.append(priority)
     for p, node in asking:
         log = node.get_logger()
         if why:

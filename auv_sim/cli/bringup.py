@@ -172,9 +172,6 @@ def run(args: argparse.Namespace) -> int:
             cmd = [sys.executable, '-m', 'auv_sim.entry', exe, '--ros-args', *p.ros_args[exe]]
             out = open(log_dir / f'{exe}.log', 'w')
             procs[exe] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env)
-        if args.mode == 'realtime' and args.rt_priority > 0:  # above the chain: it can always stop it
-            from auv_control.nodes import priority
-            priority.supervise(args.rt_priority)
         code = procs['simulator'].wait(timeout=args.timeout)
     except subprocess.TimeoutExpired:
         print(f'bringup: simulator did not finish within {args.timeout} s; stopping', file=sys.stderr)
@@ -228,7 +225,6 @@ def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
         code = 2
     finally:
         STOP.spinning = STOP.requested = True
-        priority.leave()  # closing is not real-time (auv_control.nodes.priority)
         close_nodes(list(reversed(nodes)))
         STOP.teardown()
         if executor is not None:

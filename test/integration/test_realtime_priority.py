@@ -1,9 +1,8 @@
 """Real-time priority over the real graph: `bringup --mode realtime --rt-priority P` puts every
 thread of the simulator, controller and allocator processes on SCHED_FIFO at P (where the
 process may: root or an rtprio limit), each says so in its log, and no other node changes its
-scheduler (auv_control.nodes.priority); the bringup itself runs one priority above them, so
-that a busy chain cannot starve the process that stops it. Without the right, the same three
-say so and every thread keeps the normal scheduler. A composed real-time run puts its one process on the chain's
+scheduler (auv_control.nodes.priority). Without the right, the same three say so and every
+thread keeps the normal scheduler. A composed real-time run puts its one process on the chain's
 priority.
 
 Domain 79. One real-time run, stopped once its nodes run; one composed run of 3 s.
@@ -64,18 +63,12 @@ def test_realtime_bringup_puts_the_chain_alone_on_sched_fifo(tmp_path):
         nodes = _nodes(proc.pid)
         assert set(CHAIN) | {'trajectory'} <= set(nodes), nodes
         policies = {exe: _policies(pid) for exe, pid in nodes.items()}
-        own = {(p & ~os.SCHED_RESET_ON_FORK, q) for p, q in _policies(proc.pid)}
-        t_stop = time.monotonic()
     finally:
         stop_bringup(proc)
-    stopped = time.monotonic() - t_stop
-    print(f'\n  SIGINT -> bringup exit: {stopped:.2f} s')
     if _permitted(prio):
         for exe in CHAIN:
             assert f'threads on SCHED_FIFO, priority {prio}' in lines[exe]
             assert policies[exe] == {(os.SCHED_FIFO, prio)}, exe
-        # the bringup outranks its chain, so that a busy chain cannot keep it from stopping it
-        assert own == {(os.SCHED_FIFO, prio + 1)}
     else:
         for exe in CHAIN:
             assert 'not permitted' in lines[exe] and 'normal scheduler' in lines[exe]
