@@ -63,17 +63,26 @@ def use_domain(domain_id: int) -> None:
     os.environ.update(ros_env(domain_id))
 
 
+def _sigint_default() -> None:
+    """In the child before exec: SIGINT to its default. A child inherits an ignored SIGINT, and
+    Python then installs no KeyboardInterrupt handler: an earlier test in this worker may have
+    left it ignored (`STOP.closing()` ignores it in a process past its clean stop), and a bringup
+    started so ignored `stop_bringup`'s SIGINT and ran on past its 30 s."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def bringup(*args: str, domain_id: int, log_dir: Path, timeout: float = 300.0,
             wait: tuple[str, ...] = ('--wait-for', 'test_listener')) -> subprocess.CompletedProcess:
     """Run the bringup to completion; the first step waits for the test's listener node."""
     cmd = [sys.executable, '-m', 'auv_sim.cli.bringup', '--log-dir', str(log_dir), *wait, *args]
-    return subprocess.run(cmd, env=ros_env(domain_id), cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(cmd, env=ros_env(domain_id), cwd=ROOT, capture_output=True, text=True, timeout=timeout,
+                          preexec_fn=_sigint_default)
 
 
 def start_bringup(*args: str, domain_id: int, log_dir: Path) -> subprocess.Popen:
     cmd = [sys.executable, '-m', 'auv_sim.cli.bringup', '--log-dir', str(log_dir), *args]
     return subprocess.Popen(cmd, env=ros_env(domain_id), cwd=ROOT, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=_sigint_default)
 
 
 def stop_bringup(proc: subprocess.Popen, timeout: float = 30.0) -> None:
