@@ -40,7 +40,8 @@ def _run(tmp_path, name: str) -> tuple[float, float, dict, list[float]]:
         lis.close()
     assert res.returncode == 0, res.stderr
     # paced to the wall clock: every step made, and the run no shorter than its sim time
-    assert wall >= DURATION and f'finished: {round(DURATION * 100)} steps' in (tmp_path / name / 'simulator.log').read_text()
+    log = (tmp_path / name / 'simulator.log').read_text()
+    assert wall >= DURATION and f'finished: {round(DURATION * 100)} steps' in log
     t, e = errors(lis)
     m = t >= 5.0
     k1 = [dict(zip(x.name, x.position, strict=True))['k1.z'] for x in lis.get('controller/internals')]

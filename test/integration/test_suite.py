@@ -106,7 +106,8 @@ def tuned(tmp_path_factory):
         lis.wait_for('controller/wrench', 800, timeout=300)
         run['buoyancy'] = _set(lis.node, '/simulator', [Parameter('buoyancy_offset', value=40.0)])
         run['t_plant'] = stamp_to_ns(lis.get('controller/wrench')[-1].header.stamp) * 1e-9
-        run['damping'] = _set(lis.node, '/simulator', [Parameter('damping_scale', value=[1.0, -1.0, 1.0, 1.0, 1.0, 1.0])])
+        flipped = [1.0, -1.0, 1.0, 1.0, 1.0, 1.0]
+        run['damping'] = _set(lis.node, '/simulator', [Parameter('damping_scale', value=flipped)])
         # the plant test judges (t_plant + 4, t_plant + 8]: the controller's sets come after it
         deadline = time.monotonic() + 300
         while stamp_to_ns(lis.get('controller/wrench')[-1].header.stamp) * 1e-9 <= run['t_plant'] + 8.5:
