@@ -1,19 +1,16 @@
 """numba set-up shared by every kernel module; imported before anything is compiled.
 
-* JIT options: `JIT` for kernels; for the helpers of their hot loops `JIT_INLINE` (numba's
-  IR-level inlining) or `JIT_CALLED` (LLVM-level inlining, ``forceinline``).
-  numba's IR inlining re-runs its front end (bytecode to IR, then typing) for every copy: a
-  helper inlined at 72 call sites of the batch core's call tree was 72 front-end runs, and
-  the 451 copies of that tree were 52 % of its compile time. A `JIT_CALLED` helper is
-  typed and lowered once per signature, and LLVM inlines it into every caller, so the lane
-  loops are the same straight-line SIMD code and round the same (the same instructions,
-  contracted to FMA the same way: test_ideal_unchanged). It suits the small leaves used
-  many times and the big helpers used a few times (the dynamics, 5 copies). Not for deep
-  chains: LLVM re-optimises an inlined helper in the library of every caller up the chain
-  (everything `JIT_CALLED` made LLVM 74 % of a longer compile). With `JIT_CALLED` the batch
-  core's cached object rounds differently from the code its compiling process runs (its
-  parallel region, optimised twice): every process loads it from the cache instead
-  (`auv_sim.batch.cache`).
+* JIT options: `JIT` for kernels; for the helpers of their hot loops `JIT_INLINE` (numba's IR-level inlining) or
+  `JIT_CALLED` (LLVM-level inlining, ``forceinline``). numba's IR inlining re-runs its front end (bytecode to
+  IR, then typing) for every copy: a helper inlined at 72 call sites of the batch core's call tree was 72
+  front-end runs, and the 451 copies of that tree were 52 % of its compile time. A `JIT_CALLED` helper is typed
+  and lowered once per signature, and LLVM inlines it into every caller, so the lane loops are the same
+  straight-line SIMD code and round the same (the same instructions, contracted to FMA the same way:
+  test_ideal_unchanged). It suits the small leaves used many times and the big helpers used a few times (the
+  dynamics, 5 copies). Not for deep chains: LLVM re-optimises an inlined helper in the library of every caller
+  up the chain (everything `JIT_CALLED` made LLVM 74 % of a longer compile). With `JIT_CALLED` the batch core's
+  cached object rounds differently from the code its compiling process runs (its parallel region, optimised
+  twice): every process loads it from the cache instead (`auv_sim.batch.cache`).
 * Node entry points (`node_entries`): the single-vehicle kernels that the public core
   functions (and so the ROS nodes) call from Python are compiled without numba's IR-level
   inlining of the big helpers marked `node_called`. `inline='always'` makes numba type the
@@ -25,32 +22,28 @@
   it returns results of its own additions, selects or library calls, never a bare product
   that a caller adds to (inlined, LLVM would fuse the two into one FMA; called, it cannot),
   so the node path rounds exactly as with everything inlined (test_node_twins checks it).
-* Lazy ufuncs (`lazy_vectorize`): a numba @vectorize ufunc is built when the module is
-  imported, and building one from the cache still compiles its ufunc loop wrapper with LLVM
-  (the 8 of the two packages, with scipy.optimize, were half of a node module's import CPU
-  time: 1.0-1.3 s before, 0.5 s after, bench/startup.py). The
-  ufuncs that only Python callers use (`auv_control.control.gsta`, never a node's control loop) are
-  built at their first call instead, from the same cache entry: the same ufunc.
-* One signature per argument types (`compile_for_types`): numba compiles a kernel called
-  from another with constant arguments once per constant value (`mat_row_s` had 48
-  signatures, one per matrix and row; 122 of the 189 cached signatures were such copies).
-  A package kernel is compiled for the types of its arguments; inlined, LLVM folds the
-  constants as before (the same bits: test_ideal_unchanged, test_node_twins); it takes
-  about a fifth off the node path's compile CPU (measured, `compile_for_types`).
+* Lazy ufuncs (`lazy_vectorize`): a numba @vectorize ufunc is built when the module is imported, and building
+  one from the cache still compiles its ufunc loop wrapper with LLVM (the 8 of the two packages, with
+  scipy.optimize, were half of a node module's import CPU time: 1.0-1.3 s before, 0.5 s after,
+  bench/startup.py). The ufuncs that only Python callers use (`auv_control.control.gsta`, never a node's control
+  loop) are built at their first call instead, from the same cache entry: the same ufunc.
+* One signature per argument types (`compile_for_types`): numba compiles a kernel called from another with
+  constant arguments once per constant value (`mat_row_s` had 48 signatures, one per matrix and row; 122 of the
+  189 cached signatures were such copies). A package kernel is compiled for the types of its arguments; inlined,
+  LLVM folds the constants as before (the same bits: test_ideal_unchanged, test_node_twins); it takes about a
+  fifth off the node path's compile CPU (measured, `compile_for_types`).
 * 512-bit vectors on AVX-512 CPUs (`prefer_512_bit_vectors`, numba's CPU features setting).
-* Compile reports: the first kernel a process compiles (a cache miss: first run after an
-  install or a kernel edit) prints one line to stderr, so a node that compiles for seconds
-  says so; `compile_log` keeps the seconds per compiled kernel (`auv_control.runtime.warmup`
-  and `auv_sim.warmup` print them per group).
-* Cache invalidation: numba's on-disk cache checks only the source file of the cached
-  function, not the kernels and constants it takes from other files (https://github.com/numba/numba/issues/1833), so
-  an edit of `auv_control/model/dynamics_kernels.py` would leave the cached batch core running the old
-  maths. The locators below stamp every cache entry of the two packages with a hash of the
-  source of the kernel's module and of every module of the two packages that it imports,
-  directly or through others (`sources_stamp`), so an edit there recompiles the kernels that
-  may see it, and an edit elsewhere (a node, the bag format, the batch core's Python side)
-  recompiles none. (`auv_sim`, the lab, is named here but not imported: its kernels inline
-  this package's, so an edit of this package must invalidate their cache.)
+* Compile reports: the first kernel a process compiles (a cache miss: first run after an install or a kernel
+  edit) prints one line to stderr, so a node that compiles for seconds says so; `compile_log` keeps the seconds
+  per compiled kernel (`auv_control.runtime.warmup` and `auv_sim.warmup` print them per group).
+* Cache invalidation: numba's on-disk cache checks only the source file of the cached function, not the kernels
+  and constants it takes from other files (https://github.com/numba/numba/issues/1833), so an edit of
+  `auv_control/model/dynamics_kernels.py` would leave the cached batch core running the old maths. The locators
+  below stamp every cache entry of the two packages with a hash of the source of the kernel's module and of
+  every module of the two packages that it imports, directly or through others (`sources_stamp`), so an edit
+  there recompiles the kernels that may see it, and an edit elsewhere (a node, the bag format, the batch core's
+  Python side) recompiles none. (`auv_sim`, the lab, is named here but not imported: its kernels inline this
+  package's, so an edit of this package must invalidate their cache.)
 """
 from __future__ import annotations
 

@@ -1,13 +1,12 @@
 """The plant's equations, written once as numba kernels on plain float64 arrays: rigid-body
 state integration (RK4), thrusters, sensors and disturbances.
 
-`auv_sim.plant.plant`, `auv_sim.plant.sensors`, `auv_sim.plant.thrusters` and `auv_sim.disturbance.schedule` delegate
-here (keeping their own signatures), and the batch core (`auv_sim.batch.core`) runs the same
-kernels over many vehicles at once, so the single-vehicle and the batch path share one copy
-of the maths. The vehicle model they integrate is the controller's: M, C, D, g in
-`auv_control.model.dynamics_kernels`, kinematics in `auv_control.model.kinematics_kernels`. Conventions
-(``*_into``, ``*_t``, ``*_s``, lane arrays, the vehicle vector ``pv``) are described in the
-former. [P eq. N] is the paper's equation N.
+`auv_sim.plant.plant`, `auv_sim.plant.sensors`, `auv_sim.plant.thrusters` and `auv_sim.disturbance.schedule`
+delegate here (keeping their own signatures), and the batch core (`auv_sim.batch.core`) runs the same kernels
+over many vehicles at once, so the single-vehicle and the batch path share one copy of the maths. The vehicle
+model they integrate is the controller's: M, C, D, g in `auv_control.model.dynamics_kernels`, kinematics in
+`auv_control.model.kinematics_kernels`. Conventions (``*_into``, ``*_t``, ``*_s``, lane arrays, the vehicle
+vector ``pv``) are described in the former. [P eq. N] is the paper's equation N.
 """
 from __future__ import annotations
 
@@ -217,13 +216,12 @@ def imu_into(x, f_specific, sd_att, sd_head, sd_gyro, sd_accel, n, q_out, omega_
     imu_t(x, f_specific, sd_att, sd_head, sd_gyro, sd_accel, n, q_out, omega_out, acc_out, 1)
 
 
-# Sensor noise: counter-based standard normals. Draw i of the stream with key `key` is a pure
-# function of (key, i): output i + 1 of splitmix64 from state `key` gives a uniform u in
-# (0, 1), and Wichura's inverse normal CDF (AS241 PPND16, Applied Statistics 37, 1988,
-# accurate to about 1e-16) maps it to the draw. No state but a counter, so a vehicle of the
-# batch core and the single-vehicle loop draw the same numbers whatever the threads and chunks
-# (Steele, Lea, Flood 2014, "Fast splittable PRNGs"); and a draw is straight-line arithmetic
-# (`vecmath.log_s` for the tails), which the batch core computes for 16 vehicles at once in SIMD.
+# Sensor noise: counter-based standard normals. Draw i of the stream with key `key` is a pure function of (key, i):
+# output i + 1 of splitmix64 from state `key` gives a uniform u in (0, 1), and Wichura's inverse normal CDF (AS241
+# PPND16, Applied Statistics 37, 1988, accurate to about 1e-16) maps it to the draw. No state but a counter, so a
+# vehicle of the batch core and the single-vehicle loop draw the same numbers whatever the threads and chunks
+# (Steele, Lea, Flood 2014, "Fast splittable PRNGs"); and a draw is straight-line arithmetic (`vecmath.log_s` for
+# the tails), which the batch core computes for 16 vehicles at once in SIMD.
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
 _MIX2 = np.uint64(0x94D049BB133111EB)
@@ -396,8 +394,7 @@ def wave_wrench_add(waves, t, R, depth, out):
         out[i] += R[0, i] * f0 + R[1, i] * f1 + R[2, i] * f2
 
 
-# --- node entry points: what the public core functions call from Python ------------------
-# (see `auv_control.runtime.jit.node_entries`; the batch core calls the lane kernels above, inlined)
+# --- node entry points (`auv_control.runtime.jit.node_entries`); the batch core inlines the lane kernels above
 node_entries(globals(), (
     'plant_dynamics_into', 'plant_step_into', 'specific_force_into', 'normals_into', 'imu_into',
     'thruster_step_into', 'thrust_wrench_into'))
