@@ -30,7 +30,7 @@ def test_coriolis_force_does_no_work(name):
     p = load_vehicle(name)
     for _ in range(50):
         nu = rng.normal(size=6)
-        f = np.array(coriolis_force_s(p.pv, 0, 1, *nu))
+        f = np.array(coriolis_force_s(p.pv, 0, 1, tuple(nu)))
         assert abs(nu @ f) < 1e-12 * max(1.0, np.abs(f).max())
 
 
