@@ -4,8 +4,9 @@
   before the interpreter imports anything, and `auv_control.runtime.stop` unblocks them once its
   handlers are in: a signal at any moment of the start-up ends the process with no traceback
   (a Python console-script wrapper printed `Fatal Python error: init_import_site` or a
-  KeyboardInterrupt from its imports). A signal within the interpreter's first instructions,
-  before the launcher's first line, ends it by the signal's default action, silently.
+  KeyboardInterrupt from its imports). The moments count from the launcher's first line
+  (`_blocked`): before it, CPython's own SIGINT handler is already in and a SIGINT raises
+  KeyboardInterrupt at the first instruction, a window no Python launcher can close.
 * A signal while numba compiles ends the node at once (the compile would run on for tens of
   seconds), and every kernel finished by then stays in the cache: the next start loads it.
   numba's own cache log (NUMBA_DEBUG_CACHE) names the entries saved and loaded.
@@ -29,6 +30,21 @@ MOMENTS = (0.0, 0.005, 0.01, 0.02, 0.04, 0.07, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.
 LIMIT = 60.0  # s: safety net only; the measured figures are printed
 
 
+def _blocked(pid: int, limit: float = 10.0) -> None:
+    """Wait until process ``pid`` has SIGINT blocked (the launcher's first line has run), it has
+    ended, or ``limit`` s passed."""
+    deadline = time.monotonic() + limit
+    while time.monotonic() < deadline:
+        try:
+            status = Path(f'/proc/{pid}/status').read_text()
+        except OSError:
+            return
+        mask = next((int(line.split()[1], 16) for line in status.splitlines() if line.startswith('SigBlk:')), 0)
+        if mask & (1 << (signal.SIGINT - 1)):
+            return
+        time.sleep(0.0005)
+
+
 def _launcher(exe: str) -> list[str]:
     """scripts/EXE as an install runs it (its `#!python -S` line names the install's Python)."""
     return [sys.executable, '-S', str(ROOT / 'scripts' / exe)]
@@ -43,6 +59,7 @@ def test_signal_in_the_first_second_is_clean(sig, tmp_path):
             with log.open('w') as out:
                 proc = subprocess.Popen([*_launcher(exe), '--ros-args', '-p', 'scenario:=nominal'], env=env,
                                         cwd=tmp_path, stdout=out, stderr=subprocess.STDOUT)
+                _blocked(proc.pid)
                 time.sleep(moment)
                 proc.send_signal(sig)
                 code = proc.wait(timeout=LIMIT)
