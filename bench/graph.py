@@ -149,17 +149,11 @@ def ring_node(index: int, n: int, rounds: int) -> None:
     rclpy.init()
     node = rclpy.create_node(f'bench_ring{index}')
     pub = node.create_publisher(Imu, f'bench_ring{(index + 1) % n}', QOS_DATA)
-    state = {'k': 0, 't0': 0.0, 'done': False}
+    state, lap = _laps(rounds)
 
     def relay(msg: Imu) -> None:
-        if index == 0:
-            state['k'] += 1
-            if state['k'] == RING_WARM:
-                state['t0'] = time.perf_counter()
-            elif state['k'] == RING_WARM + rounds:
-                print(f'ring: {rounds / (time.perf_counter() - state["t0"]):.1f}', flush=True)
-                state['done'] = True
-                return
+        if index == 0 and lap():
+            return
         pub.publish(msg)
 
     node.create_subscription(Imu, f'bench_ring{index}', relay, QOS_DATA)
@@ -175,6 +169,23 @@ def ring_node(index: int, n: int, rounds: int) -> None:
     rclpy.try_shutdown()
 
 
+def _laps(rounds: int):
+    """A ring's lap counter at its first node: (state, lap); ``lap()`` counts one round trip,
+    starts the clock after RING_WARM, prints `ring: <round trips/s>` after ``rounds`` more and
+    then returns True (state['done'])."""
+    state = {'k': 0, 't0': 0.0, 'done': False}
+
+    def lap() -> bool:
+        state['k'] += 1
+        if state['k'] == RING_WARM:
+            state['t0'] = time.perf_counter()
+        elif state['k'] == RING_WARM + rounds:
+            print(f'ring: {rounds / (time.perf_counter() - state["t0"]):.1f}', flush=True)
+            state['done'] = True
+        return bool(state['done'])
+    return state, lap
+
+
 def ring_composed(n: int, rounds: int) -> None:
     """The bare ring composed (`--ring-composed`): its n nodes in this one process on one
     executor, as `bringup --compose` runs the suite; prints `ring: <round trips/s>`."""
@@ -186,17 +197,11 @@ def ring_composed(n: int, rounds: int) -> None:
     rclpy.init()
     nodes = [rclpy.create_node(f'bench_cring{i}') for i in range(n)]
     pubs = [node.create_publisher(Imu, f'bench_cring{(i + 1) % n}', QOS_DATA) for i, node in enumerate(nodes)]
-    state = {'k': 0, 't0': 0.0, 'done': False}
+    state, lap = _laps(rounds)
 
     def relay(i: int, msg: Imu) -> None:
-        if i == 0:
-            state['k'] += 1
-            if state['k'] == RING_WARM:
-                state['t0'] = time.perf_counter()
-            elif state['k'] == RING_WARM + rounds:
-                print(f'ring: {rounds / (time.perf_counter() - state["t0"]):.1f}', flush=True)
-                state['done'] = True
-                return
+        if i == 0 and lap():
+            return
         pubs[i].publish(msg)
 
     for i, node in enumerate(nodes):

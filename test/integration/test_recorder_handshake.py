@@ -101,20 +101,24 @@ def test_the_simulator_takes_step_0_only_once_every_report_has_matched_the_graph
         else:
             assert set(last) == {'/controller/wrench', '/controller/internals'}, last
     finally:
-        for p in (sim, real):
-            if p is not None and p.poll() is None:
-                p.terminate()
-        for p in (sim, real):
-            if p is not None:
-                try:
-                    p.wait(timeout=20)
-                except subprocess.TimeoutExpired:
-                    p.kill()
-                    p.wait()
+        _end(sim, real)
         log.close()
         node.destroy_node()
         rclpy.try_shutdown()
 
+
+def _end(*procs) -> None:
+    """Terminate the started processes (None: not started) and reap them; kill after 20 s."""
+    started = [p for p in procs if p is not None]
+    for p in started:
+        if p.poll() is None:
+            p.terminate()
+    for p in started:
+        try:
+            p.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
 
 def test_a_node_still_loading_its_kernels_holds_step_0(tmp_path):
     """A report ``{"loading": true}`` (a node being built: its kernels load or compile) holds
@@ -149,13 +153,7 @@ def test_a_node_still_loading_its_kernels_holds_step_0(tmp_path):
         _spin_until(executor, lambda: len(samples) > 0, 'step 0 once the node is built')
         assert samples[0].header.stamp.sec == 0 and samples[0].header.stamp.nanosec == 0
     finally:
-        if sim.poll() is None:
-            sim.terminate()
-        try:
-            sim.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            sim.kill()
-            sim.wait()
+        _end(sim)
         log.close()
         node.destroy_node()
         rclpy.try_shutdown()
