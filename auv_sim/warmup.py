@@ -165,7 +165,8 @@ def warm_api() -> None:
 
 SUITE_RUNS = (('nominal', 'iagsta'), ('pushes', 'agsta'), ('current', 'gsta'), ('parametric', 'pid'),
               ('thruster_failure', 'iagsta'))
-SUITE_DOMAIN = 29 + int(os.environ.get('AUV_TEST_DOMAIN_OFFSET', '0') or 0)  # the test suite's offset
+#: the ROS domain of the warm-up's suite runs (the test suite passes one it claimed)
+SUITE_DOMAIN = int(os.environ.get('AUV_WARMUP_DOMAIN', '29'))
 
 
 def warm_suite() -> None:

@@ -10,10 +10,10 @@ and the order and company the tests run in (docs/performance.md, "The test suite
   test waits for it at its set-up (`_BatchWarmup`). One compile per checkout even with several
   workers: the compiling process holds a lock that the waiting tests take shared.
 * Under pytest-xdist (`./dev test` runs two workers, `--dist loadfile`): a test file stays on
-  one worker, so the ROS domains a file owns are never used twice at once; the files run
-  longest first (SLOW_FIRST), so that no long file starts last; a test marked `alone` runs
-  with no test of another worker beside it (`_Alone`): it compares runs on an idle and on a
-  loaded machine, or scales its load to the machine it measures.
+  one worker, and each test gets ROS domains no other test process holds (harness.domain);
+  the files run longest first (SLOW_FIRST), so that no long file starts last; a test marked
+  `alone` runs with no test of another worker beside it (`_Alone`): it compares runs on an
+  idle and on a loaded machine, or scales its load to the machine it measures.
 """
 from __future__ import annotations
 
@@ -66,8 +66,14 @@ def _terminal(config):
 
 
 def _warmup(config, *parts: str) -> None:
-    with _terminal(config):
-        subprocess.run([sys.executable, '-m', 'auv_sim.warmup', *parts], check=False)
+    sys.path.insert(0, str(ROOT / 'test' / 'integration'))
+    from harness import domain, release_domains  # a free ROS domain for the warm-up's suite runs
+    env = dict(os.environ, AUV_WARMUP_DOMAIN=str(domain(0)))
+    try:
+        with _terminal(config):
+            subprocess.run([sys.executable, '-m', 'auv_sim.warmup', *parts], check=False, env=env)
+    finally:
+        release_domains()
 
 
 class _BatchWarmup:

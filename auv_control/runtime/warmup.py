@@ -41,7 +41,8 @@ GROUPS = (('batch core', 'auv_sim.batch.kernels', ('',)),
           ('thrusters', 'auv_sim.plant.kernels', ('thrust', 'lag')),
           ('plant', 'auv_sim.plant.kernels', ('',)),
           ('plant profile (sensor and thruster chains)', 'auv_sim.plant.realism_kernels', ('',)),
-          ('elementary functions', 'auv_control.model.vecmath', ('',)))
+          ('elementary functions', 'auv_control.model.vecmath', ('',)),
+          ('lane views', 'auv_control.runtime.lanes', ('',)))
 ROOT = Path(__file__).resolve().parents[2]  # the directory holding the packages
 
 

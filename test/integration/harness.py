@@ -1,48 +1,72 @@
 """Helpers for integration tests over real DDS: isolated environment, bringup, a listener."""
 from __future__ import annotations
 
+import fcntl
 import os
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections import defaultdict
 from contextlib import contextmanager
 from pathlib import Path
+from typing import IO
 
 from auv_control.nodes.common import DDS_PROFILE_ENV, dds_profile_path
 
 ROOT = Path(__file__).resolve().parents[2]
 #: this test process's own participants announce every 0.2 s (conftest.py; docs/runtime.md)
 OBSERVER_PROFILE = str(dds_profile_path('early_observer'))
-#: Added to every test's domain id, so that two checkouts can run their suites side by side.
-DOMAIN_OFFSET = int(os.environ.get('AUV_TEST_DOMAIN_OFFSET', '0'))
+#: machine-wide: every test process of every checkout claims its ROS domains here
+DOMAIN_LOCKS = Path(tempfile.gettempdir()) / 'auv-test-ros-domains'
+#: the domain ids a test may get: 0 is the default a user's own nodes sit on; above 101 the
+#: DDS ports of a domain reach Linux's ephemeral port range
+DOMAIN_POOL = range(1, 102)
+#: s a released domain rests before another test takes it (its processes' last packets)
+DOMAIN_REST = 5.0
 
-
-_CLAIMED: dict[int, object] = {}
+_CLAIMED: dict[int, tuple[int, IO[str]]] = {}  # a test's nominal id -> (its domain, the lock held)
 
 
 def domain(domain_id: int) -> int:
-    """The ROS domain a test's nominal id maps to (see DOMAIN_OFFSET).
+    """The ROS domain a test's nominal id stands for: a free one, claimed for this process.
 
-    Each test file owns its domains, and pytest-xdist runs a file on one worker
-    (`--dist loadfile`, test/conftest.py), so two workers never share a domain. Under xdist a
-    domain used in a test is claimed for this worker's life (a lock file per domain): another
-    worker using it fails at once, naming it, rather than mixing two tests' messages."""
-    d = domain_id + DOMAIN_OFFSET
-    if os.environ.get('PYTEST_XDIST_WORKER') and os.environ.get('PYTEST_CURRENT_TEST') and d not in _CLAIMED:
-        import fcntl
-        locks = Path(os.environ['AUV_TEST_LOCKS'])  # test/conftest.py
-        locks.mkdir(exist_ok=True)
-        claim = open(locks / f'domain-{d}.lock', 'a+')  # noqa: SIM115 (held until the worker exits)
+    A test names its domains by small nominal ids; the first use of an id claims the first
+    domain of DOMAIN_POOL that no other process holds (one lock file per domain in
+    DOMAIN_LOCKS, taken without waiting), so two tests of any xdist worker or any checkout
+    never share a domain. The claims are released at the end of each test module
+    (`release_domains`, test/integration/conftest.py)."""
+    if domain_id in _CLAIMED:
+        return _CLAIMED[domain_id][0]
+    DOMAIN_LOCKS.mkdir(exist_ok=True)
+    for d in DOMAIN_POOL:
+        lock = DOMAIN_LOCKS / f'domain-{d}.lock'
+        claim = open(lock, 'a+')  # noqa: SIM115 (held until released)
         try:
             fcntl.flock(claim, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            raise RuntimeError(f'ROS domain {d} is in use by a test of another xdist worker: give each test '
-                               'file its own domains') from None
-        _CLAIMED[d] = claim
-    return d
+            claim.close()
+            continue
+        claim.seek(0)
+        released = claim.read().strip()  # the wall time of its last release
+        if released and time.time() - float(released) < DOMAIN_REST:
+            claim.close()  # released a moment ago: let it rest
+            continue
+        _CLAIMED[domain_id] = (d, claim)
+        return d
+    raise RuntimeError(f'every ROS domain of {DOMAIN_POOL} is held by another test process ({DOMAIN_LOCKS})')
+
+
+def release_domains() -> None:
+    """Give back every domain this process claimed (each rests DOMAIN_REST s before reuse)."""
+    for _d, claim in _CLAIMED.values():
+        claim.seek(0)
+        claim.truncate()
+        claim.write(f'{time.time():.3f}')
+        claim.close()
+    _CLAIMED.clear()
 
 
 def ros_env(domain_id: int) -> dict[str, str]:

@@ -20,9 +20,8 @@ import pytest
 import yaml
 from harness import domain  # noqa: E402
 
-DOMAIN_ID = domain(71)
-os.environ['ROS_DOMAIN_ID'] = str(DOMAIN_ID)  # before rclpy.init in this process
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+DOMAIN = 71  # nominal (harness.domain)
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'  # before rclpy.init in this process
 
 import rclpy  # noqa: E402
 from builtin_interfaces.msg import Time  # noqa: E402
@@ -68,7 +67,7 @@ SIM_T0_NS = 100 * 1_000_000_000
 def ros():
     """A node in this process on the test's domain, with its own context and executor."""
     ctx = Context()
-    rclpy.init(context=ctx, domain_id=DOMAIN_ID)
+    rclpy.init(context=ctx, domain_id=domain(DOMAIN))
     node = rclpy.create_node('recorder_test_publisher', context=ctx)
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
@@ -83,7 +82,7 @@ class RecorderProcess:
         self.bag = tmp_path / 'bag'
         self.log = tmp_path / 'recorder.log'
         env = dict(os.environ, AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', str(ROOT / '.venv')),
-                   PYTHONPATH=str(ROOT), ROS_DOMAIN_ID=str(DOMAIN_ID),
+                   PYTHONPATH=str(ROOT), ROS_DOMAIN_ID=str(domain(DOMAIN)),
                    ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
         cmd = [sys.executable, '-m', 'auv_control.nodes.recorder', '--ros-args',
                '-p', f'output:={self.bag}', '-p', provenance_arg(PROVENANCE), *params]

@@ -1,6 +1,6 @@
 """trajectory_generator and disturbance_injector as real processes over real DDS.
 
-Each test runs on its own ROS_DOMAIN_ID (60-70, plus AUV_TEST_DOMAIN_OFFSET), localhost discovery
+Each test runs on a ROS domain of its own (harness.domain), localhost discovery
 only. The test side is an rclpy node in this process with its own context; every wait has a
 deadline.
 """
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from harness import domain as offset_domain
+from harness import domain as claim_domain
 
 rclpy = pytest.importorskip('rclpy')
 
@@ -40,7 +40,7 @@ from auv_sim.scenario import load_scenario  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2]
 DEADLINE = 30.0  # s, for every wait (discovery is slow on a loaded 2-core machine)
 PERIOD_NS = 10_000_000
-_DOMAINS = count(60)
+_DOMAINS = count()  # one nominal id per test
 
 
 # --- fixtures and helpers --------------------------------------------------------------
@@ -48,9 +48,7 @@ _DOMAINS = count(60)
 @pytest.fixture
 def ros_env(monkeypatch) -> dict[str, str]:
     """Give the test its own ROS domain (os.environ, for this process) and the child env."""
-    domain = next(_DOMAINS)
-    assert domain <= 70, 'domains 60-70 are this file\'s; add no more DDS tests without a range'
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(offset_domain(domain)))  # + AUV_TEST_DOMAIN_OFFSET
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(claim_domain(next(_DOMAINS))))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     return dict(os.environ, AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix),
                 PYTHONPATH=str(ROOT), PYTHONUNBUFFERED='1')
