@@ -33,9 +33,9 @@ def k2_of_k1(k1, eps, beta):
     return K.k2_of_k1_k(k1, eps, beta)
 
 
-def gsta_output(s, k1, lam, mu1, mu2):
-    """v = -k1 phi1(s) + lambda  [P eq. 12]."""
-    return K.gsta_output_k(s, k1, lam, mu1, mu2)
+def gsta_output(s, k1, lambda_, mu1, mu2):
+    """v = -k1 phi1(s) + lambda_  [P eq. 12]."""
+    return K.gsta_output_k(s, k1, lambda_, mu1, mu2)
 
 
 def lambda_rate(s, k2, mu1, mu2):

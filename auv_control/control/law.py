@@ -14,10 +14,11 @@ from auv_control.model.vehicle import VehicleParams
 
 @dataclass(frozen=True)
 class ControllerState:
-    """Per-axis adaptive gain k1, GSTA integral lambda, PID integral (all (6,))."""
+    """Per-axis adaptive gain k1, GSTA integral lambda_ (the paper's lambda of eq. 12, not the
+    slope Lambda: `law_kernels.LawState`), PID integral (all (6,))."""
 
     k1: np.ndarray
-    lam: np.ndarray
+    lambda_: np.ndarray
     integral: np.ndarray
 
 
@@ -29,7 +30,7 @@ class Internals:
     sigma: np.ndarray
     k1: np.ndarray
     k2: np.ndarray
-    lam: np.ndarray
+    lambda_: np.ndarray
     v: np.ndarray
 
 
@@ -57,7 +58,7 @@ class GainTable:
 def initial_state(p: ControllerParams) -> ControllerState:
     """Gains at k1_init, integrals at zero."""
     k1 = np.array([g.k1_init for g in p.gains])
-    return ControllerState(k1=k1, lam=np.zeros(6), integral=np.zeros(6))
+    return ControllerState(k1=k1, lambda_=np.zeros(6), integral=np.zeros(6))
 
 
 _EVERY_AXIS = np.ones(6, dtype=bool)
@@ -102,7 +103,7 @@ def control_step(table: GainTable, model: VehicleParams, ref: tuple[np.ndarray, 
     inner = np.empty((6, 6))
     out = K.LawOut(np.empty(6), K.LawInternals(*inner), np.empty(6), np.empty(7))
     K.control_step_into(table.law(model), K.ReferenceSample(*(f(r, dtype=float) for r in ref)), f(eta, dtype=float),
-                        f(eta_dot, dtype=float), K.LawState(st.k1, st.lam, st.integral), nxt, out, float(dt),
+                        f(eta_dot, dtype=float), K.LawState(st.k1, st.lambda_, st.integral), nxt, out, float(dt),
                         bool(adapt))
     nxt_state = ControllerState(*nxt) if adapt else st
     return out.tau, nxt_state, Internals(*inner)

@@ -57,10 +57,15 @@ ReferenceSample = namedtuple('ReferenceSample', ('eta_d', 'eta_d_dot', 'eta_d_dd
 """The reference at the sample time (6 L each)."""
 Pose = namedtuple('Pose', ('eta', 'eta_dot'))
 """eta and eta_dot (6 L each) as the controller sees them."""
-LawState = namedtuple('LawState', ('k1', 'lam', 'integral'))
-"""Adaptive gain k1, GSTA integral lambda, PID integral (6 L each)."""
-LawInternals = namedtuple('LawInternals', ('e', 'sigma', 'k1', 'k2', 'lam', 'v'))
-"""What a step computed, per axis (6 L each): e, sigma, k1, k2, lambda, GSTA output v."""
+LawState = namedtuple('LawState', ('k1', 'lambda_', 'integral'))
+"""Adaptive gain k1, GSTA integral lambda_, PID integral (6 L each).
+
+lambda_ is the paper's lambda of eq. 12 (v = -K1 Phi1 + lambda, lambda_dot = -K2 Phi2), the
+integral term of the GSTA; not the surface slope Lambda = diag(lambda_i) of eq. 15 (gain
+`Lambda`). The trailing underscore because `lambda` is a Python keyword; the controller's
+internals topic and its bags carry it as ``lambda.<axis>``."""
+LawInternals = namedtuple('LawInternals', ('e', 'sigma', 'k1', 'k2', 'lambda_', 'v'))
+"""What a step computed, per axis (6 L each): e, sigma, k1, k2, lambda_ (`LawState`), GSTA output v."""
 LawOut = namedtuple('LawOut', ('tau', 'inner', 'a', 'trig'))
 """Wrench tau (6 L), `LawInternals`; scratch a (6 L) and trig (7 L: `euler_trig_s` of eta
 after the step)."""
@@ -130,15 +135,15 @@ def k2_of_k1_k(k1, eps, beta):
 
 
 @njit(**JIT_INLINE)
-def gsta_output_s(s, k1, lam, mu1, mu2):
-    """v = -k1 phi1(s) + lambda  [P eq. 12]."""
-    return -k1 * phi1_s(s, mu1, mu2) + lam
+def gsta_output_s(s, k1, lambda_, mu1, mu2):
+    """v = -k1 phi1(s) + lambda_  [P eq. 12]."""
+    return -k1 * phi1_s(s, mu1, mu2) + lambda_
 
 
 @lazy_vectorize(['float64(float64, float64, float64, float64, float64)'], cache=True)
-def gsta_output_k(s, k1, lam, mu1, mu2):
+def gsta_output_k(s, k1, lambda_, mu1, mu2):
     """`gsta_output_s` as a numpy ufunc."""
-    return gsta_output_s(s, k1, lam, mu1, mu2)
+    return gsta_output_s(s, k1, lambda_, mu1, mu2)
 
 
 @njit(**JIT_INLINE)
@@ -320,18 +325,18 @@ def gsta_step_t(law, ref, eta_dot, state, nxt, inner, a, dt, adapt, L):
             e = inner.e[ij]
             e_dot = ref.eta_d_dot[ij] - eta_dot[ij] if m else 0.0
             sigma = sliding_surface_s(e, e_dot, g.Lambda[ij])                          # [P eq. 15]
-            k1, lam = state.k1[ij], state.lam[ij]
+            k1, lambda_ = state.k1[ij], state.lambda_[ij]
             k2 = k2_of_k1_s(k1, g.eps[ij], g.beta[ij])                                 # [P eq. 14]
-            v = gsta_output_s(sigma, k1, lam, g.mu1[ij], g.mu2[ij])                    # [P eq. 12]
-            k1_next, lam_next = k1, lam
+            v = gsta_output_s(sigma, k1, lambda_, g.mu1[ij], g.mu2[ij])                    # [P eq. 12]
+            k1_next, lambda_next = k1, lambda_
             if adapt:
                 rate = k1_rate_s(code[j], sigma, k1, g.omega[ij], g.varsigma[ij], g.mu[ij], g.k_min[ij],
                                  g.eta_bar[ij])                                        # [P eqs. 13, 43]
                 k1_next = k1_step_s(k1, rate, dt, g.k_max[ij]) if m else k1
-                lam_next = lam + dt * lambda_rate_s(sigma, k2, g.mu1[ij], g.mu2[ij]) if m else 0.0
-            inner.sigma[ij], inner.k1[ij], inner.k2[ij], inner.lam[ij], inner.v[ij] = sigma, k1, k2, lam, v
+                lambda_next = lambda_ + dt * lambda_rate_s(sigma, k2, g.mu1[ij], g.mu2[ij]) if m else 0.0
+            inner.sigma[ij], inner.k1[ij], inner.k2[ij], inner.lambda_[ij], inner.v[ij] = sigma, k1, k2, lambda_, v
             a[ij] = ref.eta_d_ddot[ij] + g.Lambda[ij] * e_dot - v if m else 0.0
-            nxt.k1[ij], nxt.lam[ij], nxt.integral[ij] = k1_next, lam_next, state.integral[ij]
+            nxt.k1[ij], nxt.lambda_[ij], nxt.integral[ij] = k1_next, lambda_next, state.integral[ij]
 
 
 @njit(**JIT_INLINE)
@@ -350,8 +355,8 @@ def pid_step_t(law, ref, eta_dot, state, nxt, inner, a, dt, adapt, L):
                 if adapt:
                     integral = pid_integral_step_s(integral, e, dt, g.i_max[ij])
                 a[ij] = pid_s(e, e_dot, integral, g.kp[ij], g.ki[ij], g.kd[ij]) if m else 0.0
-                inner.k1[ij], inner.k2[ij], inner.lam[ij], inner.v[ij] = 0.0, 0.0, 0.0, 0.0
-                nxt.k1[ij], nxt.lam[ij], nxt.integral[ij] = state.k1[ij], state.lam[ij], integral
+                inner.k1[ij], inner.k2[ij], inner.lambda_[ij], inner.v[ij] = 0.0, 0.0, 0.0, 0.0
+                nxt.k1[ij], nxt.lambda_[ij], nxt.integral[ij] = state.k1[ij], state.lambda_[ij], integral
 
 
 @njit(**JIT_INLINE)

@@ -82,6 +82,6 @@ def controller_step(table: GainTable, model: VehicleParams, estimator: Estimator
     out = K.LawOut(np.empty(6), K.LawInternals(*inner), np.empty(6), np.empty(7))
     ref_sample = K.ReferenceSample(*(f(r, dtype=float) for r in ref))
     SK.controller_step_into(table.law(model), estimator_record(estimator), x, ref_sample,
-                           sensors, pose, K.LawState(st.k1, st.lam, st.integral), nxt, out, float(dt), bool(adapt))
+                           sensors, pose, K.LawState(st.k1, st.lambda_, st.integral), nxt, out, float(dt), bool(adapt))
     state = ControllerState(*nxt) if adapt else st
     return StepResult(out.tau, EstimatorState(x), state, Internals(*inner), pose.eta, pose.eta_dot)

@@ -65,7 +65,7 @@ from auv_control.nodes.match_report import MatchReport, subscribers_matched
 from auv_control.nodes.params_bridge import NodeParams
 from auv_control.nodes.window_cdr import window_from_cdr
 
-INTERNALS = ('e', 'sigma', 'k1', 'k2', 'lambda')
+INTERNALS = ('e', 'sigma', 'k1', 'k2', 'lambda')  # published names of LawInternals e ... lambda_ (bags keep them)
 WATCHDOG_PERIOD = 0.05  # s, steady clock
 DIAG_EVERY = 20         # watchdog ticks per diagnostics message (1 Hz)
 MAX_PENDING = 200       # unpaired samples kept
@@ -76,7 +76,7 @@ QOS_NEWEST = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=Re
 
 
 def _finite_state(st) -> bool:
-    return all(np.all(np.isfinite(a)) for a in (st.k1, st.lam, st.integral))
+    return all(np.all(np.isfinite(a)) for a in (st.k1, st.lambda_, st.integral))
 
 
 class ControllerNode(Node):
@@ -388,7 +388,7 @@ class ControllerNode(Node):
             self.internal_names = (tuple(idx), [f'{q}.{AXES[i]}' for q in INTERNALS for i in idx])
         msg = joint_state((), t_ns)
         msg.name = self.internal_names[1]
-        msg.position = array('d', np.stack((inner.e, inner.sigma, inner.k1, inner.k2, inner.lam))[:, idx].ravel())
+        msg.position = array('d', np.stack((inner.e, inner.sigma, inner.k1, inner.k2, inner.lambda_))[:, idx].ravel())
         return msg
 
 

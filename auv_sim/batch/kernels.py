@@ -65,7 +65,7 @@ N_ROWS = BIAS_ROWS[-1] + 1  # rows of a step's noise: attitude, gyro, accel, pre
  C_VERTICAL) = range(9)
 C_LEN = 9
 # log columns of one step: 11 blocks of 6 (LoopResult order) then thrust_cmd, thrust (n each)
-LOG6 = ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'lam', 'tau', 'unmet')
+LOG6 = ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'lambda_', 'tau', 'unmet')
 
 # Records of the batch core's arguments (lane arrays: one row per tile in `run_chunk_k`, that
 # row in `run_tile_k`; per vehicle: one row per vehicle, the tile's rows in `run_tile_k`).
@@ -247,7 +247,7 @@ def run_tile_k(k0, k1, loop, prof, tile, par, dist, alloc, thr, REF, LOG, do_log
                 if ALIVE[j]:
                     _log_row(LOG[j, k], j, L, tile, RF, pose, out, CMD, thr.B)
         state.k1[:] = nxt.k1
-        state.lam[:] = nxt.lam
+        state.lambda_[:] = nxt.lambda_
         state.integral[:] = nxt.integral
         thruster_chain_t(prof, CMD, thr.f_min, thr.f_max, tile.TD, k, TGT, L)
         plant_period_t(c, k, loop, tile, par, dist, thr, TGT, gain, ALIVE, plant_scratch, L)
@@ -270,7 +270,7 @@ def _log_row(row, j, L, tile, RF, pose, out, CMD, B):
         row[30 + i] = lane_s(inner.sigma, i, j, L)
         row[36 + i] = lane_s(inner.k1, i, j, L)
         row[42 + i] = lane_s(inner.k2, i, j, L)
-        row[48 + i] = lane_s(inner.lam, i, j, L)
+        row[48 + i] = lane_s(inner.lambda_, i, j, L)
         tau = lane_s(out.tau, i, j, L)
         row[54 + i] = tau
         s = 0.0

@@ -50,7 +50,7 @@ class LoopResult:
     sigma: np.ndarray       # (N, 6)
     k1: np.ndarray          # (N, 6)
     k2: np.ndarray          # (N, 6)
-    lam: np.ndarray         # (N, 6)
+    lambda_: np.ndarray     # (N, 6) GSTA integral lambda [P eq. 12]
     tau: np.ndarray         # (N, 6) commanded body wrench
     unmet: np.ndarray       # (N, 6) wrench the allocator could not achieve
     thrust_cmd: np.ndarray  # (N, n)

@@ -152,18 +152,18 @@ def simulate_reduced_loop(loop: ReducedLoop, duration: float, x0: float = 0.05) 
     """Run the fixed-gain reduced loop from x = x0 at rest; the held command and the lag are
     integrated exactly over each period."""
     n = int(round(duration / loop.dt))
-    h, T, lam_s = loop.dt, loop.T, loop.Lambda
+    h, T, Lambda = loop.dt, loop.T, loop.Lambda
     decay = math.exp(-h / T)
-    x, xd, f, lam = x0, 0.0, 0.0, 0.0
+    x, xd, f, lambda_ = x0, 0.0, 0.0, 0.0
     t_log, s_log, a_log = (np.empty(n) for _ in range(3))
     for k in range(n):
-        sig = -xd - lam_s * x                                       # e = -x  [P eq. 15]
+        sig = -xd - Lambda * x                                     # e = -x  [P eq. 15]
         root = math.sqrt(abs(sig)) * _sgn(sig)
-        v = -loop.k1 * (loop.mu1 * root + loop.mu2 * sig) + lam    # [P eq. 12]
-        a = -lam_s * xd - v
+        v = -loop.k1 * (loop.mu1 * root + loop.mu2 * sig) + lambda_  # [P eq. 12]
+        a = -Lambda * xd - v
         t_log[k], s_log[k], a_log[k] = k * h, sig, a
-        lam += h * -loop.k2 * (0.5 * loop.mu1 ** 2 * _sgn(sig) + 1.5 * loop.mu1 * loop.mu2 * root
-                               + loop.mu2 ** 2 * sig)
+        lambda_ += h * -loop.k2 * (0.5 * loop.mu1 ** 2 * _sgn(sig) + 1.5 * loop.mu1 * loop.mu2 * root
+                                   + loop.mu2 ** 2 * sig)
         # exact solution of f' = (a - f) / T, x'' = f over the period
         c = (f - a) * T * (1.0 - decay)
         x, xd, f = x + xd * h + 0.5 * a * h * h + (f - a) * T * h - c * T, xd + a * h + c, a + (f - a) * decay

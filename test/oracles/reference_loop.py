@@ -77,7 +77,7 @@ def reference_loop(model: VehicleParams, params: ControllerParams, reference: Re
     h = cfg.dt / cfg.substeps
 
     out = {k: np.zeros((n_steps, 6)) for k in
-           ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'lam', 'tau', 'unmet')}
+           ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'lambda_', 'tau', 'unmet')}
     thrust_cmd_log = np.zeros((n_steps, th.n))
     thrust_log = np.zeros((n_steps, th.n))
     t_log = np.arange(n_steps) * cfg.dt
@@ -151,7 +151,7 @@ def reference_loop(model: VehicleParams, params: ControllerParams, reference: Re
         out['sigma'][k] = inner.sigma
         out['k1'][k] = inner.k1
         out['k2'][k] = inner.k2
-        out['lam'][k] = inner.lam
+        out['lambda_'][k] = inner.lambda_
         out['tau'][k] = tau
         out['unmet'][k] = tau - alloc.B @ u
         thrust_cmd_log[k] = u

@@ -13,17 +13,17 @@ MU1, MU2 = 1.0, 1.0
 
 def run_double_integrator(law, k1=2.0, dt=1e-3, t_end=10.0, eps=0.5, beta=0.5, mu=0.01):
     """x_ddot = u + w, w = 0.8 sin(2t) (Lipschitz), u = x_d_ddot + Lambda e_dot - v, x_d = 0."""
-    x, xd, lam, Lambda = 1.0, 0.0, 0.0, 1.0
+    x, xd, lambda_, Lambda = 1.0, 0.0, 0.0, 1.0
     log = []
     for k in range(int(t_end / dt)):
         t = k * dt
         e, e_dot = -x, -xd
         s = e_dot + Lambda * e
         k2 = gsta.k2_of_k1(k1, eps, beta)
-        v = gsta.gsta_output(s, k1, lam, MU1, MU2)
+        v = gsta.gsta_output(s, k1, lambda_, MU1, MU2)
         u = Lambda * e_dot - v
         w = 0.8 * np.sin(2 * t)
-        lam += dt * gsta.lambda_rate(s, k2, MU1, MU2)
+        lambda_ += dt * gsta.lambda_rate(s, k2, MU1, MU2)
         if law == 'iagsta':
             k1 += dt * gsta.k1_rate_iagsta(s, k1, 1.0, 0.5, mu, 0.2, 0.5)
         elif law == 'agsta':

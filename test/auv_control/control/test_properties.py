@@ -71,18 +71,18 @@ def pose():
 
 @SETTINGS
 @given(ctype=st.sampled_from(CONTROLLER_TYPES), m=vehicle, ref=reference(), eta=pose(), eta_dot=vec(6, 3.0),
-       k1=vec(6, 1.0), lam=vec(6, 100.0), integral=vec(6, 1.0), dt=st.floats(1e-4, 0.05),
+       k1=vec(6, 1.0), lambda_=vec(6, 100.0), integral=vec(6, 1.0), dt=st.floats(1e-4, 0.05),
        axes=st.sampled_from([('z', 'psi'), ('x', 'y', 'z', 'phi', 'theta', 'psi'), ('z',)]), adapt=st.booleans())
-def test_every_control_law_gives_a_finite_wrench_within_limits(ctype, m, ref, eta, eta_dot, k1, lam, integral,
+def test_every_control_law_gives_a_finite_wrench_within_limits(ctype, m, ref, eta, eta_dot, k1, lambda_, integral,
                                                                dt, axes, adapt):
     p = params_from_flat({'controller_type': ctype, 'axes': list(axes)})
     table = GainTable(p)
     k_min = np.array([g.k_min for g in p.gains])
     k_max = np.array([g.k_max for g in p.gains])
-    st0 = ControllerState(k1=k_min + np.abs(k1) * (k_max - k_min), lam=lam, integral=integral)
+    st0 = ControllerState(k1=k_min + np.abs(k1) * (k_max - k_min), lambda_=lambda_, integral=integral)
     tau, nxt, inner = control_step(table, m, ref, eta, eta_dot, st0, dt, adapt=adapt)
     assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= table.limit)
-    for a in (nxt.k1, nxt.lam, nxt.integral, inner.e, inner.sigma, inner.k1, inner.k2, inner.lam, inner.v):
+    for a in (nxt.k1, nxt.lambda_, nxt.integral, inner.e, inner.sigma, inner.k1, inner.k2, inner.lambda_, inner.v):
         assert np.all(np.isfinite(a))
     mask = table.mask
     assert np.all(tau[~mask] == 0.0) or ctype == 'pid'  # PID maps through J^T (coupled axes)

@@ -11,7 +11,7 @@ from auv_sim.batch.loop import LoopConfig
 from auv_sim.plant.realism import load_profile
 from auv_sim.scenario import load_scenario
 
-FIELDS = ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'lam', 'tau', 'unmet',
+FIELDS = ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'lambda_', 'tau', 'unmet',
           'thrust_cmd', 'thrust')
 
 

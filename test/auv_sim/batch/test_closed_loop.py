@@ -29,7 +29,7 @@ def test_iagsta_tracks_depth_and_yaw_on_leonard(iagsta_run):
 def test_run_logs_every_series_with_finite_values(iagsta_run):
     r = iagsta_run
     n = len(r.t)
-    for name in ('eta', 'nu', 'eta_d', 'sigma', 'k1', 'k2', 'lam', 'tau', 'thrust_cmd', 'thrust', 'unmet'):
+    for name in ('eta', 'nu', 'eta_d', 'sigma', 'k1', 'k2', 'lambda_', 'tau', 'thrust_cmd', 'thrust', 'unmet'):
         a = getattr(r, name)
         assert a.shape[0] == n and np.all(np.isfinite(a)), name
     th = load_vehicle('leonard').thrusters

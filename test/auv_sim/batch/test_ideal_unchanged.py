@@ -12,7 +12,8 @@ to hold the disturbances over the control period as the node suite does (docs/re
 `thruster_failure` when the batch core's helpers came to be inlined by LLVM instead of numba
 (`auv_control.runtime.jit.JIT_CALLED`; final states 2e-16 apart, `auv_sim.batch.cache`); the other
 scenarios are still 73a9ae1's (the pushes come after these 3 s, the parametric change at t = 0
-acts from the first plant period on either way)."""
+acts from the first plant period on either way). The GSTA integral's series, recorded under the
+key `lam`, is keyed `lambda_` as the log now names it: the same digests."""
 from __future__ import annotations
 
 import hashlib
