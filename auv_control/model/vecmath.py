@@ -1,10 +1,29 @@
 """Elementary functions as straight-line numba code, so LLVM can run them in SIMD lanes.
 
-The libm calls numba emits (`math.log`, ...) stay scalar inside the lane kernels (the PyPI
-llvmlite has no vector math library), and each one costs a vectorised loop its SIMD width.
-These versions are branch-free: integer bit operations on the IEEE 754 representation and
-polynomials, after fdlibm (Sun Microsystems, 1993), and agree with glibc to 1 ulp. Also the
-sign function `sgn` of the sliding-mode laws.
+Why not numba's own `math.sin`, `math.log`, ...: numba lowers them to calls of the C library
+(libm). The node path (one vehicle) and the batch core's lanes would then get the same bits
+(the same libm), but in a lane loop each call stays scalar (the PyPI llvmlite has no vector
+math library), and one call costs the whole vectorised loop its SIMD width: the batch core's
+"no libm call in the hot loop" (docs/performance.md). The versions here are branch-free
+(integer bit operations on the IEEE 754 representation, polynomials, selects), after fdlibm
+(Sun Microsystems, 1993), so LLVM vectorises them with the loop; both paths run these same
+instructions, whose bits depend on this code alone, not on the machine's libm version. They
+agree with glibc to 1 ulp (atan2: 2), not bit for bit, so going back to libm would change
+every recorded run (test_ideal_unchanged). Also the sign function `sgn` of the sliding-mode
+laws.
+
+Domains (test_vecmath checks each claim against the C library, CPython's `math`):
+* `sincos_s`: every double. +-0 and subnormals give (x, 1) exactly, Inf and NaN give NaN (as
+  libm). 1 ulp for |x| < 2^20 pi/2, where the reduction by pi/2 is exact; up to 2^52 pi/2 the
+  error is below |x| 2^-53 (the rounding of x itself); beyond (no integer multiple of pi/2
+  to reduce by) the result is wrong. Unreachable there: the callers pass Euler angles (and
+  halves of them) of a pose, within a few turns of 0.
+* `atan2_s`: every pair, with C99's signed zeros, infinities and NaN.
+* `asin_s`: every double: NaN for |x| > 1 and NaN, x itself for +-0 and subnormals.
+* `log_s`: positive normals only; 0, subnormals, Inf, NaN and negatives give finite wrong
+  numbers (the exponent field read as is). Unreachable: its one caller,
+  `auv_sim.plant.kernels.ndtri_s`, takes the log of u or 1 - u for a uniform u = (h + 1/2) 2^-53
+  (integer h < 2^53), so of a number in [2^-54, 1/2].
 """
 from __future__ import annotations
 
@@ -47,8 +66,8 @@ _SQRT2_ROUND = np.int64(0x00095f6400000000)  # mantissa + this carries into bit 
 @node_called
 @njit(**JIT_INLINE)
 def log_s(x):
-    """Natural log of a positive normal float64 x (no checks: 0, subnormals, Inf, NaN are
-    the caller's to avoid). Within 1 ulp of glibc's log."""
+    """Natural log of a positive normal float64 x (no checks: 0, subnormals, Inf, NaN and
+    negatives are the caller's to avoid, see the module's domains). Within 1 ulp of glibc's log."""
     bits = f64_bits(x)
     mant = bits & _MANT
     i = (mant + _SQRT2_ROUND) & _HIDDEN
@@ -75,7 +94,8 @@ _PIO2_1, _PIO2_2, _PIO2_2T = 1.57079632673412561417e+00, 6.07710050630396597660e
 @njit(**JIT_CALLED)
 def sincos_s(x):
     """(sin x, cos x), within 1 ulp of glibc for |x| < 2^20 pi/2 (the reduction by pi/2 is
-    exact there); beyond, the error grows like |x| 1e-16, the rounding of x itself."""
+    exact there); up to 2^52 pi/2 the error is below |x| 2^-53, the rounding of x itself;
+    wrong beyond (see the module's domains)."""
     fn = math.floor(x * _INV_PIO2 + 0.5)                  # x = fn pi/2 + y, |y| <= pi/4
     r0 = x - fn * _PIO2_1
     w = fn * _PIO2_2
