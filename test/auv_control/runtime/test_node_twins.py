@@ -70,8 +70,8 @@ def test_control_step_and_estimation_twins_are_bit_identical_to_the_inlined_kern
                 nxt = CK.LawState(np.empty(6), np.empty(6), np.empty(6))
                 inner = np.empty((6, 6))
                 out = CK.LawOut(np.empty(6), CK.LawInternals(*inner), np.empty(6), np.empty(7))
-                f(table.law(v), CK.ReferenceSample(*ref), eta, eta_dot, CK.LawState(st.k1, st.lambda_, st.integral), nxt,
-                  out, 0.01, True)
+                f(table.law(v), CK.ReferenceSample(*ref), eta, eta_dot, CK.LawState(st.k1, st.lambda_, st.integral),
+                  nxt, out, 0.01, True)
                 outs.append([out.tau, *nxt, inner])
             assert all(a.tobytes() == b.tobytes() for a, b in zip(*outs, strict=True)), ctype
 
