@@ -9,6 +9,7 @@ One process per node, or with ``--compose`` every node in this process on one ex
 from __future__ import annotations
 
 import argparse
+import ctypes
 import importlib
 import json
 import os
@@ -152,10 +153,32 @@ def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
+PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent dies
+
+
+def die_with_this_process():
+    """A ``preexec_fn`` for a child that must not outlive this process (Linux, else None): the
+    kernel sends it SIGTERM when this process dies, however it dies (SIGKILL included), so a
+    node never runs on as an orphan on its domain, where the next run would meet it. A node
+    takes SIGTERM as a clean stop (the recorder closes its bag)."""
+    if not sys.platform.startswith('linux'):
+        return None
+    libc = ctypes.CDLL(None, use_errno=True)  # loaded here, not between fork and exec
+    parent = os.getpid()
+
+    def child() -> None:
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+        if os.getppid() != parent:  # died before the prctl: nobody is left to stop this one
+            os._exit(1)
+
+    return child
+
+
 def run(args: argparse.Namespace) -> int:
     """Start the processes, wait for the simulator, stop the others (recorder last).
 
-    SIGTERM is handled as SIGINT: the children are stopped, not orphaned."""
+    SIGTERM is handled as SIGINT: the children are stopped, not orphaned; a bringup that is
+    killed takes them with it (`die_with_this_process`)."""
     p = plan(args)
     order: list[str] = [e for e in ('recorder', 'viewer', 'trajectory', 'disturbance', 'controller', 'allocator',
                                     'simulator') if e in p.ros_args]
@@ -165,6 +188,7 @@ def run(args: argparse.Namespace) -> int:
     log_dir.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ)
     procs: dict[str, subprocess.Popen] = {}
+    with_bringup = die_with_this_process()
     previous = {signal.SIGINT: signal.getsignal(signal.SIGINT),
                 signal.SIGTERM: signal.signal(signal.SIGTERM, _interrupt)}
     try:
@@ -174,7 +198,8 @@ def run(args: argparse.Namespace) -> int:
             # signals blocked for the child until its entry point handles them (auv_control.runtime.stop)
             held = signal.pthread_sigmask(signal.SIG_BLOCK, (signal.SIGINT, signal.SIGTERM))
             try:
-                procs[exe] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env)
+                procs[exe] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env,
+                                              preexec_fn=with_bringup)
             finally:
                 signal.pthread_sigmask(signal.SIG_SETMASK, held)
         code = procs['simulator'].wait(timeout=args.timeout)

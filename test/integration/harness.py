@@ -21,61 +21,79 @@ ROOT = Path(__file__).resolve().parents[2]
 OBSERVER_PROFILE = str(dds_profile_path('early_observer'))
 #: machine-wide: every test process of every checkout claims its ROS domains here
 DOMAIN_LOCKS = Path(tempfile.gettempdir()) / 'auv-test-ros-domains'
-#: the domain ids a test may get: 0 is the default a user's own nodes sit on; above 101 the
-#: DDS ports of a domain reach Linux's ephemeral port range
-DOMAIN_POOL = range(1, 102)
+#: the domain ids a test may get: below 30 are the defaults of a user's own runs (0, the paper
+#: job's 1-6, the warm-up's 29), 100-119 the benchmarks'; above 101 a domain's DDS ports reach
+#: Linux's ephemeral port range
+DOMAIN_POOL = range(30, 100)
 #: s a released domain rests before another test takes it (its processes' last packets)
 DOMAIN_REST = 5.0
 
-_CLAIMED: dict[int, tuple[int, IO[str]]] = {}  # a test's nominal id -> (its domain, the lock held)
+_CLAIMED: dict[int, tuple[int, list[IO[str]]]] = {}  # a test's nominal id -> (its first domain, the locks held)
 
 
-def domain(domain_id: int) -> int:
+def _claim(d: int) -> IO[str] | None:
+    """The lock of domain d, taken without waiting, or None (held elsewhere, or resting)."""
+    claim = open(DOMAIN_LOCKS / f'domain-{d}.lock', 'a+')  # noqa: SIM115 (held until released)
+    try:
+        fcntl.flock(claim, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        claim.close()
+        return None
+    claim.seek(0)
+    released = claim.read().strip()  # the wall time of its last release
+    if released and time.time() - float(released) < DOMAIN_REST:
+        claim.close()
+        return None
+    return claim
+
+
+def domain(domain_id: int, span: int = 1) -> int:
     """The ROS domain a test's nominal id stands for: a free one, claimed for this process.
 
     A test names its domains by small nominal ids; the first use of an id claims the first
-    domain of DOMAIN_POOL that no other process holds (one lock file per domain in
-    DOMAIN_LOCKS, taken without waiting), so two tests of any xdist worker or any checkout
-    never share a domain. The claims are released at the end of each test module
-    (`release_domains`, test/integration/conftest.py)."""
+    ``span`` consecutive domains of DOMAIN_POOL that no other process holds (one lock file per
+    domain in DOMAIN_LOCKS, taken without waiting) and returns the first: a job that puts its
+    runs on the domains after its own (the paper job: ``ROS_DOMAIN_ID + 1 + i``) asks for them
+    all. So two tests of any xdist worker or any checkout never share a domain. The claims are
+    released at the end of each test module (`release_domains`, test/integration/conftest.py)."""
     if domain_id in _CLAIMED:
-        return _CLAIMED[domain_id][0]
+        first, locks = _CLAIMED[domain_id]
+        assert len(locks) >= span, f'nominal domain {domain_id} was claimed with a span of {len(locks)}'
+        return first
     DOMAIN_LOCKS.mkdir(exist_ok=True)
-    for d in DOMAIN_POOL:
-        lock = DOMAIN_LOCKS / f'domain-{d}.lock'
-        claim = open(lock, 'a+')  # noqa: SIM115 (held until released)
-        try:
-            fcntl.flock(claim, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
+    for first in range(DOMAIN_POOL.start, DOMAIN_POOL.stop - span + 1):
+        locks: list[IO[str]] = []
+        for d in range(first, first + span):
+            claim = _claim(d)
+            if claim is None:
+                break
+            locks.append(claim)
+        if len(locks) == span:
+            _CLAIMED[domain_id] = (first, locks)
+            return first
+        for claim in locks:
             claim.close()
-            continue
-        claim.seek(0)
-        released = claim.read().strip()  # the wall time of its last release
-        if released and time.time() - float(released) < DOMAIN_REST:
-            claim.close()  # released a moment ago: let it rest
-            continue
-        _CLAIMED[domain_id] = (d, claim)
-        return d
-    raise RuntimeError(f'every ROS domain of {DOMAIN_POOL} is held by another test process ({DOMAIN_LOCKS})')
+    raise RuntimeError(f'no {span} free ROS domains in {DOMAIN_POOL}: other test processes hold them ({DOMAIN_LOCKS})')
 
 
 def release_domains() -> None:
     """Give back every domain this process claimed (each rests DOMAIN_REST s before reuse)."""
-    for _d, claim in _CLAIMED.values():
-        claim.seek(0)
-        claim.truncate()
-        claim.write(f'{time.time():.3f}')
-        claim.close()
+    for _first, locks in _CLAIMED.values():
+        for claim in locks:
+            claim.seek(0)
+            claim.truncate()
+            claim.write(f'{time.time():.3f}')
+            claim.close()
     _CLAIMED.clear()
 
 
-def ros_env(domain_id: int) -> dict[str, str]:
-    """The environment for ROS processes of one test: own domain, localhost discovery."""
+def ros_env(domain_id: int, span: int = 1) -> dict[str, str]:
+    """The environment for ROS processes of one test: own domain (`domain`), localhost discovery."""
     env = dict(os.environ)
     if env.get(DDS_PROFILE_ENV) == OBSERVER_PROFILE:
         del env[DDS_PROFILE_ENV]  # the test process's own (conftest.py), not the nodes'
     venv = Path(sys.executable).resolve().parent.parent
-    env.update(ROS_DOMAIN_ID=str(domain(domain_id)), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+    env.update(ROS_DOMAIN_ID=str(domain(domain_id, span)), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONPATH=str(ROOT) + os.pathsep + env.get('PYTHONPATH', ''))
     if 'AMENT_PREFIX_PATH' not in env:
         env['AMENT_PREFIX_PATH'] = str(venv)

@@ -34,3 +34,11 @@ def test_a_released_domain_rests_before_another_process_takes_it(monkeypatch):
     assert first not in taken  # released under DOMAIN_REST s ago
     monkeypatch.setattr(harness, 'DOMAIN_REST', 0.0)
     assert domain(7) == first or domain(7) < first  # the lowest free one again, once rested
+
+
+def test_a_span_is_consecutive_free_domains_and_overlaps_no_other_claim():
+    single = domain(20)
+    first = domain(21, span=7)
+    assert not set(range(first, first + 7)) & {single}
+    others = _other_process()
+    assert not set(others) & set(range(first, first + 7))

@@ -23,8 +23,8 @@ def _paper(out, burners: int, *extra: str) -> tuple[subprocess.CompletedProcess,
     t0 = time.monotonic()
     try:
         res = subprocess.run([sys.executable, '-m', 'auv_sim.cli.paper', '--out', str(out),
-                              '--duration', str(DURATION), *extra], env=ros_env(30), cwd=ROOT, capture_output=True,
-                             text=True, timeout=1800)
+                              '--duration', str(DURATION), *extra], env=ros_env(30, span=7), cwd=ROOT,
+                             capture_output=True, text=True, timeout=1800)
     finally:
         for b in procs:
             b.kill()
