@@ -29,10 +29,22 @@ EXECUTABLES = {
 }
 
 
+def hide_unused_coverage() -> None:
+    """In a process that does not measure coverage (the package not imported yet: coverage's
+    own start-up, its .pth with COVERAGE_PROCESS_START, imports it first), make ``import
+    coverage`` fail. numba imports coverage, when it is installed, only to report the lines
+    it compiles to a running measurement (numba.misc.coverage_support); that import was
+    0.04 CPU s of every node process (the controller module's import, 5 runs alternating,
+    medians 0.83 and 0.87 CPU s). test_entry checks that numba then sees no coverage."""
+    if 'coverage' not in sys.modules:
+        sys.modules['coverage'] = None  # type: ignore[assignment]  # Python's mark of a blocked import
+
+
 def run_module(module_name: str, args: list[str] | None = None) -> int:
     """Install the signal handlers, import the node module and run its ``main(args)``
     (``args`` default: sys.argv)."""
     STOP.install()
+    hide_unused_coverage()
     try:
         module = importlib.import_module(module_name)
     except BaseException:

@@ -228,6 +228,8 @@ def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
     """Create every node with cli_args and spin them until the simulator is done; SIGINT or
     SIGTERM end the run cleanly (exit 130), the recorder (first created) closes last."""
     STOP.install()
+    from auv_control.runtime.entry import hide_unused_coverage
+    hide_unused_coverage()
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions

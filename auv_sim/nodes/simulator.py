@@ -133,6 +133,7 @@ class SimulatorNode(Node):
         self.create_subscription(Vector3Stamped, 'disturbance/current', self._on_current, QOS_DATA_IN)
         tick = self.period if self.mode == 'realtime' else 0.05
         self.create_timer(tick, self._on_timer)
+        self.start_gate.observe()  # its settle, like discovery, runs while the kernels load
         # step 0's kernels and a step's, while discovery runs: a compile holds step 0 (kernel_load)
         load_kernels(self, 'the plant and sensors', lambda: warm_kernels(self))
         self.get_logger().info(f'{self.mode} simulation of {self.nominal.name}, scenario '
@@ -249,8 +250,7 @@ class SimulatorNode(Node):
         if self.done:
             return
         if not self.started:
-            names = {n for n, _ in self.get_node_names_and_namespaces()}
-            if all(n in names for n in self.wait_for) and self.start_gate.ready():
+            if self.start_gate.ready(self.wait_for):
                 self.started = True
                 self._publish_step()
                 self._status()

@@ -50,20 +50,22 @@ class StartGate:
         self.said_loading: set[str] = set()
         self.sub_reports = node.create_subscription(String, MATCHED_TOPIC, self._on_report, QOS_REPORTS)
 
-    def ready(self) -> bool:
-        """True once the outputs have matched, the graph has settled and the recorders have
-        caught up (every report), or MATCH_TIMEOUT wall s after the first call."""
-        node, now = self.node, time.monotonic()
+    def ready(self, wait_for: Sequence[str] = ()) -> bool:
+        """True once every node of ``wait_for`` is in the graph, the outputs have matched, the
+        graph has settled and the recorders have caught up (every report), or MATCH_TIMEOUT
+        wall s after the first call that found every node of ``wait_for``."""
+        self.observe()  # while the names are awaited too: the settle runs meanwhile
+        node = self.node
+        names = {n for n, _ in node.get_node_names_and_namespaces()}
+        if not all(n in names for n in wait_for):
+            return False
+        now = time.monotonic()
         if self.match_since is None or self.loading:
             self.match_since = now
         for name in sorted(n for n, since in self.loading.items() if now - since >= SAY_LOADING):
             if name not in self.said_loading:  # a compile, not a load from the cache
                 self.said_loading.add(name)
                 node.get_logger().info(f'step 0 waits for {name}: it is still loading its numba kernels')
-        graph = tuple(sorted((t, node.count_publishers(t), node.count_subscribers(t))
-                             for t, _ in node.get_topic_names_and_types()))
-        if graph != self.graph_seen:
-            self.graph_seen, self.graph_since = graph, now
         matched = all(p.get_subscription_count() >= node.count_subscribers(p.topic_name) for p in self.pubs)
         if matched and now - self.graph_since >= START_SETTLE and self._reports_matched():
             return True
@@ -71,6 +73,18 @@ class StartGate:
             node.get_logger().warn(f'starting although the graph did not settle within {MATCH_TIMEOUT} s')
             return True
         return False
+
+    def observe(self) -> None:
+        """Look at the graph (topics, publisher and subscriber counts): START_SETTLE counts from
+        its last change seen. Called by `ready` (every tick of the simulator's start-up, while
+        it still awaits names too) and by the simulator once its own endpoints exist, before its
+        kernels load, so that the settle runs while it loads and waits. The counts only grow at
+        start-up: a graph seen the same twice did not change in between."""
+        node = self.node
+        graph = tuple(sorted((t, node.count_publishers(t), node.count_subscribers(t))
+                             for t, _ in node.get_topic_names_and_types()))
+        if graph != self.graph_seen:
+            self.graph_seen, self.graph_since = graph, time.monotonic()
 
     def _on_report(self, msg: String) -> None:
         try:

@@ -19,7 +19,13 @@ group (`auv_control.runtime.warmup.kernel_group`). Marks:
 * ``first_wrench``: the first non-failsafe message on ``controller/wrench`` (the first control step);
 * ``exit``: the process ends (what numba loaded after the last mark);
 * ``pub TOPIC``, ``recv TOPIC``: the first message published, or taken by a subscription, on
-  each topic (where a start waits for discovery; not phases of the breakdown).
+  each topic (where a start waits for discovery; not phases of the breakdown);
+* ``kernels NODE``, ``kernels NODE done``: a node's `load_kernels` begins and ends (numba's
+  cache loads of its per-message kernels; a compile after an edit);
+* the simulator's start-up handshake (`auv_sim.nodes.start_gate`): ``graph`` (the first
+  ``StartGate.ready`` call that found every awaited node in its graph: their names discovered),
+  ``report NODE loading`` and ``report NODE`` (the first report of each kind from each node),
+  ``gate`` (``ready`` returned True: step 0 goes out).
 
 The wrappers only time calls; they change no argument and no result.
 """
@@ -187,9 +193,42 @@ def _patch(name: str, module, trace: _Trace) -> None:
             return publish(self, msg)
 
         module.Publisher.publish = traced_publish
+    elif name == 'auv_control.nodes.kernel_load':  # before the node modules import it by name
+        load_kernels = module.load_kernels
+
+        def traced_load_kernels(node, *a, **k):
+            trace.mark(f'kernels {node.get_name()}')
+            try:
+                return load_kernels(node, *a, **k)
+            finally:
+                trace.mark(f'kernels {node.get_name()} done')
+
+        module.load_kernels = traced_load_kernels
+    elif name == 'auv_sim.nodes.start_gate':
+        ready, on_report = module.StartGate.ready, module.StartGate._on_report
+
+        def traced_ready(self, *a, **k):
+            out = ready(self, *a, **k)
+            if self.match_since is not None:  # set once every awaited node is in the graph
+                trace.mark('graph')
+            if out:
+                trace.mark('gate')
+            return out
+
+        def traced_on_report(self, msg):
+            try:
+                body = json.loads(msg.data)
+                trace.mark(f'report {body["node"]}' + (' loading' if body.get('loading') else ''))
+            except Exception:  # noqa: BLE001 - a trace must not break the node
+                pass
+            return on_report(self, msg)
+
+        module.StartGate.ready = traced_ready
+        module.StartGate._on_report = traced_on_report
 
 
-_PATCHED = ('numba.core.event', 'rclpy', 'rclpy.experimental', 'rclpy.executors', 'rclpy.node', 'rclpy.publisher')
+_PATCHED = ('numba.core.event', 'rclpy', 'rclpy.experimental', 'rclpy.executors', 'rclpy.node', 'rclpy.publisher',
+            'auv_control.nodes.kernel_load', 'auv_sim.nodes.start_gate')
 
 
 class _PatchingLoader:
