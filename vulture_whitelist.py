@@ -57,3 +57,5 @@ _.pytest_runtest_setup
 _.pytest_runtest_protocol
 _.nextitem
 _.pytestmark
+# pytest: an autouse fixture runs by its scope, never named by a test (test/integration/conftest.py)
+_._module_domains
