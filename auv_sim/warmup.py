@@ -65,8 +65,9 @@ def warm_allocation() -> None:
 
 def warm_closed_loop() -> None:
     """The nodes' step functions over every scenario's vehicle, controller and estimator: the
-    controller step (`auv_control.control.step`), allocation (both paths), the plant and sensors (the
-    headless loop `simulate` is the batch core: `warm_batch`)."""
+    controller step (`auv_control.control.step`), allocation (both paths), the plant and sensors, the
+    simulator's plant period (`auv_sim.plant.plant.plant_period`; the headless loop `simulate` is
+    the batch core: `warm_batch`)."""
     from auv_control.allocation.allocator import Allocator
     from auv_control.config.params import CONTROLLER_TYPES, EstimatorParams, params_from_flat
     from auv_control.control.law import GainTable
@@ -74,7 +75,7 @@ def warm_closed_loop() -> None:
     from auv_control.control.step import EstimatorState, Sample, controller_step
     from auv_control.estimation.estimator import depth_from_pressure
     from auv_control.model.vehicle import load_vehicle
-    from auv_sim.plant.plant import initial_state, plant_dynamics, plant_step, specific_force
+    from auv_sim.plant.plant import initial_state, plant_dynamics, plant_period, plant_step, specific_force
     from auv_sim.plant.sensors import NoiseStream, SensorNoise, imu_reading, pressure_reading
     from auv_sim.scenario import load_scenario
     noise, rng = SensorNoise(), NoiseStream(0)
@@ -102,6 +103,8 @@ def warm_closed_loop() -> None:
                     x = plant_step(x, v, alloc.B @ res.thrust, 0.005)
         alloc.allocate(np.full(6, 1e3))  # bounded path
         _warm_hardware(th, x, rng)
+        plant_period(x, np.zeros(th.n), v, alloc.B, th, np.zeros(th.n, dtype=bool), np.ones(th.n), np.zeros(6),
+                     np.zeros(3), 0.01, 2)  # the simulator's plant period
 
 
 def _warm_hardware(th, x, rng) -> None:

@@ -40,6 +40,7 @@ GROUPS = (('batch core', 'auv_sim.batch.kernels', ('',)),
           ('disturbance', 'auv_sim.plant.kernels', ('push', 'wave', 'ou_step', 'gauss_markov')),
           ('thrusters', 'auv_sim.plant.kernels', ('thrust', 'lag')),
           ('plant', 'auv_sim.plant.kernels', ('',)),
+          ('plant period (thruster lag, B u + d, RK4 substeps)', 'auv_sim.plant.period_kernels', ('',)),
           ('plant profile (sensor and thruster chains)', 'auv_sim.plant.realism_kernels', ('',)),
           ('elementary functions', 'auv_control.model.vecmath', ('',)),
           ('lane views', 'auv_control.runtime.lanes', ('',)))

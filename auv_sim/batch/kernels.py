@@ -4,7 +4,8 @@ written once. `run_tile_k`
 runs, per control period: sensors (with the plant profile's sensor stages), the controller
 step (the one the controller node runs: `auv_control.control.step_kernels.controller_step_t`),
 constrained allocation, the log, the profile's thruster chain (`auv_sim.plant.realism_kernels`), and
-the plant over the period (disturbances, thruster lag, RK4 substeps). The disturbances are
+the plant over the period (disturbances, then `auv_sim.plant.period_kernels.plant_substeps_t`:
+thruster lag, RK4 substeps). The disturbances are
 those of the node suite's disturbance node (`auv_sim.nodes.disturbance`), which the lockstep
 simulator holds over the period: the wrench of pushes and waves at t_k from the state at t_k,
 and the current advanced by one period (not at step 0), both held (zero-order hold) over
@@ -42,14 +43,12 @@ from auv_sim.plant.kernels import (
     lag_gain_k,
     normals_t,
     plant_dynamics_t,
-    plant_step_t,
     pressure_k,
     push_wrench_add,
     specific_force_t,
-    thrust_wrench_t,
-    thruster_lag_t,
     wave_wrench_add,
 )
+from auv_sim.plant.period_kernels import plant_substeps_t
 from auv_sim.plant.realism_kernels import BIAS_ROWS, sensor_chain_t, thruster_chain_t
 
 GIMBAL_TOL_K = GIMBAL_TOL
@@ -162,29 +161,16 @@ def disturbance_l(dist, j, c, k, dt, tile, R3, dw, DW, VC, L):
 @njit(**JIT_INLINE)
 def plant_period_t(c, k, loop, tile, par, dist, thr, cmd, gain, alive, scratch, L):
     """The plant over [t_k, t_k + dt]: the period's disturbances (`disturbance_l`, held over
-    it), then loop.substeps RK4 steps of thruster lag towards cmd, thrust wrench plus the
-    disturbance wrench, RK4 with the current (a stopped vehicle keeps its state)."""
+    it), then loop.substeps steps of thruster lag towards cmd, thrust wrench plus the
+    disturbance wrench, RK4 with the current (`plant_substeps_t`, the simulator node's plant
+    period; a stopped vehicle keeps its state)."""
     THN, VC, Z3, XN, KS, R3, dw, DW = scratch
-    h = loop.dt / loop.substeps
-    X, Y = lane_rows(tile.X, 13, L), lane_rows(XN, 13, L)
-    TT, D6 = lane_rows(tile.TT, 6, L), lane_rows(DW, 6, L)
     VC[:] = 0.0
     for j in range(L):
         if dist.HAS[j]:
             disturbance_l(dist, j, c, k, loop.dt, tile, R3, dw, DW, VC, L)
-    for _ in range(loop.substeps):
-        thruster_lag_t(tile.TH, cmd, thr.f_min, thr.f_max, gain, thr.failed, THN, L)
-        tile.TH[:] = THN
-        thrust_wrench_t(thr.B, tile.TH, tile.TT, L)
-        for j in range(L):
-            if dist.HAS[j]:
-                for i in range(6):
-                    TT[i, j] = TT[i, j] + D6[i, j]
-        plant_step_t(tile.X, par.PVP, tile.TT, h, VC, Z3, XN, KS, L)
-        for i in range(13):
-            for j in range(L):
-                if alive[j]:
-                    X[i, j] = Y[i, j]
+    plant_substeps_t(loop.dt, loop.substeps, tile.X, tile.TH, tile.TT, par.PVP, thr.B, thr.f_min, thr.f_max, gain,
+                     thr.failed, cmd, dist.HAS, DW, VC, alive, (THN, Z3, XN, KS), L)
 
 
 @njit(**JIT)

@@ -64,10 +64,9 @@ from auv_sim.nodes.sim_messages import (
 from auv_sim.nodes.start_gate import StartGate
 from auv_sim.nodes.warm import warm_kernels
 from auv_sim.plant.hardware import Hardware
-from auv_sim.plant.plant import P, Q, initial_state, plant_dynamics, plant_step, specific_force
+from auv_sim.plant.plant import P, Q, initial_state, plant_dynamics, plant_period, specific_force
 from auv_sim.plant.realism import draw_plant, heading_noise, plant_thrusters, sensor_noise
 from auv_sim.plant.sensors import NoiseStream, imu_reading, pressure_reading
-from auv_sim.plant.thrusters import thruster_step
 from auv_sim.scenario import load_scenario
 
 FLUSH_TIMEOUT = 2.0   # wall s the end of a run waits for the last messages to be acknowledged
@@ -293,16 +292,14 @@ class SimulatorNode(Node):
             self._advance()
 
     def _advance(self) -> None:
-        th = self.plant_thrusters
-        h = self.period / self.substeps
         x = self.x
         try:
             with np.errstate(all='ignore'):
                 target = self.hardware.thrust_targets(self.cmd, self.k)  # the profile's thruster chain
-                for _ in range(self.substeps):
-                    self.thrust = thruster_step(self.thrust, target, th, h, self.failed)
-                    self.tau_total = self.B @ self.thrust + self.dist
-                    x = plant_step(x, self.plant, self.tau_total, h, self.current)
+                # the batch core's plant period: substeps of thruster lag, B u + d, RK4 with the current
+                x, self.thrust, self.tau_total = plant_period(x, self.thrust, self.plant, self.B, self.plant_thrusters,
+                                                              self.failed, target, self.dist, self.current,
+                                                              self.period, self.substeps)
             error = '' if np.all(np.isfinite(x)) else 'non-finite state'
         except (ArithmeticError, ValueError, np.linalg.LinAlgError) as err:
             error = f'{type(err).__name__}: {err}'

@@ -6,9 +6,8 @@ import numpy as np
 from auv_control.nodes.common import ns_to_stamp
 from auv_sim.nodes.sim_messages import ground_truth, sensor_messages
 from auv_sim.plant.hardware import Hardware
-from auv_sim.plant.plant import plant_dynamics, plant_step, specific_force
+from auv_sim.plant.plant import plant_dynamics, plant_period, specific_force
 from auv_sim.plant.sensors import NoiseStream, imu_reading, pressure_reading
-from auv_sim.plant.thrusters import thruster_step
 
 
 def warm_step_kernels(sim, advance: bool = False) -> None:
@@ -17,13 +16,13 @@ def warm_step_kernels(sim, advance: bool = False) -> None:
     and a noise stream of their own, results discarded, nothing of ``sim`` changed; without
     and with a current."""
     th = sim.nominal.thrusters
-    hardware, rng, h = Hardware(sim.profile, sim.period, th), NoiseStream(0), sim.period / sim.substeps
+    hardware, rng = Hardware(sim.profile, sim.period, th), NoiseStream(0)
     for current in (None, np.zeros(3)):
         tau, x = np.zeros(6), sim.x
         if advance:
-            thrust = thruster_step(np.zeros(th.n), hardware.thrust_targets(np.zeros(th.n), 0), th, h, sim.failed)
-            tau = sim.B @ thrust
-            x = plant_step(sim.x, sim.plant, tau, h, current)
+            x, _thrust, tau = plant_period(sim.x, np.zeros(th.n), sim.plant, sim.B, sim.plant_thrusters, sim.failed,
+                                           hardware.thrust_targets(np.zeros(th.n), 0), np.zeros(6), current,
+                                           sim.period, sim.substeps)
         f_sp = specific_force(sim.plant, x, plant_dynamics(0.0, x, sim.plant, tau, current))
         imu = imu_reading(x, f_sp, sim.noise, rng, sim.heading_sd)
         pressure = pressure_reading(x[2], sim.plant.rho, sim.plant.gravity, sim.noise.pressure, rng)

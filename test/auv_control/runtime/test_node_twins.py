@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from auv_control.allocation.allocator import allocation_matrix
 from auv_control.config.params import AXES, params_from_flat
 from auv_control.control import law_kernels as CK
 from auv_control.control.law import GainTable, initial_state
@@ -14,6 +15,7 @@ from auv_control.runtime.jit import _ORIGINAL_GLOBALS, is_node_twin
 from auv_sim.batch import core as batch
 from auv_sim.batch import kernels as batch_kernels
 from auv_sim.plant import kernels as SK
+from auv_sim.plant import period_kernels as PK
 
 
 def _original(module, name):
@@ -22,6 +24,7 @@ def _original(module, name):
 
 def test_public_functions_call_the_twins_and_the_batch_core_the_originals():
     assert is_node_twin(SK.plant_step_into) and is_node_twin(CK.control_step_into)
+    assert is_node_twin(PK.plant_period_into) and not is_node_twin(PK.plant_substeps_t)
     assert not is_node_twin(_original(SK, 'plant_step_into'))
     for name, value in {**vars(batch), **vars(batch_kernels)}.items():
         if hasattr(value, 'py_func'):
@@ -45,6 +48,23 @@ def test_plant_step_twin_is_bit_identical_to_the_inlined_kernel():
         twin(x, v.pv, tau, 0.005, v_c, np.zeros(3), a, np.empty(52))
         orig(x, v.pv, tau, 0.005, v_c, np.zeros(3), b, np.empty(52))
         assert a.tobytes() == b.tobytes()
+
+
+def test_plant_period_twin_is_bit_identical_to_the_inlined_kernel():
+    v = load_vehicle('leonard')
+    n = v.thrusters.n
+    B = np.ascontiguousarray(allocation_matrix(v.thrusters.positions, v.thrusters.directions))
+    lim, tc = np.full(n, 50.0), np.full(n, 0.1)
+    failed = np.zeros(n, dtype=bool)
+    rng = np.random.default_rng(10)
+    twin, orig = PK.plant_period_into, _original(PK, 'plant_period_into')
+    for x, tau, v_c in _states(rng, 100):
+        target, outs = rng.normal(size=n) * 60.0, []
+        for f in (twin, orig):
+            xs, thrust, total = x.copy(), np.zeros(n), np.empty(6)
+            f(0.01, 2, xs, thrust, total, v.pv, B, -lim, lim, tc, failed, target, tau, v_c)
+            outs.append((xs, thrust, total))
+        assert all(a.tobytes() == b.tobytes() for a, b in zip(*outs, strict=True))
 
 
 def test_control_step_and_estimation_twins_are_bit_identical_to_the_inlined_kernels():
