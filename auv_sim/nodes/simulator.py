@@ -15,8 +15,9 @@ Real time: integrate on a wall timer with the latest command (failsafe ones incl
 
 A malformed thrust command is rejected and counted (the last accepted one stays); a
 non-finite plant state stops the node with exit code 1 (docs/interfaces.md). The plant
-profile (docs/realism.md) runs on the batch core's kernels (`auv_sim.plant.hardware`) and noise
-stream, so a lockstep run and `auv_sim.batch.closed_loop.simulate` agree on the same inputs.
+period (`auv_sim.plant.period_kernels`) and the plant profile (docs/realism.md) run on the batch
+core's kernels (`auv_sim.plant.hardware`) and noise stream, so a lockstep run and
+`auv_sim.batch.closed_loop.simulate` agree on the same inputs.
 """
 from __future__ import annotations
 
