@@ -232,8 +232,7 @@ def model_wrench_into(pv, eta, eta_dot, a, out, w):
 
 
 # --- the control law, one function per equation --------------------------------------------
-# Lane kernels (``*_t``) as in `auv_control.model.dynamics_kernels`: lane arrays hold L vehicles, component i of
-# vehicle j at i * L + j (the index ij below); the single-vehicle kernels call them with L = 1.
+# Lane kernels as above: component i of vehicle j at i * L + j (the index ij below).
 
 @njit(**JIT_INLINE)
 def gains_of(G):
@@ -314,35 +313,37 @@ def saturate_s(t, limit):
 
 @njit(**JIT_INLINE)
 def gsta_step_t(law, ref, eta_dot, state, nxt, inner, a, dt, adapt, L):
-    """Sliding surface [P eq. 15], GSTA output [P eq. 12] with k2 of k1 [P eq. 14], and, when
-    adapt, the k1 law of the lane's controller and the lambda integral [P eq. 12]; a = the
-    desired eta_ddot = eta_d_ddot + Lambda e_dot - v (input of eq. 11). inner.e holds e."""
+    """The GSTA lanes only (IAGSTA, AGSTA, GSTA codes): sliding surface [P eq. 15], GSTA output [P
+    eq. 12] with k2 of k1 [P eq. 14], and, when adapt, the k1 law of the lane's controller and the
+    lambda integral [P eq. 12]; a = the desired eta_ddot = eta_d_ddot + Lambda e_dot - v (input of
+    eq. 11). inner.e holds e. A PID lane's a, internals, next state: untouched (`pid_step_t`)."""
     g, mask, code = law.gains, law.mask, law.code
     for i in range(6):
         m = mask[i]
         for j in range(L):
-            ij = i * L + j  # axis i of vehicle j
-            e = inner.e[ij]
-            e_dot = ref.eta_d_dot[ij] - eta_dot[ij] if m else 0.0
-            sigma = sliding_surface_s(e, e_dot, g.Lambda[ij])                          # [P eq. 15]
-            k1, lambda_ = state.k1[ij], state.lambda_[ij]
-            k2 = k2_of_k1_s(k1, g.eps[ij], g.beta[ij])                                 # [P eq. 14]
-            v = gsta_output_s(sigma, k1, lambda_, g.mu1[ij], g.mu2[ij])                    # [P eq. 12]
-            k1_next, lambda_next = k1, lambda_
-            if adapt:
-                rate = k1_rate_s(code[j], sigma, k1, g.omega[ij], g.varsigma[ij], g.mu[ij], g.k_min[ij],
-                                 g.eta_bar[ij])                                        # [P eqs. 13, 43]
-                k1_next = k1_step_s(k1, rate, dt, g.k_max[ij]) if m else k1
-                lambda_next = lambda_ + dt * lambda_rate_s(sigma, k2, g.mu1[ij], g.mu2[ij]) if m else 0.0
-            inner.sigma[ij], inner.k1[ij], inner.k2[ij], inner.lambda_[ij], inner.v[ij] = sigma, k1, k2, lambda_, v
-            a[ij] = ref.eta_d_ddot[ij] + g.Lambda[ij] * e_dot - v if m else 0.0
-            nxt.k1[ij], nxt.lambda_[ij], nxt.integral[ij] = k1_next, lambda_next, state.integral[ij]
+            if code[j] != PID:
+                ij = i * L + j  # axis i of vehicle j
+                e = inner.e[ij]
+                e_dot = ref.eta_d_dot[ij] - eta_dot[ij] if m else 0.0
+                sigma = sliding_surface_s(e, e_dot, g.Lambda[ij])                      # [P eq. 15]
+                k1, lambda_ = state.k1[ij], state.lambda_[ij]
+                k2 = k2_of_k1_s(k1, g.eps[ij], g.beta[ij])                             # [P eq. 14]
+                v = gsta_output_s(sigma, k1, lambda_, g.mu1[ij], g.mu2[ij])            # [P eq. 12]
+                k1_next, lambda_next = k1, lambda_
+                if adapt:
+                    rate = k1_rate_s(code[j], sigma, k1, g.omega[ij], g.varsigma[ij], g.mu[ij], g.k_min[ij],
+                                     g.eta_bar[ij])                                    # [P eqs. 13, 43]
+                    k1_next = k1_step_s(k1, rate, dt, g.k_max[ij]) if m else k1
+                    lambda_next = lambda_ + dt * lambda_rate_s(sigma, k2, g.mu1[ij], g.mu2[ij]) if m else 0.0
+                inner.sigma[ij], inner.k1[ij], inner.k2[ij], inner.lambda_[ij], inner.v[ij] = sigma, k1, k2, lambda_, v
+                a[ij] = ref.eta_d_ddot[ij] + g.Lambda[ij] * e_dot - v if m else 0.0
+                nxt.k1[ij], nxt.lambda_[ij], nxt.integral[ij] = k1_next, lambda_next, state.integral[ij]
 
 
 @njit(**JIT_INLINE)
 def pid_step_t(law, ref, eta_dot, state, nxt, inner, a, dt, adapt, L):
-    """For the PID lanes: a = `pid_s` (in place of the GSTA's), the PID integral advanced when
-    adapt; the GSTA internals zeroed, k1 and lambda kept."""
+    """The PID lanes only: sliding surface [P eq. 15] (logged), a = `pid_s`, the PID integral advanced
+    when adapt; GSTA internals 0, k1 and lambda kept. A GSTA lane's outputs: untouched (`gsta_step_t`)."""
     g, mask, code = law.gains, law.mask, law.code
     for i in range(6):
         m = mask[i]
@@ -355,6 +356,7 @@ def pid_step_t(law, ref, eta_dot, state, nxt, inner, a, dt, adapt, L):
                 if adapt:
                     integral = pid_integral_step_s(integral, e, dt, g.i_max[ij])
                 a[ij] = pid_s(e, e_dot, integral, g.kp[ij], g.ki[ij], g.kd[ij]) if m else 0.0
+                inner.sigma[ij] = sliding_surface_s(e, e_dot, g.Lambda[ij])            # [P eq. 15]
                 inner.k1[ij], inner.k2[ij], inner.lambda_[ij], inner.v[ij] = 0.0, 0.0, 0.0, 0.0
                 nxt.k1[ij], nxt.lambda_[ij], nxt.integral[ij] = state.k1[ij], state.lambda_[ij], integral
 
@@ -364,9 +366,11 @@ def control_step_t(law, ref, eta, eta_dot, state, nxt, out, dt, adapt, trig_read
     """One control step of L vehicles, per axis masked (records: `ControlLaw`, `ReferenceSample`,
     `LawState` state -> nxt, `LawOut` out; trig_ready: out.trig holds `euler_trig_t` of eta):
 
-    e (`tracking_error_t`) -> GSTA with the lane's gain law (`gsta_step_t`) or PID (`pid_step_t`)
-    -> wrench: tau = eq. 11 on the nominal model (GSTA) or J^T a (PID) -> `saturate_s`.
-    """
+    e (`tracking_error_t`) -> the lane's law: GSTA with the lane's gain law (`gsta_step_t`) or
+    PID (`pid_step_t`), each writing a, the internals and the next state of its own lanes only
+    (the lane's controller code picks it: the calls commute) -> wrench: eq. 11 on every lane,
+    branch-free, then J^T a in its place on a PID lane (a per-lane choice inside eq. 11's loop
+    cost 7-10 % of the one-vehicle step) -> `saturate_s`."""
     inner, tau, a, trig = out.inner, out.tau, out.a, out.trig
     tracking_error_t(law.mask, ref.eta_d, eta, inner.e, L)
     gsta_step_t(law, ref, eta_dot, state, nxt, inner, a, dt, adapt, L)
