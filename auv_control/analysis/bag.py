@@ -43,16 +43,16 @@ from typing import Any
 import numpy as np
 
 from auv_control.analysis.bag_format import COUNTS_KEY, PROVENANCE_TOPIC, RUN_STATUS_KEY, STATUS_TOPIC
+from auv_control.analysis.cdr_columns import Group, columns
 from auv_control.analysis.mcap_io import BagMessage, custom_data, decode, mcap_files, read_mcap, read_messages
 from auv_control.analysis.provenance import provenance, provenance_of
-from auv_control.analysis.run import NS, Run, Series, Stamps, Vec, Window, format_times, sample_reference
+from auv_control.analysis.run import NS, Mat, Run, Series, Stamps, Vec, Window, format_times, sample_reference
 from auv_control.analysis.run_facts import (
     FAILSAFE_FRAME,
     answered_twice,
     controller_events,
     controller_label,
     failsafe_stamps,
-    stamp_ns,
 )
 from auv_control.errors import BagError
 from auv_control.model.kinematics import euler_from_quat
@@ -85,51 +85,84 @@ def _find_topic(present: Iterable[str], rel: str, warnings: list[str]) -> str | 
     return cands[0] if cands else None
 
 
-def _sorted_unique(stamps: list[int], rows: list[Any]) -> tuple[Stamps, list[Any]]:
-    """Sort by stamp (stable) and keep the last sample of each stamp."""
-    s = np.asarray(stamps, dtype=np.int64)
-    order = np.argsort(s, kind='stable')
-    s = s[order]
+def _sorted_unique(stamps: Stamps) -> tuple[Stamps, np.ndarray]:
+    """Sort by stamp (stable) and keep the last sample of each stamp: (stamps, row indices)."""
+    order = np.argsort(stamps, kind='stable')
+    s = stamps[order]
     keep = np.ones(s.size, dtype=bool)
     keep[:-1] = s[1:] != s[:-1]
-    idx = order[keep]
-    return s[keep], [rows[i] for i in idx]
+    return s[keep], order[keep]
 
 
-def _xyz(v: Any) -> list[float]:
-    return [float(v.x), float(v.y), float(v.z)]
+def _ns(sec: np.ndarray, nanosec: np.ndarray) -> Stamps:
+    return sec.astype(np.int64) * NS + nanosec.astype(np.int64)
 
 
-def _euler(q: Any) -> Vec:
-    return euler_from_quat(np.array([q.w, q.x, q.y, q.z]))
+def _stamps(groups: list[Group], n: int) -> Stamps:
+    """Header stamps (int ns) of a topic's rows, in row order."""
+    s = np.empty(n, dtype=np.int64)
+    for idx, m in groups:
+        s[idx] = _ns(m.header.stamp.sec, m.header.stamp.nanosec)
+    return s
 
 
-def _vec6_series(msgs: list[Any], get: Any) -> Series:
-    if not msgs:
+def _gather(groups: list[Group], n: int, width: int, get: Any) -> Mat:
+    """(n, width) rows of ``get(columnar message)`` in row order."""
+    out = np.empty((n, width))
+    for idx, m in groups:
+        out[idx] = get(m)
+    return out
+
+
+def _xyz(v: Any) -> Mat:
+    return np.column_stack([v.x, v.y, v.z])
+
+
+def _six(a: Any, b: Any) -> Mat:
+    return np.column_stack([a.x, a.y, a.z, b.x, b.y, b.z])
+
+
+def _wxyz(q: Any) -> Mat:
+    return np.column_stack([q.w, q.x, q.y, q.z])
+
+
+def _euler_rows(q: Any) -> Mat:
+    """Euler angles (k, 3) of columnar quaternions (the scalar kernel per row)."""
+    return np.array([euler_from_quat(r) for r in _wxyz(q)]).reshape(-1, 3)
+
+
+def _vec6_series(groups: list[Group], n: int, get: Any) -> Series:
+    if not n:
         return Series.empty(6)
-    s, rows = _sorted_unique([stamp_ns(m) for m in msgs], msgs)
-    return Series(s, np.array([get(m) for m in rows], dtype=np.float64).reshape(-1, 6))
+    s, idx = _sorted_unique(_stamps(groups, n))
+    return Series(s, _gather(groups, n, 6, get)[idx])
 
 
-def _named_series(msgs: list[Any], attr: str) -> Series:
+def _named_series(groups: list[Group], n: int, attr: str) -> Series:
     """JointState -> Series of ``attr`` (effort/position) aligned by name (NaN if absent)."""
-    if not msgs:
+    if not n:
         return Series.empty(0)
-    s, rows = _sorted_unique([stamp_ns(m) for m in msgs], msgs)
+    s, idx = _sorted_unique(_stamps(groups, n))
+    owner, at = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    for g, (rows, _) in enumerate(groups):
+        owner[rows], at[rows] = g, np.arange(rows.size)
+    kept = owner[idx]
+    _, first = np.unique(kept, return_index=True)
     names: list[str] = []
-    for m in rows:
-        names.extend(n for n in m.name if n not in names)
+    for g in kept[np.sort(first)]:
+        names.extend(n for n in groups[g][1].name if n not in names)
     col = {n: i for i, n in enumerate(names)}
-    values = np.full((len(rows), len(names)), np.nan)
-    for r, m in enumerate(rows):
-        vals = np.asarray(getattr(m, attr), dtype=np.float64)
-        for n, v in zip(m.name, vals, strict=False):
-            values[r, col[n]] = v
+    values = np.full((idx.size, len(names)), np.nan)
+    for g, (_, m) in enumerate(groups):
+        r = np.flatnonzero(kept == g)
+        vals = np.asarray(getattr(m, attr), dtype=np.float64)[at[idx[r]]]
+        for j, name in enumerate(m.name[:vals.shape[1]]):
+            values[r, col[name]] = vals[:, j]
     return Series(s, values, tuple(names))
 
 
-def _internals(msgs: list[Any], warnings: list[str]) -> dict[str, dict[str, tuple[Vec, Vec]]]:
-    series = _named_series(msgs, 'position')
+def _internals(groups: list[Group], n: int, warnings: list[str]) -> dict[str, dict[str, tuple[Vec, Vec]]]:
+    series = _named_series(groups, n, 'position')
     out: dict[str, dict[str, tuple[Vec, Vec]]] = {}
     for i, name in enumerate(series.names):
         quantity, _, axis = name.partition('.')
@@ -141,19 +174,21 @@ def _internals(msgs: list[Any], warnings: list[str]) -> dict[str, dict[str, tupl
     return out
 
 
-def _window(msg: Any) -> Window:
-    t0 = stamp_ns(msg)
-    n = len(msg.points)
-    times = np.empty(n, dtype=np.int64)
-    eta, eta_dot, eta_ddot = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
-    for i, pt in enumerate(msg.points):
-        times[i] = t0 + int(pt.time_from_start.sec) * NS + int(pt.time_from_start.nanosec)
-        tr = pt.transforms[0]
-        eta[i, :3] = _xyz(tr.translation)
-        eta[i, 3:] = _euler(tr.rotation)
-        eta_dot[i] = _xyz(pt.velocities[0].linear) + _xyz(pt.velocities[0].angular)
-        eta_ddot[i] = _xyz(pt.accelerations[0].linear) + _xyz(pt.accelerations[0].angular)
-    return Window(times, eta, eta_dot, eta_ddot)
+def _windows(groups: list[Group], n: int) -> tuple[Window, ...]:
+    """The reference windows with points, in row order."""
+    rows: list[Window | None] = [None] * n
+    for idx, m in groups:
+        if not m.points:
+            continue
+        t0 = _ns(m.header.stamp.sec, m.header.stamp.nanosec)
+        times = np.stack([t0 + _ns(p.time_from_start.sec, p.time_from_start.nanosec) for p in m.points], axis=1)
+        eta = np.stack([np.hstack([_xyz(p.transforms[0].translation), _euler_rows(p.transforms[0].rotation)])
+                        for p in m.points], axis=1)
+        eta_dot = np.stack([_six(p.velocities[0].linear, p.velocities[0].angular) for p in m.points], axis=1)
+        eta_ddot = np.stack([_six(p.accelerations[0].linear, p.accelerations[0].angular) for p in m.points], axis=1)
+        for j, row in enumerate(idx):
+            rows[row] = Window(times[j].copy(), eta[j].copy(), eta_dot[j].copy(), eta_ddot[j].copy())
+    return tuple(w for w in rows if w is not None)
 
 
 def _name(prov: Mapping[str, Any], keys: tuple[str, ...]) -> str | None:
@@ -243,11 +278,13 @@ def read_run(bag_dir: str | Path) -> Run:
     counts = {topic: len(rows) for topic, rows in sorted(messages.items())}
     custom = custom_data(bag, mcap_metadata)
     try:
-        decoded: dict[str, list[Any]] = {}
+        decoded: dict[str, list[Group]] = {}  # columnar messages (analysis.cdr_columns)
+        sizes: dict[str, int] = {}
         found: dict[str, str] = {}
         for key, rel in TOPICS.items():
             topic = _find_topic(messages, rel, warnings)
-            decoded[key] = decode(messages[topic]) if topic else []
+            decoded[key] = columns(messages[topic]) if topic else []
+            sizes[key] = len(messages[topic]) if topic else 0
             if topic:
                 found[key] = topic
             if not topic and key in REQUIRED:
@@ -268,12 +305,17 @@ def read_run(bag_dir: str | Path) -> Run:
         if key not in found:
             continue
         rel = TOPICS[key]
-        dup = answered_twice(decoded[key], messages[found[key]])
+        stamps = _stamps(decoded[key], sizes[key])
+        dup = answered_twice(stamps, messages[found[key]])
         if dup.size:
             twice[rel] = (dup / NS).tolist()
             warnings.append(f'{rel}: {dup.size} stamps answered twice with different contents (the '
                             f'last copy is analysed) at {format_times(twice[rel])}')
-        fs = failsafe_stamps(decoded[key])
+        frames = [''] * sizes[key]
+        for idx, m in decoded[key]:
+            for i in idx:
+                frames[i] = m.header.frame_id
+        fs = failsafe_stamps(stamps, frames)
         if fs.size:
             failsafe[rel] = (fs / NS).tolist()
             warnings.append(f'{rel}: {fs.size} failsafe messages (frame_id {FAILSAFE_FRAME!r}) at '
@@ -287,15 +329,16 @@ def read_run(bag_dir: str | Path) -> Run:
                         f'faults {run_status.get("faults")}, failsafe commands '
                         f'{run_status.get("failsafe_commands")}, watchdog steps {run_status.get("watchdog_steps")})')
 
-    odom = decoded['odometry']
-    if odom:
-        t_ns, odom_rows = _sorted_unique([stamp_ns(m) for m in odom], odom)
-        pose = [m.pose.pose for m in odom_rows]
-        eta = np.array([_xyz(p.position) + list(_euler(p.orientation)) for p in pose]).reshape(-1, 6)
-        nu = np.array([_xyz(m.twist.twist.linear) + _xyz(m.twist.twist.angular) for m in odom_rows]).reshape(-1, 6)
+    odom, n_odom = decoded['odometry'], sizes['odometry']
+    if n_odom:
+        t_ns, keep = _sorted_unique(_stamps(odom, n_odom))
+        pos = _gather(odom, n_odom, 3, lambda m: _xyz(m.pose.pose.position))[keep]
+        quat = _gather(odom, n_odom, 4, lambda m: _wxyz(m.pose.pose.orientation))
+        eta = np.hstack([pos, np.array([euler_from_quat(q) for q in quat[keep]]).reshape(-1, 3)])
+        nu = _gather(odom, n_odom, 6, lambda m: _six(m.twist.twist.linear, m.twist.twist.angular))[keep]
     else:
         t_ns, eta, nu = np.zeros(0, dtype=np.int64), np.zeros((0, 6)), np.zeros((0, 6))
-    windows = tuple(_window(m) for m in decoded['reference'] if len(m.points))
+    windows = _windows(decoded['reference'], sizes['reference'])
     eta_d, off_grid = sample_reference(windows, t_ns)
     if off_grid:
         warnings.append(f'{off_grid} odometry stamps fall between reference grid points '
@@ -304,13 +347,14 @@ def read_run(bag_dir: str | Path) -> Run:
     if uncovered:
         warnings.append(f'{uncovered} odometry stamps are not covered by a reference window (eta_d NaN)')
 
-    def _wrench(m: Any) -> list[float]:
-        return _xyz(m.wrench.force) + _xyz(m.wrench.torque)
+    def _wrench(m: Any) -> Mat:
+        return _six(m.wrench.force, m.wrench.torque)
 
     name = bag.name if bag.is_dir() else bag.stem
-    wrench_ns = [stamp_ns(m) for m in decoded['wrench']]
+    wrench_ns = _stamps(decoded['wrench'], sizes['wrench'])
     label, switches = controller_label(_name(prov, ('controller_type', 'controller')), ctrl_events,
-                                       min(wrench_ns, default=None), max(wrench_ns, default=None))
+                                       int(wrench_ns.min()) if wrench_ns.size else None,
+                                       int(wrench_ns.max()) if wrench_ns.size else None)
     for t, old, new in switches:
         warnings.append(f'controller_type switched from {old} to {new} at {t:.3f} s (/parameter_events)')
     return Run(
@@ -323,11 +367,11 @@ def read_run(bag_dir: str | Path) -> Run:
         eta=eta,
         nu=nu,
         eta_d=eta_d,
-        tau=_vec6_series(decoded['wrench'], _wrench),
-        internals=_internals(decoded['internals'], warnings),
-        thrust=_named_series(decoded['thrust'], 'effort'),
-        thrust_state=_named_series(decoded['thrust_state'], 'effort'),
-        unmet=_vec6_series(decoded['unmet'], _wrench),
+        tau=_vec6_series(decoded['wrench'], sizes['wrench'], _wrench),
+        internals=_internals(decoded['internals'], sizes['internals'], warnings),
+        thrust=_named_series(decoded['thrust'], sizes['thrust'], 'effort'),
+        thrust_state=_named_series(decoded['thrust_state'], sizes['thrust_state'], 'effort'),
+        unmet=_vec6_series(decoded['unmet'], sizes['unmet'], _wrench),
         windows=windows,
         provenance=prov,
         counts=counts,

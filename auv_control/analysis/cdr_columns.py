@@ -19,7 +19,7 @@ group of one). So `columns` returns exactly what rosbags decodes, in columns.
 from __future__ import annotations
 
 from types import SimpleNamespace
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from rosbags.typesys import Stores, get_typestore
@@ -36,6 +36,11 @@ _DTYPES = {'bool': '?', 'byte': 'u1', 'char': 'u1', 'uint8': 'u1', 'int8': 'i1',
 MAX_TEMPLATES = 8
 
 Group = tuple[np.ndarray, Any]  # row indices into the topic, columnar message over those rows
+
+
+def _fields(typename: str) -> list[tuple[str, tuple[int, Any]]]:
+    """(name, (rosbags Nodetype, detail)) of a message type's fields."""
+    return cast(Any, _TYPESTORE.fielddefs)[typename][1]
 
 
 class _Layout:
@@ -80,7 +85,7 @@ def _walk(lay: _Layout, typename: str, obj: Any) -> dict[str, Any]:
     """The layout tree of message ``obj`` of type ``typename``; raises ValueError on a type
     this walk does not handle (wstring)."""
     out: dict[str, Any] = {}
-    for name, (kind, detail) in _TYPESTORE.fielddefs[typename][1]:
+    for name, (kind, detail) in _fields(typename):
         value = getattr(obj, name)
         if kind == _NAME:
             out[name] = _walk(lay, detail, value)
@@ -125,7 +130,7 @@ def _view(tree: Any, rows: np.ndarray) -> Any:
 def as_columns(obj: Any, typename: str) -> Any:
     """One rosbags message as a columnar message of one row."""
     out = {}
-    for name, (kind, detail) in _TYPESTORE.fielddefs[typename][1]:
+    for name, (kind, detail) in _fields(typename):
         value = getattr(obj, name)
         if kind == _NAME:
             out[name] = as_columns(value, detail)

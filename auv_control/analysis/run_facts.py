@@ -20,22 +20,23 @@ def stamp_ns(msg: Any) -> int:
     return int(msg.header.stamp.sec) * NS + int(msg.header.stamp.nanosec)
 
 
-def answered_twice(msgs: Sequence[Any], rows: Sequence[tuple[int, str, bytes]]) -> Stamps:
+def answered_twice(stamps: Stamps, rows: Sequence[tuple[int, str, bytes]]) -> Stamps:
     """Stamps (sorted, int ns) that occur in several messages with different serialized contents.
 
     Args:
-        msgs: Decoded messages with a header.
+        stamps: The messages' header stamps (int ns).
         rows: Their (publish_time, msgtype, CDR bytes), in the same order.
     """
     payloads: dict[int, set[bytes]] = {}
-    for m, row in zip(msgs, rows, strict=True):
-        payloads.setdefault(stamp_ns(m), set()).add(row[2])
+    for s, row in zip(stamps.tolist(), rows, strict=True):
+        payloads.setdefault(s, set()).add(row[2])
     return np.array(sorted(k for k, v in payloads.items() if len(v) > 1), dtype=np.int64)
 
 
-def failsafe_stamps(msgs: Sequence[Any]) -> Stamps:
-    """Sorted distinct stamps (int ns) of messages whose ``header.frame_id`` is 'failsafe'."""
-    return np.array(sorted({stamp_ns(m) for m in msgs if m.header.frame_id == FAILSAFE_FRAME}), dtype=np.int64)
+def failsafe_stamps(stamps: Stamps, frame_ids: Sequence[str]) -> Stamps:
+    """Sorted distinct stamps (int ns) of the messages whose ``header.frame_id`` is 'failsafe'."""
+    return np.array(sorted({s for s, f in zip(stamps.tolist(), frame_ids, strict=True) if f == FAILSAFE_FRAME}),
+                    dtype=np.int64)
 
 
 def controller_events(msgs: Sequence[Any], rows: Sequence[tuple[int, str, bytes]]) -> list[tuple[int, str]]:
