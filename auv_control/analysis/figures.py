@@ -1,9 +1,13 @@
 """Figures of analysed runs: per axis, tracking, error, control effort, gains and the
-power spectrum of tau across runs (matplotlib, no display; ROS-free)."""
+power spectrum of tau across runs (matplotlib, no display; ROS-free), and their writing
+in parallel processes."""
 from __future__ import annotations
 
+import multiprocessing as mp
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -12,7 +16,7 @@ from auv_control.analysis import plots
 from auv_control.analysis.bag import Run
 from auv_control.analysis.report import AXIS_INFO, RunResult, axis_series, run_labels
 
-__all__ = ['figures']
+__all__ = ['figures', 'save_figures']
 
 
 SPECTRUM_FROM = 10.0  # s: the power spectrum of tau is taken after the start-up transient
@@ -61,3 +65,30 @@ def figures(runs: Sequence[Run], results: Sequence[RunResult]) -> dict[str, Figu
             if len(series) > 1:
                 out.update(_axis_figures(f'overlay_{_safe(scenario)}', axis, series))
     return out
+
+
+_TO_SAVE: dict[str, Figure] = {}  # the figures a forked writer inherits (save_figures)
+
+
+def _save_some(names: list[str], root: str) -> None:
+    for name in names:
+        plots.save(_TO_SAVE[name], Path(root) / name)
+
+
+def save_figures(figs: Mapping[str, Figure], root: Path, workers: int = 2) -> None:
+    """Write ``figs`` (relative .png name -> figure) under ``root`` with `plots.save`, split
+    over ``workers`` forked processes (each renders the parent's own Figure objects, so the
+    files are those a serial loop writes); serially where fork is not available."""
+    names = list(figs)
+    if workers < 2 or len(names) < 2 or 'fork' not in mp.get_all_start_methods():
+        for name in names:
+            plots.save(figs[name], root / name)
+        return
+    _TO_SAVE.update(figs)
+    try:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context('fork')) as pool:
+            parts = [pool.submit(_save_some, names[i::workers], str(root)) for i in range(workers)]
+            for part in parts:
+                part.result()
+    finally:
+        _TO_SAVE.clear()

@@ -24,10 +24,9 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from auv_control.analysis import plots
 from auv_control.analysis.bag import read_run
 from auv_control.analysis.comparison import PaperTables, load_comparison, load_paper_tables
-from auv_control.analysis.figures import figures
+from auv_control.analysis.figures import figures, save_figures
 from auv_control.analysis.report import analyze_run
 from auv_control.analysis.statistics import (  # the gain criteria, shared with the Monte Carlo
     GAIN_TAIL,
@@ -328,8 +327,8 @@ def write_report(out: Path, failed: list, walls: dict[str, float], compose: bool
             if (s, c) not in bad and (out / 'bags' / f'{s}_{c}').exists()]
     results = [analyze_run(r) for r in runs]
     tables = paper_tables(results)
-    for name, fig in figures(runs, results).items():
-        plots.save(fig, out / 'figures' / (name if name.endswith('.png') else f'{name}.png'))
+    save_figures({(n if n.endswith('.png') else f'{n}.png'): f for n, f in figures(runs, results).items()},
+                 out / 'figures', workers=min(2, os.cpu_count() or 1))
     for t in tables:
         (out / f'table_{t.key}.csv').write_text(csv_text(t))
     (out / 'results.json').write_text(json_text(results, tables))
