@@ -77,7 +77,7 @@ def _chunk_records(chunk: Chunk) -> list[Any]:
             channel_id, _, log_time, publish_time = _MESSAGE.unpack_from(data, body)
             out.append(_Message(channel_id, log_time, publish_time, data[body + _MESSAGE.size:pos]))
         elif opcode in (Opcode.CHANNEL, Opcode.SCHEMA):
-            sub = ReadDataStream(BytesIO(data[body:pos]))
+            sub = ReadDataStream(BytesIO(data[body:]))  # a string may run past the record, as in mcap's reading
             try:
                 out.append(Channel.read(sub) if opcode == Opcode.CHANNEL else Schema.read(sub))
             except Exception:  # noqa: BLE001 - breakup_chunk raises what mcap says of it

@@ -131,3 +131,22 @@ def test_spectrum_figure_names_each_runs_chatter():
     fig = plots.spectrum_figure('depth', 'N', runs)
     labels = [h.get_label() for h in fig.axes[0].get_lines() if not h.get_label().startswith('_')]
     assert len(labels) == 2 and '0.707 N' in labels[0] and '0.0707 N' in labels[1]
+
+
+@pytest.mark.parametrize('make', [lambda r: tracking_figure('Depth', 'm', 'N', r), lambda r: gains_figure('Yaw', r)])
+def test_save_lays_out_once_and_writes_the_pixels_of_a_plain_savefig(tmp_path, make):
+    from PIL import Image
+
+    from auv_control.analysis.plots import DPI
+    rng = np.random.default_rng(8)
+    t = np.linspace(0.0, 60.0, 3001)
+    runs = [AxisSeries(lab, t, np.sin(t), np.sin(t) + 0.1 * rng.standard_normal(t.size),
+                       40 * rng.standard_normal(t.size), np.cumsum(rng.random(t.size)), rng.random(t.size))
+            for lab in ('IAGSTA', 'AGSTA')]
+    fig = make(runs)
+    engine, dpi = fig.get_layout_engine(), fig.get_dpi()
+    save(fig, tmp_path / 'a.png')
+    assert fig.get_layout_engine() is engine and fig.get_dpi() == dpi  # the figure is left as it was
+    make(runs).savefig(tmp_path / 'b.png', format='png', dpi=DPI)
+    a, b = (np.asarray(Image.open(tmp_path / n)) for n in ('a.png', 'b.png'))
+    assert a.shape == b.shape and np.array_equal(a, b)
