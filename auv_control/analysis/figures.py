@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import re
+import threading
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -78,9 +79,12 @@ def _save_some(names: list[str], root: str) -> None:
 def save_figures(figs: Mapping[str, Figure], root: Path, workers: int = 2) -> None:
     """Write ``figs`` (relative .png name -> figure) under ``root`` with `plots.save`, split
     over ``workers`` forked processes (each renders the parent's own Figure objects, so the
-    files are those a serial loop writes); serially where fork is not available."""
+    files are those a serial loop writes); serially where fork is not available, or where this
+    process runs other threads (a forked child would hold only this one, and any lock another
+    held)."""
     names = list(figs)
-    if workers < 2 or len(names) < 2 or 'fork' not in mp.get_all_start_methods():
+    if (workers < 2 or len(names) < 2 or 'fork' not in mp.get_all_start_methods()
+            or threading.active_count() > 1):
         for name in names:
             plots.save(figs[name], root / name)
         return

@@ -9,19 +9,14 @@ receive time, and ``publish_time``, the header stamp (else the log time). The an
 signals' semantics need; `BagMessage` carries both (file order sorted by log time)."""
 from __future__ import annotations
 
-import struct
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from io import BytesIO
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import yaml
-from mcap.data_stream import ReadDataStream
-from mcap.exceptions import EndOfFile
-from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, Footer, Message, MessageIndex, Metadata, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk, get_chunk_data_stream
+from mcap.records import Channel, Footer, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
 from rosbags.typesys import Stores, get_typestore
 
 from auv_control.errors import BagError
@@ -44,80 +39,6 @@ class RawFile:
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)  # MCAP metadata records
 
 
-class _Message(NamedTuple):
-    """The fields of an MCAP Message record that the readers use."""
-
-    channel_id: int
-    log_time: int
-    publish_time: int
-    data: bytes
-
-
-_RECORD = struct.Struct('<BQ')  # opcode, length
-_MESSAGE = struct.Struct('<HIQQ')  # channel_id, sequence, log_time, publish_time
-
-
-def _chunk_records(chunk: Chunk) -> list[Any]:
-    """The records of a chunk, as mcap's ``breakup_chunk`` gives them (a Message as a
-    `_Message`), read with one ``struct`` call per record instead of mcap's stream objects.
-    A chunk whose records are not exactly laid out (a short or overlong record, a Channel or
-    Schema not filling its length) is left to ``breakup_chunk``, which then says what is wrong."""
-    stream, size = get_chunk_data_stream(chunk)
-    data = stream.read(size)
-    out: list[Any] = []
-    pos = 0
-    while pos < size:
-        if pos + _RECORD.size > size:
-            return breakup_chunk(chunk)
-        opcode, length = _RECORD.unpack_from(data, pos)
-        body, pos = pos + _RECORD.size, pos + _RECORD.size + length
-        if pos > size or (opcode == Opcode.MESSAGE and length < _MESSAGE.size):
-            return breakup_chunk(chunk)
-        if opcode == Opcode.MESSAGE:
-            channel_id, _, log_time, publish_time = _MESSAGE.unpack_from(data, body)
-            out.append(_Message(channel_id, log_time, publish_time, data[body + _MESSAGE.size:pos]))
-        elif opcode in (Opcode.CHANNEL, Opcode.SCHEMA):
-            sub = ReadDataStream(BytesIO(data[body:]))  # a string may run past the record, as in mcap's reading
-            try:
-                out.append(Channel.read(sub) if opcode == Opcode.CHANNEL else Schema.read(sub))
-            except Exception:  # noqa: BLE001 - breakup_chunk raises what mcap says of it
-                return breakup_chunk(chunk)
-            if sub.count != length:
-                return breakup_chunk(chunk)
-    return out
-
-
-class _Reader(StreamReader):
-    """mcap's StreamReader that reads a MessageIndex record's entries (which read_mcap does not
-    use) as one block instead of two ``read8`` calls per message: the same bytes consumed and,
-    on a short file, the same error as ``MessageIndex.read`` (struct.error for a partial 8-byte
-    read, EndOfFile for none); the record it yields has no entries. Overrides mcap's
-    ``_read_record`` (mcap 1.6): should mcap stop calling it, the stock reading applies."""
-
-    def _read_record(self, opcode: int, length: int) -> Any:
-        if opcode != Opcode.MESSAGE_INDEX:
-            return super()._read_record(opcode, length)
-        stream = self._stream
-        channel_id = stream.read2()
-        records_length = stream.read4()
-        wanted = 16 * -(-records_length // 16)  # MessageIndex.read reads (timestamp, offset) pairs up to the length
-        got = len(stream.read(wanted)) if wanted else 0
-        if got < wanted:
-            if got % 8:
-                struct.unpack('<Q', bytes(got % 8))  # the struct.error of the partial read8
-            raise EndOfFile
-        return MessageIndex(channel_id, [])
-
-
-def _records(reader: StreamReader) -> Any:
-    """The records of ``reader`` (made with ``emit_chunks=True``) with chunks broken up."""
-    for rec in reader.records:
-        if isinstance(rec, Chunk):
-            yield from _chunk_records(rec)
-        else:
-            yield rec
-
-
 def read_mcap(path: Path) -> RawFile:
     """Iterate the records of ``path``, stopping at the first broken one."""
     raw = RawFile(size=path.stat().st_size)
@@ -129,20 +50,19 @@ def read_mcap(path: Path) -> RawFile:
     complete = False
     n_records = 0
     with path.open('rb') as f:
-        reader = _Reader(f, emit_chunks=True)
+        reader = StreamReader(f)
         try:
-            for rec in _records(reader):
+            for rec in reader.records:
                 n_records += 1
-                if type(rec) is _Message or isinstance(rec, Message):  # the most frequent first
-                    if rec.channel_id in channels:
-                        topic, msgtype = channels[rec.channel_id]
-                        data = bytes(rec.data)
-                        raw.messages.setdefault(topic, []).append((rec.publish_time, msgtype, data))
-                        raw.order.append((rec.log_time, topic, msgtype, data, rec.publish_time))
-                elif isinstance(rec, Schema):
+                if isinstance(rec, Schema):
                     schemas[rec.id] = rec.name
                 elif isinstance(rec, Channel):
                     channels[rec.id] = (rec.topic, schemas.get(rec.schema_id, ''))
+                elif isinstance(rec, Message) and rec.channel_id in channels:
+                    topic, msgtype = channels[rec.channel_id]
+                    data = bytes(rec.data)
+                    raw.messages.setdefault(topic, []).append((rec.publish_time, msgtype, data))
+                    raw.order.append((rec.log_time, topic, msgtype, data, rec.publish_time))
                 elif isinstance(rec, Metadata):
                     raw.metadata[rec.name] = dict(rec.metadata)
                 elif isinstance(rec, Footer):
