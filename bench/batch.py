@@ -38,16 +38,22 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def one(n: int, steps: int, threads: int, profile: str = 'ideal', lanes: int = 0) -> dict:
-    from auv_control.config.params import params_from_flat
     from auv_sim.scenario import load_scenario
     try:
+        from auv_control.config.params import params_from_flat
         from auv_control.model.vehicle import load_vehicle
         from auv_sim.batch.core import BatchCase, simulate_batch
         from auv_sim.batch.loop import LoopConfig
-    except ImportError:  # a --baseline checkout from before the batch core moved to auv_sim
-        from auv_control.batch import BatchCase, simulate_batch  # type: ignore[no-redef]
-        from auv_control.closed_loop import LoopConfig  # type: ignore[no-redef]
-        from auv_sim.vehicle import load_vehicle  # type: ignore[no-redef]
+    except ImportError:  # a --baseline checkout from before the subpackages
+        from auv_control.params import params_from_flat  # type: ignore[no-redef]
+        try:
+            from auv_control.vehicle import load_vehicle  # type: ignore[no-redef]
+            from auv_sim.batch import BatchCase, simulate_batch  # type: ignore[no-redef]
+            from auv_sim.closed_loop import LoopConfig  # type: ignore[no-redef]
+        except ImportError:  # from before the batch core moved to auv_sim
+            from auv_control.batch import BatchCase, simulate_batch  # type: ignore[no-redef]
+            from auv_control.closed_loop import LoopConfig  # type: ignore[no-redef]
+            from auv_sim.vehicle import load_vehicle  # type: ignore[no-redef]
     sc = load_scenario('nominal')
     v = load_vehicle(sc.vehicle)
     p = params_from_flat({})
