@@ -120,7 +120,8 @@ def mc_seeds(n_seeds: int, scenarios: Sequence[str] = MC_SCENARIOS) -> dict[str,
     sets = load_seed_sets()
     seeds: dict[str, list[int]] = {}
     for sc_name in scenarios:
-        seeds[sc_name] = [load_scenario(sc_name).seed + i for i in range(n_seeds)]
+        first = load_scenario(sc_name).seed  # once: a scenario file is parsed in about 40 ms
+        seeds[sc_name] = [first + i for i in range(n_seeds)]
         check_seeds(seeds[sc_name], 'evaluation', sets, what=f'Monte Carlo of {sc_name} with {n_seeds} seeds')
     return seeds
 
