@@ -23,8 +23,8 @@ from auv_control.estimation.estimator import depth_from_pressure
 from auv_control.model.dynamics import restoring
 from auv_control.model.vehicle import VehicleParams
 
-# Why a sample was rejected (counter keys).
-REASONS = ('non_finite', 'quaternion', 'depth', 'range', 'stamp')
+# Why a sample was rejected (counter keys); 'malformed': bytes that are not the message type.
+REASONS = ('non_finite', 'quaternion', 'depth', 'range', 'stamp', 'malformed')
 SENSORS = ('pressure', 'imu')
 
 

@@ -12,6 +12,7 @@ reached the run length (`duration`), no wrench is the end of the run, not a time
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -25,8 +26,9 @@ from auv_control.allocation.allocator import Allocator
 from auv_control.config.node_params import AllocatorNodeParams
 from auv_control.estimation.validation import guard_thrust
 from auv_control.model.vehicle import load_vehicle
-from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, exit_node, run_node, stamp_to_ns
-from auv_control.nodes.convert import joint_state, wrench_stamped, wrench_to_array
+from auv_control.nodes.cdr import Template, wrench_from
+from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, exit_node, run_node
+from auv_control.nodes.convert import joint_state, wrench_stamped
 from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.match_report import MatchReport, subscribers_matched
 from auv_control.nodes.params_bridge import NodeParams
@@ -55,7 +57,11 @@ class AllocatorNode(Node):
         self.pub_cmd = self.create_publisher(JointState, 'thrusters/command', QOS_DATA)
         self.pub_unmet = self.create_publisher(WrenchStamped, 'allocator/unmet', QOS_DATA)
         self.match_report = MatchReport(self, subscribers_matched((self.pub_cmd, self.pub_unmet)))
-        self.create_subscription(WrenchStamped, 'controller/wrench', self._on_wrench, QOS_DATA_IN)
+        # the loop's messages as bytes (auv_control.nodes.cdr): rclpy's objects cost more than the allocation
+        self.cmd_bytes = {frame: Template(joint_state(self.th.names, 0, effort=np.zeros(self.th.n), frame=frame),
+                                          ('effort',)) for frame in ('', FAILSAFE_FRAME)}
+        self.unmet_bytes = Template(wrench_stamped(np.zeros(6), 0), ('wrench',))
+        self.create_subscription(WrenchStamped, 'controller/wrench', self._on_wrench, QOS_DATA_IN, raw=True)
         self.create_timer(TICK, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.started = False
         load_kernels(self, 'the allocation', self._warm_kernels)  # while discovery runs
@@ -92,13 +98,15 @@ class AllocatorNode(Node):
                                    f'from the wrench after t={self.last_stamp * 1e-9:.3f} s')
         self.failed, self.alloc = failed, alloc
 
-    def _on_wrench(self, msg: WrenchStamped) -> None:
-        tau = wrench_to_array(msg.wrench)
-        if not np.all(np.isfinite(tau)):
+    def _on_wrench(self, data: bytes) -> None:
+        got = wrench_from(data)
+        if got is None or not all(map(math.isfinite, got[2])):
             self.rejected += 1
-            self.get_logger().warn(f'non-finite wrench rejected ({self.rejected} so far)',
-                                   throttle_duration_sec=1.0)
+            self.get_logger().warn(f'{"malformed" if got is None else "non-finite"} wrench rejected '
+                                   f'({self.rejected} so far)', throttle_duration_sec=1.0)
             return
+        t_ns, frame, values = got
+        tau = np.array(values)
         if not self.started:
             self.started = True
             self.match_report.stop()  # step 0 is out: the start-up handshake is over
@@ -116,14 +124,11 @@ class AllocatorNode(Node):
         if not ok:
             self.guarded += 1
             self.get_logger().error(f'thrust command guarded ({self.guarded} so far)', throttle_duration_sec=1.0)
-        t_ns = stamp_to_ns(msg.header.stamp)
         self.last_stamp = max(self.last_stamp, t_ns)
-        cmd = joint_state(self.th.names, t_ns, effort=u)
-        if msg.header.frame_id == FAILSAFE_FRAME:
-            cmd.header.frame_id = FAILSAFE_FRAME
-            self.failsafe += 1
-        self.pub_cmd.publish(cmd)
-        self.pub_unmet.publish(wrench_stamped(unmet, t_ns))
+        failsafe = frame == FAILSAFE_FRAME
+        self.failsafe += failsafe
+        self.pub_cmd.publish(self.cmd_bytes[FAILSAFE_FRAME if failsafe else ''].pack(t_ns, u))
+        self.pub_unmet.publish(self.unmet_bytes.pack(t_ns, unmet))
 
     def _on_timer(self) -> None:
         if self.last_wrench_wall is not None and time.monotonic() - self.last_wrench_wall > self.timeout:
@@ -140,10 +145,8 @@ class AllocatorNode(Node):
                                             '(failsafe commands)')
                 if now > self.last_stamp:  # one zero per stamp: a lockstep plant waits, it is not dead
                     self.last_stamp = now
-                    cmd = joint_state(self.th.names, now, effort=np.zeros(self.th.n))
-                    cmd.header.frame_id = FAILSAFE_FRAME
                     self.failsafe += 1
-                    self.pub_cmd.publish(cmd)
+                    self.pub_cmd.publish(self.cmd_bytes[FAILSAFE_FRAME].pack(now, np.zeros(self.th.n)))
         self.ticks += 1
         if self.ticks % 20 == 0:
             self._diagnostics()

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import math
 import time
-from array import array
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -57,9 +56,10 @@ from auv_control.estimation.validation import (
 from auv_control.guidance.reference_window import ReferenceWindows
 from auv_control.model.dynamics_kernels import P_ATM
 from auv_control.model.vehicle import load_vehicle
+from auv_control.nodes.cdr import Template, fluid_pressure_from, imu_from
 from auv_control.nodes.clock_sub import subscribe_clock
 from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, QOS_LATCHED, exit_node, run_node
-from auv_control.nodes.convert import joint_state, reference_window, window_to_arrays, wrench_stamped
+from auv_control.nodes.convert import BODY_FRAME, joint_state, reference_window, window_to_arrays, wrench_stamped
 from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.match_report import MatchReport, subscribers_matched
 from auv_control.nodes.params_bridge import NodeParams
@@ -94,10 +94,14 @@ class ControllerNode(Node):
         self.windows = ReferenceWindows()
         self.pending: dict[int, dict] = {}
         self.last_ns: int | None = None
-        self.last_wrench: WrenchStamped | None = None
+        self.last_wrench: bytes | None = None  # CDR bytes (auv_control.nodes.cdr)
         self.last_wrench_ns = -1
+        self.last_wrench_failsafe = False
+        self.wrench_bytes = {frame: Template(wrench_stamped(np.zeros(6), 0, frame=frame), ('wrench',))
+                             for frame in (BODY_FRAME, FAILSAFE_FRAME)}
+        self.internals_bytes: Template | None = None
         self.fresh = False  # a sample was accepted since the last processing
-        self.internal_names: tuple[tuple, list[str]] = ((), [])
+        self.internal_names: tuple[int, ...] = ()
         self.est = EstimatorState()
         self._init_safety()
 
@@ -105,8 +109,10 @@ class ControllerNode(Node):
         self.pub_wrench = self.create_publisher(WrenchStamped, 'controller/wrench', QOS_DATA)
         self.pub_internals = self.create_publisher(JointState, 'controller/internals', QOS_DATA)
         self.match_report = MatchReport(self, subscribers_matched((self.pub_wrench, self.pub_internals)))
-        self.sub_pressure = self.create_subscription(FluidPressure, 'sensors/pressure', self._on_pressure, QOS_DATA_IN)
-        self.sub_imu = self.create_subscription(Imu, 'sensors/imu', self._on_imu, QOS_DATA_IN)
+        # the samples as bytes (auv_control.nodes.cdr): rclpy's objects cost more than the control step
+        self.sub_pressure = self.create_subscription(FluidPressure, 'sensors/pressure', self._on_pressure, QOS_DATA_IN,
+                                                     raw=True)
+        self.sub_imu = self.create_subscription(Imu, 'sensors/imu', self._on_imu, QOS_DATA_IN, raw=True)
         # the newest /clock the middleware holds (taken in every sensor callback): how late a sample is
         self.sub_clock = subscribe_clock(self, self._on_clock, QOS_NEWEST)  # and the node's clock
         self.create_subscription(MultiDOFJointTrajectory, 'reference', self._on_reference, QOS_LATCHED, raw=True)
@@ -158,28 +164,35 @@ class ControllerNode(Node):
         self.windows.add(*(arrays or window_to_arrays(deserialize_message(data, MultiDOFJointTrajectory))))
         self._process()
 
-    def _on_pressure(self, msg: FluidPressure) -> None:
-        self._take_pressure(msg)
+    def _on_pressure(self, data: bytes) -> None:
+        self._take_pressure(data)
         self._drain()
         self._after_input()
 
-    def _on_imu(self, msg: Imu) -> None:
-        self._take_imu(msg)
+    def _on_imu(self, data: bytes) -> None:
+        self._take_imu(data)
         self._drain()
         self._after_input()
 
-    def _take_pressure(self, msg: FluidPressure) -> None:
-        st = msg.header.stamp
-        depth, reason = check_pressure(msg.fluid_pressure, self.model.rho, self.model.gravity, self.limits)
-        self._add(st.sec * NS + st.nanosec, 'pressure', depth, reason)
+    def _take_pressure(self, data: bytes) -> None:
+        got = fluid_pressure_from(data)
+        if got is None:
+            self._add(-1, 'pressure', None, 'malformed')
+            return
+        t_ns, _frame, pressure = got
+        depth, reason = check_pressure(pressure, self.model.rho, self.model.gravity, self.limits)
+        self._add(t_ns, 'pressure', depth, reason)
 
-    def _take_imu(self, msg: Imu) -> None:
-        st, q, w, f = msg.header.stamp, msg.orientation, msg.angular_velocity, msg.linear_acceleration
-        qw, qx, qy, qz, wx, wy, wz, fx, fy, fz = q.w, q.x, q.y, q.z, w.x, w.y, w.z, f.x, f.y, f.z
+    def _take_imu(self, data: bytes) -> None:
+        got = imu_from(data)
+        if got is None:
+            self._add(-1, 'imu', None, 'malformed')
+            return
+        t_ns, _frame, (qx, qy, qz, qw, wx, wy, wz, fx, fy, fz) = got
         reason, n = imu_reason(qw, qx, qy, qz, wx, wy, wz, fx, fy, fz, self.limits)
         value = None if reason is not None else (np.array([qw / n, qx / n, qy / n, qz / n]), np.array([wx, wy, wz]),
                                                  np.array([fx, fy, fz]))
-        self._add(st.sec * NS + st.nanosec, 'imu', value, reason)
+        self._add(t_ns, 'imu', value, reason)
 
     def _on_clock(self, msg: ClockMsg) -> None:
         self.clock_ns = max(self.clock_ns, msg.clock.sec * NS + msg.clock.nanosec)
@@ -208,7 +221,7 @@ class ControllerNode(Node):
                 self.counts['duplicate'] += 1
                 self.sup.alive(key, time.monotonic())
                 answered = self.last_wrench is not None and self.last_wrench_ns == t_ns
-                if answered and self.last_wrench.header.frame_id == FAILSAFE_FRAME and (
+                if answered and self.last_wrench_failsafe and (
                         self.last_ns is None or t_ns > self.last_ns):
                     # only a failsafe answered this stamp (the controller was stalled): the
                     # re-sent sample gets its control step now instead of the failsafe again
@@ -278,10 +291,14 @@ class ControllerNode(Node):
             return hold_wrench(self.model, self.eta, self.table.mask, self.table.limit)
         return np.zeros(6)
 
+    def _publish_wrench(self, tau: np.ndarray, t_ns: int, failsafe: bool = False) -> None:
+        self.last_wrench = self.wrench_bytes[FAILSAFE_FRAME if failsafe else BODY_FRAME].pack(t_ns, tau)
+        self.last_wrench_ns, self.last_wrench_failsafe = t_ns, failsafe
+        self.pub_wrench.publish(self.last_wrench)
+
     def _publish_failsafe(self, t_ns: int) -> None:
         tau, _ = guard_wrench(self._failsafe_tau(), self.table.limit)
-        self.last_wrench, self.last_wrench_ns = wrench_stamped(tau, t_ns, frame=FAILSAFE_FRAME), t_ns
-        self.pub_wrench.publish(self.last_wrench)
+        self._publish_wrench(tau, t_ns, failsafe=True)
         self.last_fs_pub = time.monotonic()
 
     def _on_watchdog(self) -> None:
@@ -370,8 +387,7 @@ class ControllerNode(Node):
         tau, state, inner, eta = step.tau, step.state, step.internals, step.eta
         tau, ok = guard_wrench(tau, self.table.limit, fallback=self._failsafe_tau())
         self.last_ns = t_ns
-        self.last_wrench, self.last_wrench_ns = wrench_stamped(tau, t_ns), t_ns
-        self.pub_wrench.publish(self.last_wrench)  # the loop's message first; the rest while it travels
+        self._publish_wrench(tau, t_ns)  # the loop's message first; the rest while it travels
         if ok and _finite_state(state):
             self.state, self.eta = state, eta
         else:  # never reached with validated inputs; keep the last good state
@@ -382,14 +398,14 @@ class ControllerNode(Node):
                                     throttle_duration_sec=1.0)
         self.pub_internals.publish(self._internals(t_ns, inner))
 
-    def _internals(self, t_ns: int, inner) -> JointState:
+    def _internals(self, t_ns: int, inner) -> bytes:
         idx = np.flatnonzero(self.table.mask)
-        if self.internal_names[0] != tuple(idx):  # e.x ... lambda.psi of the controlled axes, once
-            self.internal_names = (tuple(idx), [f'{q}.{AXES[i]}' for q in INTERNALS for i in idx])
-        msg = joint_state((), t_ns)
-        msg.name = self.internal_names[1]
-        msg.position = array('d', np.stack((inner.e, inner.sigma, inner.k1, inner.k2, inner.lambda_))[:, idx].ravel())
-        return msg
+        if self.internals_bytes is None or self.internal_names != tuple(idx):  # e.x ... lambda.psi of the axes
+            self.internal_names = tuple(idx)
+            names = [f'{q}.{AXES[i]}' for q in INTERNALS for i in idx]
+            self.internals_bytes = Template(joint_state(names, 0, position=np.zeros(len(names))), ('position',))
+        return self.internals_bytes.pack(t_ns, np.stack((inner.e, inner.sigma, inner.k1, inner.k2,
+                                                         inner.lambda_))[:, idx].ravel())
 
 
 def main(args=None) -> int:

@@ -46,9 +46,10 @@ def wrench_stamped(tau: np.ndarray, stamp_ns: int, frame: str = BODY_FRAME) -> W
     return msg
 
 
-def joint_state(names: Sequence[str], stamp_ns: int, *, position=None, effort=None) -> JointState:
+def joint_state(names: Sequence[str], stamp_ns: int, *, position=None, effort=None, frame: str = '') -> JointState:
     msg = JointState()
     msg.header.stamp = ns_to_stamp(stamp_ns)
+    msg.header.frame_id = frame
     msg.name = list(names)
     if position is not None:
         msg.position = [float(v) for v in position]

@@ -3,15 +3,18 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Imu
 
+from auv_control.nodes.cdr import Template
 from auv_control.nodes.common import ns_to_stamp
-from auv_control.nodes.convert import BODY_FRAME, WORLD_FRAME, array_to_quat_msg, to_vector3
+from auv_control.nodes.convert import BODY_FRAME, WORLD_FRAME, array_to_quat_msg, joint_state, to_vector3
 from auv_sim.plant.plant import NU, P, Q
 from auv_sim.plant.sensors import ImuReading, SensorNoise
 
@@ -84,6 +87,35 @@ def ground_truth(stamp: Time, x: np.ndarray) -> Odometry:
     o.twist.twist.linear = to_vector3(x[NU][:3])
     o.twist.twist.angular = to_vector3(x[NU][3:])
     return o
+
+
+class StepBytes:
+    """The CDR bytes of a step's messages (`auv_control.nodes.cdr`): those of `sensor_messages`,
+    `ground_truth`, its Clock and the thrusters' JointState, without rclpy's message objects."""
+
+    def __init__(self, noise: SensorNoise, heading: float | None, thrusters: Sequence[str]) -> None:
+        zero = ns_to_stamp(0)
+        p, m = sensor_messages(zero, 0.0, ImuReading(np.array([1.0, 0, 0, 0]), np.zeros(3), np.zeros(3)), noise,
+                               heading)
+        self._pressure = Template(p, ('fluid_pressure',))
+        self._imu = Template(m, ('orientation', 'angular_velocity', 'linear_acceleration'))
+        self._truth = Template(ground_truth(zero, np.zeros(13)), ('pose.pose', 'twist.twist'))
+        self._clock = Template(Clock())
+        self._thrust = Template(joint_state(thrusters, 0, effort=np.zeros(len(thrusters))), ('effort',))
+        self._imu_values, self._truth_values = np.empty(10), np.empty(13)
+
+    def sensors(self, t_ns: int, pressure: float, imu: ImuReading) -> tuple[bytes, bytes]:
+        """The pressure and IMU samples of `sensor_messages`."""
+        v, q = self._imu_values, imu.orientation
+        v[0:3], v[3] = q[1:], q[0]  # the message's x y z w
+        v[4:7], v[7:10] = imu.angular_velocity, imu.linear_acceleration
+        return self._pressure.pack(t_ns, (pressure,)), self._imu.pack(t_ns, v)
+
+    def others(self, t_ns: int, x: np.ndarray, thrust: np.ndarray) -> tuple[bytes, bytes, bytes]:
+        """The ground truth of state x, the Clock and the thrusters' state (effort = thrust)."""
+        v = self._truth_values
+        v[0:3], v[3:6], v[6], v[7:13] = x[P], x[Q][1:], x[Q][0], x[NU]
+        return self._truth.pack(t_ns, v), self._clock.pack(t_ns), self._thrust.pack(t_ns, thrust)
 
 
 def simulator_diagnostics(hardware_id: str, t: float, t_ns: int, figures: dict, rejected: int, faults: int,

@@ -37,6 +37,7 @@ from auv_control.allocation.allocator import allocation_matrix
 from auv_control.errors import ConfigError
 from auv_control.estimation.validation import check_command
 from auv_control.model.vehicle import load_vehicle
+from auv_control.nodes.cdr import joint_state_from
 from auv_control.nodes.common import (
     QOS_CLOCK,
     QOS_DATA,
@@ -44,24 +45,16 @@ from auv_control.nodes.common import (
     QOS_DIAGNOSTICS,
     QOS_LATCHED,
     exit_node,
-    ns_to_stamp,
     run_node,
     stamp_to_ns,
     wait_acked,
 )
-from auv_control.nodes.convert import joint_state, vec3, wrench_to_array
+from auv_control.nodes.convert import vec3, wrench_to_array
 from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.params_bridge import NodeParams
 from auv_control.nodes.viz import VehicleView
 from auv_sim.node_params import SimulatorParams
-from auv_sim.nodes.sim_messages import (
-    finished_line,
-    ground_truth,
-    process_start,
-    run_status,
-    sensor_messages,
-    simulator_diagnostics,
-)
+from auv_sim.nodes.sim_messages import StepBytes, finished_line, process_start, run_status, simulator_diagnostics
 from auv_sim.nodes.start_gate import StartGate
 from auv_sim.nodes.warm import warm_kernels
 from auv_sim.plant.hardware import Hardware
@@ -125,10 +118,11 @@ class SimulatorNode(Node):
         # a step's messages in the order they leave: the controller's samples first (_publish_step)
         self.step_pubs = (self.pub_pressure, self.pub_imu, self.pub_odom, self.pub_clock, self.pub_thrust)
         self.start_gate = StartGate(self, self.step_pubs)
+        self.step_bytes = StepBytes(self.noise, self.heading_sd, th.names)
         # visualisation (docs/visualisation.md): not awaited by the start-up, never read back
         self.visual_every = max(1, round(visual_period / self.period)) if visual_period > 0 else 0
         self.view = VehicleView(self, self.nominal)
-        self.create_subscription(JointState, 'thrusters/command', self._on_command, QOS_DATA_IN)
+        self.create_subscription(JointState, 'thrusters/command', self._on_command, QOS_DATA_IN, raw=True)
         self.create_subscription(WrenchStamped, 'disturbance/wrench', self._on_disturbance, QOS_DATA_IN)
         self.create_subscription(Vector3Stamped, 'disturbance/current', self._on_current, QOS_DATA_IN)
         tick = self.period if self.mode == 'realtime' else 0.05
@@ -179,16 +173,22 @@ class SimulatorNode(Node):
             self.get_logger().warn(f'thrusters {np.flatnonzero(self.failed).tolist()} failed at t={t:.2f} s')
 
     # --- inputs ----------------------------------------------------------------------
-    def _on_command(self, msg: JointState) -> None:
-        u = np.asarray(msg.effort, dtype=float)
+    def _on_command(self, data: bytes) -> None:
+        cmd = joint_state_from(data)  # its bytes: rclpy's objects cost more than the plant step
         th = self.nominal.thrusters
+        if cmd is None:
+            self.rejected += 1
+            self.get_logger().warn(f'malformed thrust command rejected ({self.rejected} so far)',
+                                   throttle_duration_sec=1.0)
+            return
+        t_ns, frame, _names, _position, _velocity, u = cmd
         why = check_command(u, th.f_min, th.f_max)
         if why is not None:
             self.rejected += 1
             self.get_logger().warn(f'thrust command rejected ({why}, {self.rejected} so far): {list(u)}; '
                                    'the last accepted command stays', throttle_duration_sec=1.0)
             return
-        failsafe = msg.header.frame_id == FAILSAFE_FRAME
+        failsafe = frame == FAILSAFE_FRAME
         self.commands += 1
         if failsafe:
             self.failsafe_commands += 1
@@ -199,7 +199,7 @@ class SimulatorNode(Node):
                 self._leave_fault()
             self.cmd = u
             self._status()
-        elif stamp_to_ns(msg.header.stamp) == self.k * self.period_ns and self.started:
+        elif t_ns == self.k * self.period_ns and self.started:
             if not failsafe:
                 if self.in_fault:
                     self._leave_fault()
@@ -366,17 +366,15 @@ class SimulatorNode(Node):
         pressure and IMU samples first, the rest built and sent while the controller steps
         (the ground truth next: a lockstep disturbance injector answers it)."""
         t_ns = self.k * self.period_ns
-        stamp = ns_to_stamp(t_ns)
         x = self.x
         f_sp = specific_force(self.plant, x, plant_dynamics(0.0, x, self.plant, self.tau_total, self.current))
         imu = imu_reading(x, f_sp, self.noise, self.rng, self.heading_sd)
         pressure = pressure_reading(x[2], self.plant.rho, self.plant.gravity, self.noise.pressure, self.rng)
         pressure, imu = self.hardware.readings(pressure, imu, self.rng, self.k)  # the profile's sensor stages
-        p, m = sensor_messages(stamp, pressure, imu, self.noise, self.heading_sd)
+        p, m = self.step_bytes.sensors(t_ns, pressure, imu)
         self.pub_pressure.publish(p)
         self.pub_imu.publish(m)
-        self.step_msgs = (p, m, ground_truth(stamp, x), Clock(clock=stamp),
-                          joint_state(self.nominal.thrusters.names, t_ns, effort=self.thrust))
+        self.step_msgs = (p, m, *self.step_bytes.others(t_ns, x, self.thrust))
         for pub, msg in zip(self.step_pubs[2:], self.step_msgs[2:], strict=True):
             pub.publish(msg)
         self.step_wall = self.last_pub_wall = time.monotonic()

@@ -12,10 +12,11 @@ import warnings
 
 import numpy as np
 import pytest
+from geometry_msgs.msg import WrenchStamped
 from harness import use_domain
 from rclpy.parameter import Parameter
-from rclpy.serialization import serialize_message
-from sensor_msgs.msg import FluidPressure, Imu
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import FluidPressure, Imu, JointState
 
 from auv_control.model.dynamics_kernels import P_ATM
 from auv_control.model.vehicle import load_vehicle
@@ -27,11 +28,14 @@ MS = 1_000_000  # ns
 
 
 class _Capture:
-    def __init__(self) -> None:
+    """A publisher's stand-in: the messages it was given (bytes deserialized as ``msg_type``)."""
+
+    def __init__(self, msg_type=None) -> None:
         self.msgs: list = []
+        self.msg_type = msg_type
 
     def publish(self, msg) -> None:
-        self.msgs.append(msg)
+        self.msgs.append(deserialize_message(msg, self.msg_type) if isinstance(msg, bytes) else msg)
 
 
 @pytest.fixture
@@ -43,7 +47,7 @@ def node():
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     n = ControllerNode(context=ctx, parameter_overrides=[Parameter('use_sim_time', value=True)])
-    n.pub_wrench, n.pub_internals = _Capture(), _Capture()
+    n.pub_wrench, n.pub_internals = _Capture(WrenchStamped), _Capture(JointState)
     k = 6001
     eta = np.zeros((k, 6))
     eta[:, 2] = 0.5
@@ -55,18 +59,20 @@ def node():
         rclpy.try_shutdown(context=ctx)
 
 
-def _pressure(t_ns: int, depth: float = 0.4, value: float | None = None) -> FluidPressure:
+def _pressure(t_ns: int, depth: float = 0.4, value: float | None = None) -> bytes:
+    """A pressure sample's bytes, as the node's subscription takes them."""
     m = FluidPressure(fluid_pressure=P_ATM + LEONARD.rho * LEONARD.gravity * depth if value is None else value)
     m.header.stamp = ns_to_stamp(t_ns)
-    return m
+    return serialize_message(m)
 
 
-def _imu(t_ns: int, q=(1.0, 0.0, 0.0, 0.0), f=(0.0, 0.0, -9.81)) -> Imu:
+def _imu(t_ns: int, q=(1.0, 0.0, 0.0, 0.0), f=(0.0, 0.0, -9.81)) -> bytes:
+    """An IMU sample's bytes, as the node's subscription takes them."""
     m = Imu()
     m.header.stamp = ns_to_stamp(t_ns)
     m.orientation.w, m.orientation.x, m.orientation.y, m.orientation.z = (float(v) for v in q)
     m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z = (float(v) for v in f)
-    return m
+    return serialize_message(m)
 
 
 def _k1z(msg) -> float:
@@ -77,22 +83,24 @@ def test_rejecting_bad_samples_is_cheap_counted_and_raises_no_numpy_warning(node
     node._on_pressure(_pressure(0))
     node._on_imu(_imu(0))
     assert len(node.pub_wrench.msgs) == 1
-    bad = [_imu(10 * MS, q=(1e200, 1e200, 0, 0)), _imu(10 * MS, q=(float('nan'), 0, 0, 0)),
-           _imu(10 * MS, f=(0, 0, 1e300)), _imu(10 * MS, q=(1e-300, 0, 0, 0)),
-           _pressure(10 * MS, value=1e308), _pressure(10 * MS, value=float('-inf')), _pressure(0)]
+    imu, pressure = node._on_imu, node._on_pressure
+    bad = [(imu, _imu(10 * MS, q=(1e200, 1e200, 0, 0))), (imu, _imu(10 * MS, q=(float('nan'), 0, 0, 0))),
+           (imu, _imu(10 * MS, f=(0, 0, 1e300))), (imu, _imu(10 * MS, q=(1e-300, 0, 0, 0))),
+           (pressure, _pressure(10 * MS, value=1e308)), (pressure, _pressure(10 * MS, value=float('-inf'))),
+           (pressure, _pressure(0)), (imu, _imu(10 * MS)[:40]), (pressure, b'\x00\x01\x00\x00' + bytes(8))]
     n = 20_000
     with warnings.catch_warnings():
         warnings.simplefilter('error')  # a numpy RuntimeWarning would fail the test
         t0 = time.perf_counter()
         for i in range(n):
-            m = bad[i % len(bad)]
-            (node._on_imu if isinstance(m, Imu) else node._on_pressure)(m)
+            take, data = bad[i % len(bad)]  # the last two: cut short, and not a message at all
+            take(data)
         cost = (time.perf_counter() - t0) / n
     print(f'\n  controller node: {cost * 1e6:.1f} us per rejected sample (callback incl. queue drain; '
           f'message construction excluded), {n} samples')
     c = node.counts
-    assert c['non_finite'] + c['quaternion'] + c['depth'] + c['range'] + c['duplicate'] == n
-    assert c['quaternion'] > 0 and c['range'] > 0 and c['depth'] > 0 and c['non_finite'] > 0
+    assert c['non_finite'] + c['quaternion'] + c['depth'] + c['range'] + c['duplicate'] + c['malformed'] == n
+    assert c['quaternion'] > 0 and c['range'] > 0 and c['depth'] > 0 and c['non_finite'] > 0 and c['malformed'] > 0
     assert len(node.pub_wrench.msgs) == 1 and node.sup.entries == 0  # nothing answered, no failsafe
     node._on_pressure(_pressure(10 * MS))
     node._on_imu(_imu(10 * MS))
