@@ -27,7 +27,8 @@ from auv_control.config.node_params import AllocatorNodeParams
 from auv_control.estimation.validation import guard_thrust
 from auv_control.model.vehicle import load_vehicle
 from auv_control.nodes.cdr import Template, wrench_from
-from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, exit_node, run_node
+from auv_control.nodes.clock_sub import keep_time, subscribe_clock
+from auv_control.nodes.common import QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, QOS_NEWEST, exit_node, run_node
 from auv_control.nodes.convert import joint_state, wrench_stamped
 from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.match_report import MatchReport, subscribers_matched
@@ -62,6 +63,7 @@ class AllocatorNode(Node):
                                           ('effort',)) for frame in ('', FAILSAFE_FRAME)}
         self.unmet_bytes = Template(wrench_stamped(np.zeros(6), 0), ('wrench',))
         self.create_subscription(WrenchStamped, 'controller/wrench', self._on_wrench, QOS_DATA_IN, raw=True)
+        subscribe_clock(self, keep_time, QOS_NEWEST)  # the ROS clock from /clock's bytes (clock_sub)
         self.create_timer(TICK, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.started = False
         load_kernels(self, 'the allocation', self._warm_kernels)  # while discovery runs

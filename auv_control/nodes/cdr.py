@@ -23,7 +23,7 @@ import numpy as np
 
 from auv_control.nodes.common import NS, stamp_to_ns
 
-__all__ = ['CDR_LE', 'Template', 'align', 'cdr_string', 'decode', 'fluid_pressure_from', 'imu_from',
+__all__ = ['CDR_LE', 'Template', 'align', 'cdr_string', 'clock_from', 'decode', 'fluid_pressure_from', 'imu_from',
            'joint_state_from', 'read_fluid_pressure', 'read_imu', 'read_joint_state', 'read_wrench', 'wrench_from']
 
 CDR_LE = b'\x00\x01'  # encapsulation: plain CDR, little endian (then 2 option bytes)
@@ -249,3 +249,12 @@ def joint_state_from(data: bytes) -> tuple[int, str, tuple[str, ...], np.ndarray
         from sensor_msgs.msg import JointState
         return decode(data, JointState, lambda m: (
             *_header_of(m), tuple(m.name), *(np.asarray(a, dtype=float) for a in (m.position, m.velocity, m.effort))))
+
+
+def clock_from(data: bytes) -> int | None:
+    """The time (ns) of a rosgraph_msgs/Clock's bytes (None: malformed)."""
+    if len(data) == 12 and data[:2] == CDR_LE:
+        sec, nanosec = _STAMP.unpack_from(data, 4)
+        return sec * NS + nanosec
+    from rosgraph_msgs.msg import Clock
+    return decode(data, Clock, lambda m: stamp_to_ns(m.clock))

@@ -34,6 +34,8 @@ QOS_DATA_IN = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, hist
 # Latched: the last sample is delivered to late joiners (reference windows, run status).
 QOS_LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
+# The newest sample only: rclpy's TimeSource subscribes to /clock so (best effort, depth 1).
+QOS_NEWEST = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
 # /clock as Gazebo's bridge publishes it (reliable, volatile, keep last 10); rclpy's and
 # rclcpp's time sources subscribe best-effort depth 1, which matches.
 QOS_CLOCK = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,

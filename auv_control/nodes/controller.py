@@ -35,9 +35,7 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import FluidPressure, Imu, JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -58,7 +56,16 @@ from auv_control.model.dynamics_kernels import P_ATM
 from auv_control.model.vehicle import load_vehicle
 from auv_control.nodes.cdr import Template, fluid_pressure_from, imu_from
 from auv_control.nodes.clock_sub import subscribe_clock
-from auv_control.nodes.common import NS, QOS_DATA, QOS_DATA_IN, QOS_DIAGNOSTICS, QOS_LATCHED, exit_node, run_node
+from auv_control.nodes.common import (
+    NS,
+    QOS_DATA,
+    QOS_DATA_IN,
+    QOS_DIAGNOSTICS,
+    QOS_LATCHED,
+    QOS_NEWEST,
+    exit_node,
+    run_node,
+)
 from auv_control.nodes.convert import BODY_FRAME, joint_state, reference_window, window_to_arrays, wrench_stamped
 from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.match_report import MatchReport, subscribers_matched
@@ -72,7 +79,6 @@ MAX_PENDING = 200       # unpaired samples kept
 MAX_DRAIN = 1000        # queued samples taken per callback
 LATE_PERIODS = 2        # a sample older than this many periods pauses adaptation
 FAILSAFE_FRAME = 'failsafe'  # header.frame_id of a failsafe wrench
-QOS_NEWEST = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 def _finite_state(st) -> bool:
@@ -194,8 +200,8 @@ class ControllerNode(Node):
                                                  np.array([fx, fy, fz]))
         self._add(t_ns, 'imu', value, reason)
 
-    def _on_clock(self, msg: ClockMsg) -> None:
-        self.clock_ns = max(self.clock_ns, msg.clock.sec * NS + msg.clock.nanosec)
+    def _on_clock(self, t_ns: int) -> None:
+        self.clock_ns = max(self.clock_ns, t_ns)
 
     def _drain(self) -> None:
         """Take the samples already queued on both sensor subscriptions (so that the control

@@ -20,13 +20,12 @@ from __future__ import annotations
 import numpy as np
 from nav_msgs.msg import Path
 from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_control.config.node_params import TrajectoryParams
 from auv_control.guidance.scenario import load_scenario
 from auv_control.nodes.clock_sub import subscribe_clock
-from auv_control.nodes.common import NS, QOS_LATCHED, exit_node, run_node, stamp_to_ns
+from auv_control.nodes.common import NS, QOS_LATCHED, exit_node, run_node
 from auv_control.nodes.convert import BODY_FRAME, WORLD_FRAME
 from auv_control.nodes.params_bridge import NodeParams
 from auv_control.nodes.visual import path_times
@@ -87,8 +86,7 @@ class TrajectoryGenerator(Node):
             pose, _, _ = self._reference.sample_many(np.minimum(ahead, self._ref_end_ns) / NS)
             self._pub_path.publish(self._path(ahead, pose, int(t_ns[0])))
 
-    def _on_clock(self, msg: Clock) -> None:
-        t_ns = stamp_to_ns(msg.clock)
+    def _on_clock(self, t_ns: int) -> None:
         start_ns = self._start_index * self._period_ns
         if self._end_ns is not None and t_ns > self._end_ns:
             if not self._finished:

@@ -50,7 +50,7 @@ def test_one_clock_subscription_runs_the_callback_and_sets_the_node_clock(ctx, s
     node = Node('clock_user', context=ctx, parameter_overrides=[Parameter('use_sim_time', value=sim_time)])
     assert node._time_source._clock_sub is not None or not sim_time  # rclpy's, which it replaces
     seen: list[int] = []
-    subscribe_clock(node, lambda m: seen.append(m.clock.sec * 1_000_000_000 + m.clock.nanosec), QOS_CLOCK)
+    subscribe_clock(node, seen.append, QOS_CLOCK)
     assert _clock_subs(node) == 1
     t_ns = 1_234_560_000_000
     _publish_until(ctx, node, t_ns, lambda: t_ns in seen)
@@ -67,7 +67,7 @@ def test_use_sim_time_switched_on_later_drives_the_clock_through_rclpy_again(ctx
     from rclpy.node import Node
     node = Node('clock_user', context=ctx)
     seen: list[int] = []
-    subscribe_clock(node, lambda m: seen.append(m.clock.sec * 1_000_000_000 + m.clock.nanosec), QOS_CLOCK)
+    subscribe_clock(node, seen.append, QOS_CLOCK)
     node.set_parameters([Parameter('use_sim_time', value=True)])
     assert _clock_subs(node) == 2  # rclpy subscribes its own again; the node's callback stays
     t_ns = 7_000_000_000

@@ -15,6 +15,7 @@ from sensor_msgs.msg import FluidPressure, Imu
 
 from auv_control.nodes.cdr import (
     Template,
+    clock_from,
     fluid_pressure_from,
     imu_from,
     joint_state_from,
@@ -137,3 +138,11 @@ def test_bytes_the_readers_were_not_written_for_go_through_rclpy_and_malformed_o
         assert take(good) is not None
         for bad in (good[:20], good[:3], b'', b'\x00\x01\x00\x00' + bytes(8), b'\x00\x01\x00\x00\xff\xff\xff\xff'):
             assert take(bad) is None
+
+
+@pytest.mark.parametrize('t_ns', STAMPS)
+def test_a_clocks_time_reads_back_and_malformed_bytes_give_none(t_ns):
+    assert clock_from(Template(Clock()).pack(t_ns)) == t_ns
+    assert clock_from(bytes(serialize_message(Clock(clock=ns_to_stamp(t_ns))))) == t_ns
+    for bad in (b'', b'\x00\x01\x00\x00', b'\x00\x01\x00\x00' + bytes(3)):
+        assert clock_from(bad) is None
