@@ -30,12 +30,17 @@ Figures (each run `--repeat` times, median reported with every run's value):
 * the composed ring (`ring_compose`), the baseline of the composed figure: the same bare ring
   of 3 nodes, but composed in one process on one executor, as `bringup --compose` runs the
   suite; the ratios separate/ring and composed/composed ring, run by run and of the medians.
+* the same two rings passing the Imu's CDR bytes (`ring_bytes`, `ring_compose_bytes`):
+  published as bytes and taken by raw subscriptions, as the suite's loop passes its messages
+  (auv_control.nodes.cdr), so the middleware alone without rclpy's message objects; the
+  ratios over these too.
 
 Runs on its own ROS domain (100-119) with localhost discovery. `--cases` runs a subset (the
 viewer ratio needs `separate` too; default: all); `--burners N` runs N CPU busy loops beside
 the whole measurement (a loaded machine).
 Usage: .venv/bin/python bench/graph.py [--duration 20] [--repeat 3] [--domain 107] [--json out.json]
-       [--cases ring ring_compose separate single compose viewer latency cpu] [--burners 2]
+       [--cases ring ring_compose ring_bytes ring_compose_bytes separate single compose viewer latency cpu]
+       [--burners 2]
 """
 from __future__ import annotations
 
@@ -59,7 +64,8 @@ ROOT = Path(__file__).resolve().parent.parent
 FINISHED = re.compile(r'finished: (\d+) steps.*real-time factor ([0-9.]+)\), watchdog fired (\d+) times')
 LISTENER = 'bench_latency'
 RING_WARM = 50  # round trips before the ring's clock starts
-CASES = ('ring', 'ring_compose', 'separate', 'single', 'compose', 'viewer', 'latency', 'cpu')
+CASES = ('ring', 'ring_compose', 'ring_bytes', 'ring_compose_bytes', 'separate', 'single', 'compose', 'viewer',
+         'latency', 'cpu')
 
 
 def free_port() -> int:
@@ -139,7 +145,15 @@ def separate_run(duration: float, domain: int, executor: str = 'events', viewer:
             'waits': waits}
 
 
-def ring_node(index: int, n: int, rounds: int) -> None:
+def _first(raw: int):
+    """The message a ring passes round: an Imu, or its CDR bytes (``raw``: published as
+    bytes, taken by raw subscriptions, as the suite's loop passes its messages)."""
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import Imu
+    return bytes(serialize_message(Imu())) if raw else Imu()
+
+
+def ring_node(index: int, n: int, rounds: int, raw: int) -> None:
     """One process of the bare ring (`--ring-node`); node 0 prints `ring: <round trips/s>`."""
     import rclpy
     from sensor_msgs.msg import Imu
@@ -151,17 +165,20 @@ def ring_node(index: int, n: int, rounds: int) -> None:
     pub = node.create_publisher(Imu, f'bench_ring{(index + 1) % n}', QOS_DATA)
     state, lap = _laps(rounds)
 
-    def relay(msg: Imu) -> None:
+    def relay(msg) -> None:
         if index == 0 and lap():
             return
         pub.publish(msg)
 
-    node.create_subscription(Imu, f'bench_ring{index}', relay, QOS_DATA)
+    sub = node.create_subscription(Imu, f'bench_ring{index}', relay, QOS_DATA, raw=bool(raw))
     ex = make_executor()
     ex.add_node(node)
-    if index == 0:
-        time.sleep(2.0)  # discovery; transient-local delivers the first message to a late joiner anyway
-        pub.publish(Imu())
+    if index == 0:  # the first message once both neighbours are matched (volatile: else it is lost)
+        wait = time.monotonic() + 60.0
+        while (pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0) and time.monotonic() < wait:
+            ex.spin_once(timeout_sec=0.05)
+        time.sleep(0.5)  # the rest of the ring's discovery
+        pub.publish(_first(raw))
     deadline = time.monotonic() + 120.0
     while not state['done'] and time.monotonic() < deadline:
         ex.spin_once(timeout_sec=0.2)
@@ -186,7 +203,7 @@ def _laps(rounds: int):
     return state, lap
 
 
-def ring_composed(n: int, rounds: int) -> None:
+def ring_composed(n: int, rounds: int, raw: int) -> None:
     """The bare ring composed (`--ring-composed`): its n nodes in this one process on one
     executor, as `bringup --compose` runs the suite; prints `ring: <round trips/s>`."""
     import rclpy
@@ -199,20 +216,20 @@ def ring_composed(n: int, rounds: int) -> None:
     pubs = [node.create_publisher(Imu, f'bench_cring{(i + 1) % n}', QOS_DATA) for i, node in enumerate(nodes)]
     state, lap = _laps(rounds)
 
-    def relay(i: int, msg: Imu) -> None:
+    def relay(i: int, msg) -> None:
         if i == 0 and lap():
             return
         pubs[i].publish(msg)
 
     for i, node in enumerate(nodes):
-        node.create_subscription(Imu, f'bench_cring{i}', lambda m, i=i: relay(i, m), QOS_DATA)
+        node.create_subscription(Imu, f'bench_cring{i}', lambda m, i=i: relay(i, m), QOS_DATA, raw=bool(raw))
     ex = make_executor()
     for node in nodes:
         ex.add_node(node)
     deadline = time.monotonic() + 120.0
     while any(p.get_subscription_count() == 0 for p in pubs) and time.monotonic() < deadline:
         ex.spin_once(timeout_sec=0.05)  # discovery within the process
-    pubs[0].publish(Imu())
+    pubs[0].publish(_first(raw))
     while not state['done'] and time.monotonic() < deadline:
         ex.spin_once(timeout_sec=0.2)
     for node in nodes:
@@ -220,9 +237,10 @@ def ring_composed(n: int, rounds: int) -> None:
     rclpy.try_shutdown()
 
 
-def ring_composed_ceiling(domain: int, n: int = 3, rounds: int = 5000) -> float:
+def ring_composed_ceiling(domain: int, n: int = 3, rounds: int = 5000, raw: bool = False) -> float:
     """Round trips per second of the bare n-node ring composed in one process."""
-    res = subprocess.run([sys.executable, str(Path(__file__).resolve()), '--ring-composed', str(n), str(rounds)],
+    res = subprocess.run([sys.executable, str(Path(__file__).resolve()), '--ring-composed', str(n), str(rounds),
+                          str(int(raw))],
                          env=ros_env(domain), capture_output=True, text=True, timeout=150)
     m = re.search(r'ring: ([0-9.]+)', res.stdout)
     if m is None:
@@ -230,14 +248,15 @@ def ring_composed_ceiling(domain: int, n: int = 3, rounds: int = 5000) -> float:
     return float(m.group(1))
 
 
-def ring_ceiling(domain: int, n: int = 3, rounds: int = 2000) -> float:
+def ring_ceiling(domain: int, n: int = 3, rounds: int = 2000, raw: bool = False) -> float:
     """Round trips per second of the bare n-process ring (see the module docstring)."""
     cmd = [sys.executable, str(Path(__file__).resolve()), '--ring-node']
     env = ros_env(domain)
-    others = [subprocess.Popen([*cmd, str(i), str(n), str(rounds)], env=env, stdout=subprocess.DEVNULL,
+    others = [subprocess.Popen([*cmd, str(i), str(n), str(rounds), str(int(raw))], env=env, stdout=subprocess.DEVNULL,
                                stderr=subprocess.DEVNULL) for i in range(1, n)]
     try:
-        res = subprocess.run([*cmd, '0', str(n), str(rounds)], env=env, capture_output=True, text=True, timeout=150)
+        res = subprocess.run([*cmd, '0', str(n), str(rounds), str(int(raw))], env=env, capture_output=True, text=True,
+                             timeout=150)
     finally:
         for p in others:
             p.kill()
@@ -314,10 +333,10 @@ def realtime_latency(duration: float, domain: int, priority: int) -> dict:
 
 
 def main() -> None:
-    if len(sys.argv) == 5 and sys.argv[1] == '--ring-node':
+    if len(sys.argv) == 6 and sys.argv[1] == '--ring-node':
         ring_node(*(int(a) for a in sys.argv[2:]))
         return
-    if len(sys.argv) == 4 and sys.argv[1] == '--ring-composed':
+    if len(sys.argv) == 5 and sys.argv[1] == '--ring-composed':
         ring_composed(*(int(a) for a in sys.argv[2:]))
         return
     ap = parser(__doc__)
@@ -344,11 +363,17 @@ def measure(args) -> None:
     cpu: list[dict[str, dict[str, float]]] = []
     ring: list[float] = []
     ring_c: list[float] = []
+    ring_b: list[float] = []
+    ring_cb: list[float] = []
     for _ in range(args.repeat):  # interleaved, so machine load hits the figures alike
         if 'ring' in cases:
             ring.append(ring_ceiling(args.domain))
         if 'ring_compose' in cases:
             ring_c.append(ring_composed_ceiling(args.domain))
+        if 'ring_bytes' in cases:
+            ring_b.append(ring_ceiling(args.domain, raw=True))
+        if 'ring_compose_bytes' in cases:
+            ring_cb.append(ring_composed_ceiling(args.domain, raw=True))
         if 'separate' in cases:
             runs['separate'].append(separate_run(args.duration, args.domain))
         if 'viewer' in cases:
@@ -367,12 +392,16 @@ def measure(args) -> None:
         figs['baseline: bare 3-process ring, one Imu per hop (the ceiling)'] = {
             'median_round_trips_per_s': float(np.median(ring)), 'runs': [round(r, 1) for r in ring],
             'rtf_ceiling_at_100_Hz': float(np.median(ring)) / 100.0}
-    if ring_c:
-        figs['baseline: bare 3-node ring composed in one process (its ceiling)'] = {
-            'median_round_trips_per_s': float(np.median(ring_c)), 'runs': [round(r, 1) for r in ring_c],
-            'rtf_ceiling_at_100_Hz': float(np.median(ring_c)) / 100.0}
+    for base, name in ((ring_c, 'baseline: bare 3-node ring composed in one process (its ceiling)'),
+                       (ring_b, 'baseline: bare 3-process ring passing the Imu\'s CDR bytes'),
+                       (ring_cb, 'baseline: bare 3-node ring composed, passing the Imu\'s CDR bytes')):
+        if base:
+            figs[name] = {'median_round_trips_per_s': float(np.median(base)), 'runs': [round(r, 1) for r in base],
+                          'rtf_ceiling_at_100_Hz': float(np.median(base)) / 100.0}
     for key, base, name in (('separate', ring, 'ratio: separate-process RTF over the 3-process ring'),
-                            ('compose', ring_c, 'ratio: composed RTF over the composed ring')):
+                            ('compose', ring_c, 'ratio: composed RTF over the composed ring'),
+                            ('separate', ring_b, 'ratio: separate-process RTF over the 3-process bytes ring'),
+                            ('compose', ring_cb, 'ratio: composed RTF over the composed bytes ring')):
         if runs[key] and base:  # run i over ring i (the same window), and the ratio of the medians
             pairs = [r['rtf'] / (b / 100.0) for r, b in zip(runs[key], base, strict=True)]
             of_medians = float(np.median([r['rtf'] for r in runs[key]])) / (float(np.median(base)) / 100.0)
