@@ -14,6 +14,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from auv_control.config.params_file import check_params_file
 from auv_control.config.paths import config_dir  # noqa: F401 (re-exported)
@@ -46,6 +47,7 @@ QOS_DIAGNOSTICS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, h
                              durability=DurabilityPolicy.VOLATILE)
 
 NS = 1_000_000_000
+SPIN_SLICE = 0.1  # s: how often `spin` looks at its stop conditions
 
 
 def stamp_to_ns(stamp) -> int:
@@ -137,8 +139,9 @@ def spin(executor, nodes: list[Node], until: Callable[[], bool]) -> None:
     STOP.spinning = True
     for n in nodes:
         executor.add_node(n)
+    never = Future()  # spin 0.1 s at a time in the executor's own loop: no Python round per callback
     while not STOP.requested and rclpy.ok() and not until():
-        executor.spin_once(timeout_sec=0.1)
+        executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE)
 
 
 def close_nodes(nodes: list[Node]) -> None:
