@@ -26,7 +26,12 @@ from harness import ROOT, ros_env
 
 DOMAINS = (92, 93)  # two trials at a time (test_viewer owns 90-91)
 BRINGUP_DOMAIN = 97
-TRIALS = 20
+#: the first, unsignalled run, then one trial in each tenth of 0 .. 1.1 times its length
+#: (STRATA), at a random moment within it: every phase is hit at a tenth's resolution. The 19
+#: uniform draws over the whole window this replaced left each tenth empty with a chance of
+#: (10/11)^19 = 16 %, about 2 of the 11 on a run, in 8 more runs
+STRATA = 11
+TRIALS = 1 + STRATA
 DURATION = '4.0'  # s of sim time: the run ends inside the window of moments
 BAD = ('Traceback', 'context is not valid', "publisher's context is invalid", 'Failed to publish')
 SHUTDOWN_LIMIT = 20.0  # s: safety net only; the measured figures are printed
@@ -129,13 +134,14 @@ def _bag_complete(bag: Path) -> str:
 
 
 def test_sigint_and_sigterm_at_random_moments_end_every_node_cleanly(tmp_path, capsys):
-    """Stays, with its 20 trials: each trial is one moment of the run's phases; no other test
-    signals a whole process group (what `ros2 launch` and a terminal's Ctrl-C do)."""
+    """Stays, with its 12 trials (STRATA): each trial is one moment of the run's phases; no other
+    test signals a whole process group (what `ros2 launch` and a terminal's Ctrl-C do)."""
     first = _trial(0, None, signal.SIGINT, tmp_path)  # end of run, and the time scale
     assert first['sim_finished'] and first['codes']['simulator'] == 0, first['logs']['simulator'][-2000:]
     t_end = first['at']
     rng = np.random.default_rng(20261216)
-    moments = rng.uniform(0.0, 1.1 * t_end, TRIALS - 1)
+    moments = (np.arange(STRATA) + rng.uniform(0.0, 1.0, STRATA)) * (1.1 * t_end / STRATA)
+    # alternating: one handler takes both (auv_control.runtime.stop), the bringup-alone test each
     sigs = [signal.SIGINT if k % 2 else signal.SIGTERM for k in range(TRIALS - 1)]
     with ThreadPoolExecutor(max_workers=len(DOMAINS)) as pool:
         rest = list(pool.map(lambda a: _trial(*a, tmp_path), zip(range(1, TRIALS), moments, sigs, strict=True)))
