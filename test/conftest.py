@@ -13,7 +13,8 @@ and the order and company the tests run in (docs/performance.md, "The test suite
   one worker, and each test gets ROS domains no other test process holds (harness.domain);
   the files run longest first (SLOW_FIRST), so that no long file starts last; a test marked
   `alone` runs with no test of another worker beside it (`_Alone`): it compares runs on an
-  idle and on a loaded machine, or scales its load to the machine it measures.
+  idle and on a loaded machine, or scales its load to the machine it measures. Its file runs
+  last, when the other worker's tests are short ones.
 """
 from __future__ import annotations
 
@@ -34,13 +35,15 @@ sys.path.insert(0, str(ROOT / 'test' / 'oracles'))
 # the tests that run auv_sim.batch.core (the headless loop `closed_loop.simulate` is the batch core)
 BATCH_TESTS = ('test_batch', 'test_campaign', 'test_closed_loop', 'test_chatter', 'test_tuning', 'test_ideal_unchanged',
                'test_node_batch')  # file-name prefixes
-# the files that took longest in `./dev test --durations=0` (2026-12-17, the sum of their tests'
-# times, idle; docs/performance.md), longest first; every other file follows in collection order
-SLOW_FIRST = ('test_paper.py', 'test_reliability.py', 'test_suite.py', 'test_signals.py', 'test_lockstep.py',
-              'test_node_batch_agreement.py', 'test_realtime_load.py', 'test_replay.py', 'test_campaign_ray.py',
-              'test_batch_montecarlo.py', 'test_recorder.py', 'test_trajectory_disturbance_nodes.py',
-              'test_bag_compat.py', 'test_bad_files.py', 'test_recorder_handshake.py', 'test_properties.py',
-              'test_jit_cache.py', 'test_params_roundtrip.py', 'test_viewer.py', 'test_bag.py')
+# the files that took longest (the sums of their tests' times, `pytest --durations=0`, idle;
+# docs/performance.md, "The test suite's wall time"), longest first; every other file follows
+# in collection order, and the files with an `alone` test come last
+SLOW_FIRST = ('test_paper.py', 'test_signals.py', 'test_reliability.py', 'test_batch.py', 'test_lockstep.py',
+              'test_node_batch_agreement.py', 'test_colcon.py', 'test_replay.py', 'test_suite.py',
+              'test_campaign_ray.py', 'test_batch_montecarlo.py', 'test_startup.py',
+              'test_bad_files.py', 'test_compose_bags.py', 'test_recorder.py', 'test_trajectory_disturbance_nodes.py',
+              'test_bag_compat.py', 'test_recorder_handshake.py', 'test_properties.py', 'test_jit_cache.py',
+              'test_params_roundtrip.py', 'test_viewer.py', 'test_bag.py')
 #: cross-process locks of this checkout's test sessions (the numba cache is per checkout too)
 LOCKS = Path(tempfile.gettempdir()) / f'auv-tests-{hashlib.sha1(str(ROOT).encode()).hexdigest()[:12]}'
 
@@ -143,8 +146,14 @@ def pytest_sessionstart(session):
 
 
 def pytest_collection_modifyitems(session, config, items):
+    """SLOW_FIRST, then the rest, then the files that hold an `alone` test: such a test waits
+    for the test the other worker is running to end, and mid-session that may be one of the
+    long ones (test_paper's job: minutes of one idle worker); at the end of the session the
+    other worker runs short tests or none."""
     rank = {name: i for i, name in enumerate(SLOW_FIRST)}
-    items.sort(key=lambda it: rank.get(Path(str(it.path)).name, len(rank)))  # stable: file order kept
+    alone = {Path(str(it.path)).name for it in items if it.get_closest_marker('alone') is not None}
+    items.sort(key=lambda it: (Path(str(it.path)).name in alone,  # stable: file order kept
+                               rank.get(Path(str(it.path)).name, len(rank))))
 
 
 def pytest_collection_finish(session):
