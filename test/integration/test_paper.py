@@ -1,42 +1,75 @@
 """The main job (README command 1) end to end at a short duration.
 
 One job without burners serves both tests (module fixture `idle`): the end-to-end checks of
-its output, and the baseline the job beside two CPU burners must reproduce bit for bit."""
+its output, and the baseline that three of its runs, made again beside two CPU burners, must
+reproduce bit for bit."""
 import json
 import os
 import subprocess
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import pytest
-from harness import ROOT, ros_env
+from harness import ROOT, domain, ros_env
 
 #: s of sim time per run; $AUV_PAPER_LOAD_DURATION (the issue's 20 s took 9.5 min for both jobs
 #: on a loaded 2-core machine and gave 18 identical sequences of 2001)
 DURATION = float(os.environ.get('AUV_PAPER_LOAD_DURATION', '6.0'))
+#: the job's runs made again beside the burners: one per scenario. The scenarios differ in what
+#: happens at a sim time (nothing, a plant change, the disturbance node's pushes), the two laws
+#: only in their gains; the job beside the burners made all six and analysed them again
+BURNER_RUNS = (('nominal', 'iagsta'), ('parametric', 'agsta'), ('pushes', 'iagsta'))
 
 
-def _paper(out, burners: int, *extra: str) -> tuple[subprocess.CompletedProcess, float]:
-    """`paper --duration DURATION [extra]` into ``out`` with ``burners`` CPU-burning processes
-    beside it; the result and its wall seconds."""
-    procs = [subprocess.Popen([sys.executable, '-c', 'while 1: pass']) for _ in range(burners)]
+def _paper(out) -> tuple[subprocess.CompletedProcess, float]:
+    """`paper --duration DURATION` into ``out``; the result and its wall seconds."""
+    t0 = time.monotonic()
+    res = subprocess.run([sys.executable, '-m', 'auv_sim.cli.paper', '--out', str(out), '--duration', str(DURATION)],
+                         env=ros_env(30, span=7), cwd=ROOT, capture_output=True, text=True, timeout=1800)
+    return res, time.monotonic() - t0
+
+
+def _job_run(scenario: str, controller: str, out: Path) -> list[str]:
+    """bringup's arguments for the job's run of (scenario, controller) (auv_sim.cli.paper: its plant
+    profile and gains, composed), recorded into out/<scenario>_<controller>."""
+    from auv_sim.cli import paper
+    run = f'{scenario}_{controller}'
+    args = ['--scenario', scenario, '--controller', controller, '--record', str(out / run),
+            '--log-dir', str(out / 'logs' / run), '--plant-profile', paper.DEFAULT_PROFILE,
+            '--duration', str(DURATION), '--compose']
+    params = paper.tuned_files()
+    return args + (['--params-file', str(params[controller])] if params else [])
+
+
+def _beside_burners(out: Path) -> tuple[list[subprocess.CompletedProcess], float]:
+    """BURNER_RUNS two at a time, as the job runs them, with two CPU-burning processes beside
+    them; on the domains of the job's own runs (it has ended); the results and the wall seconds."""
+    env = ros_env(30, span=7)
+    first = domain(30, span=7) + 1
+
+    def run(job: tuple[int, tuple[str, str]]) -> subprocess.CompletedProcess:
+        i, (scenario, controller) = job
+        return subprocess.run([sys.executable, '-m', 'auv_sim.cli.bringup', *_job_run(scenario, controller, out)],
+                              env=dict(env, ROS_DOMAIN_ID=str(first + i % 2)), cwd=ROOT, capture_output=True,
+                              text=True, timeout=600)
+    burners = [subprocess.Popen([sys.executable, '-c', 'while 1: pass']) for _ in range(2)]
     t0 = time.monotonic()
     try:
-        res = subprocess.run([sys.executable, '-m', 'auv_sim.cli.paper', '--out', str(out),
-                              '--duration', str(DURATION), *extra], env=ros_env(30, span=7), cwd=ROOT,
-                             capture_output=True, text=True, timeout=1800)
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            return list(pool.map(run, enumerate(BURNER_RUNS))), time.monotonic() - t0
     finally:
-        for b in procs:
+        for b in burners:
             b.kill()
             b.wait()
-    return res, time.monotonic() - t0
 
 
 @pytest.fixture(scope='module')
 def idle(tmp_path_factory):
     """The job without burners: (its output directory, its result, its wall seconds)."""
     out = tmp_path_factory.mktemp('idle')
-    res, wall = _paper(out, 0)
+    res, wall = _paper(out)
     return out, res, wall
 
 
@@ -59,7 +92,9 @@ def test_paper_job_runs_end_to_end_and_writes_the_report(idle):
 
 def _bag_sequences(bag) -> dict[str, list[tuple[int, tuple]]]:
     """Per topic (stamp, values) of the real (not failsafe) messages, stamp order; a stamp
-    answered twice with different values fails."""
+    answered twice with different values fails. The answers to the samples of t = DURATION
+    (wrench, command) come after the run's end, never applied: recorded or not, as the
+    processes happen to stop (test_compose_bags.py), so they are left out."""
     import importlib
 
     from rclpy.serialization import deserialize_message
@@ -78,7 +113,8 @@ def _bag_sequences(bag) -> dict[str, list[tuple[int, tuple]]]:
         if topic not in out:
             continue
         msg = deserialize_message(m.data, get_message(m.msgtype))
-        if msg.header.frame_id == 'failsafe':
+        if msg.header.frame_id == 'failsafe' or (topic != 'thrusters/state' and
+                                                 stamp_to_ns(msg.header.stamp) >= round(DURATION * 1e9)):
             continue
         vals = tuple(wrench_to_array(msg.wrench)) if topic == 'controller/wrench' else tuple(msg.effort)
         assert out[topic].setdefault(stamp_to_ns(msg.header.stamp), vals) == vals, f'{bag} {topic}: answered twice'
@@ -86,18 +122,20 @@ def _bag_sequences(bag) -> dict[str, list[tuple[int, tuple]]]:
 
 
 def test_paper_runs_beside_two_cpu_burners_are_bit_identical_to_runs_without(idle, tmp_path):
-    """Lockstep does not depend on the machine's load: `paper --duration D` (two runs at a time)
-    with two CPU-burning processes beside it records the same wrench and thrust sequences, bit
-    for bit, as without them (D = DURATION, default 6 s). Its Monte Carlo (the batch core, no bags) is left out
-    (``--mc-seeds 0``): the burners would only burn longer."""
+    """Lockstep does not depend on the machine's load: the job's runs (two at a time, composed)
+    made again with two CPU-burning processes beside them record the same wrench and thrust
+    sequences, bit for bit, as the job's own (D = DURATION, default 6 s). Stays: the only test
+    of whole recorded runs under CPU load (every scenario's timed events, the recorder);
+    test_lockstep.py holds one node of a separate-process run past every timeout instead."""
     idle_out, idle_res, idle_wall = idle
     assert idle_res.returncode == 0, idle_res.stderr
-    res, wall = _paper(tmp_path / 'burners', 2, '--mc-seeds', '0')
-    assert res.returncode == 0, res.stderr
-    print(f'\n  paper --duration {DURATION:g}: {idle_wall:.0f} s without, {wall:.0f} s beside two burners')
-    for sc in ('nominal', 'parametric', 'pushes'):
-        for ctrl in ('iagsta', 'agsta'):
-            a, b = (_bag_sequences(d / 'bags' / f'{sc}_{ctrl}') for d in (idle_out, tmp_path / 'burners'))
-            for topic in a:
-                assert len(a[topic]) >= DURATION * 100, f'{sc}_{ctrl} {topic}'
-                assert a[topic] == b[topic], f'{sc}_{ctrl} {topic} differs under load'
+    results, wall = _beside_burners(tmp_path)
+    for res in results:
+        assert res.returncode == 0, res.stderr[-3000:]
+    print(f'\n  paper --duration {DURATION:g}: {idle_wall:.0f} s; {len(BURNER_RUNS)} of its runs beside two '
+          f'burners: {wall:.0f} s')
+    for sc, ctrl in BURNER_RUNS:
+        a, b = _bag_sequences(idle_out / 'bags' / f'{sc}_{ctrl}'), _bag_sequences(tmp_path / f'{sc}_{ctrl}')
+        for topic in a:
+            assert len(a[topic]) >= DURATION * 100, f'{sc}_{ctrl} {topic}'
+            assert a[topic] == b[topic], f'{sc}_{ctrl} {topic} differs under load'

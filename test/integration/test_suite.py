@@ -2,8 +2,9 @@
 both), and a composed run equal to separate processes.
 
 Tracking is the batch core's (test/auv_sim/batch/test_closed_loop.py), which the node suite
-equals to 1e-9 (test_node_batch_agreement.py); two separate-process runs of the same seed are
-bit-identical in test_paper.py (beside burners and without) and test_lockstep.py. Domains 53, 55.
+equals to 1e-9 (test_node_batch_agreement.py); two runs of the same seed are bit-identical
+composed in test_paper.py (beside burners and without) and as separate processes in
+test_lockstep.py. Domains 53, 55.
 """
 from __future__ import annotations
 
