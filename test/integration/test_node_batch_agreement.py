@@ -38,6 +38,11 @@ WAVES = {'amplitude': 6.0, 'period': 1.5, 'direction_deg': 40.0, 'surge_amplitud
 CASES = [('nominal', 'ideal'), ('nominal', 'pool'), ('parametric', 'ideal'), ('parametric', 'pool'),
          ('pushes', 'ideal'), ('pushes', 'pool'), ('current', 'ideal'), ('current', 'pool'),
          ('thruster_failure', 'ideal'), ('waves', 'ideal')]
+#: the cases run composed in one process (`bringup --compose`), the others as separate processes:
+#: the pool runs, as the paper job runs them, and waves. nominal, parametric, pushes and current
+#: run both ways, thruster_failure separate; a composed run is the same bag as separate processes
+#: (test_compose_bags.py) and starts one interpreter instead of one per node
+COMPOSED = {('nominal', 'pool'), ('parametric', 'pool'), ('pushes', 'pool'), ('current', 'pool'), ('waves', 'ideal')}
 
 
 def _flat(d: dict, prefix: str = '') -> dict:
@@ -96,12 +101,14 @@ def test_lockstep_suite_equals_the_batch_core(tmp_path, scenario, profile):
     lis = Listener(TOPICS)
     try:
         res = bringup('--scenario', str(path), '--duration', str(DURATION), '--plant-profile', profile,
-                      domain_id=56, log_dir=tmp_path / 'logs')
+                      *(['--compose'] if (scenario, profile) in COMPOSED else []), domain_id=56,
+                      log_dir=tmp_path / 'logs')
         time.sleep(0.5)
     finally:
         lis.close()
     assert res.returncode == 0, res.stderr
-    log = (tmp_path / 'logs' / 'simulator.log').read_text()
+    # separate processes log into the log directory, a composed run onto its own stderr
+    log = res.stderr + ''.join(f.read_text() for f in (tmp_path / 'logs').glob('simulator.log'))
     assert f'plant profile {profile}' in log and '; reproducible' in log
 
     params, estimator = _node_config(sc, 'iagsta')
