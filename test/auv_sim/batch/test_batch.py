@@ -179,6 +179,12 @@ def test_pool_profile_changes_the_run_and_ideal_does_not():
 @pytest.mark.parametrize('name, profile', [('current', 'ideal'), ('parametric', 'ideal'), ('pushes', 'ideal'),
                                            ('thruster_failure', 'ideal'), ('nominal', 'pool')])
 def test_a_vehicles_bits_do_not_depend_on_the_tile_width(name, profile):
+    """Stays, with the suite's only compile of the one-lane core (its first case: 74 s in the
+    clean clone of 2026-12-24): the only test that the width a batch runs at changes no bit.
+    No warm-up compiles that core (`warmup --batch` compiles the 16-lane one, and a comparison
+    needs two widths). Beside pip in `./dev`'s set-up it would start when the node path ends
+    (155 s in that clone) and, at 0.7-0.9 of the 16-lane compile (auv_sim.warmup.warm_batch),
+    end 70-100 s after the 16-lane core (202 s): as much set-up as it takes off pytest."""
     # 17 vehicles run 16 lanes per tile (one full tile, one padded); 3 (one lane each, as set)
     # and 1 (the width lane_count chooses): every vehicle's logs, final state and status are
     # the same bits in each
