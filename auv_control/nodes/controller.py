@@ -30,7 +30,7 @@ import math
 import time
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidHandle
@@ -66,6 +66,7 @@ from auv_control.nodes.common import (
     exit_node,
     run_node,
 )
+from auv_control.nodes.controller_status import controller_diagnostics
 from auv_control.nodes.convert import BODY_FRAME, joint_state, reference_window, window_to_arrays, wrench_stamped
 from auv_control.nodes.kernel_load import load_kernels
 from auv_control.nodes.match_report import MatchReport, subscribers_matched
@@ -319,35 +320,11 @@ class ControllerNode(Node):
             self._diagnostics(now, steady)
 
     def _diagnostics(self, now_ns: int, steady: float) -> None:
-        rejected, late = self._rejected(), self.counts['late_steps']
-        if self.sup.active:
-            level, text = DiagnosticStatus.ERROR, f'failsafe ({self.failsafe_mode}): stale {", ".join(self.sup.stale)}'
-        elif self.ended:
-            level, text = DiagnosticStatus.OK, 'run ended'
-        elif self.last_ns is None and not self.waiting_ref:
-            level, text = DiagnosticStatus.WARN, 'waiting for sensor data'
-        elif self.waiting_ref:
-            level, text = DiagnosticStatus.WARN, 'no reference: no window covers the newest sample'
-        elif rejected > self.rejected_reported:
-            level, text = DiagnosticStatus.WARN, f'{rejected - self.rejected_reported} samples rejected'
-        elif late > self.late_reported:
-            level, text = DiagnosticStatus.WARN, f'{late - self.late_reported} late samples: adaptation paused'
-        else:
-            level, text = DiagnosticStatus.OK, 'ok'
-        self.rejected_reported, self.late_reported = rejected, late
-        kv = {'failsafe': str(self.sup.active).lower(), 'failsafe_mode': self.failsafe_mode,
-              'failsafe_entries': self.sup.entries, 'rejected': rejected,
-              **{f'rejected.{r}': self.counts[r] for r in REASONS},
-              'waiting_reference': str(self.waiting_ref).lower(),
-              **{k: self.counts[k] for k in ('duplicate', 'unpaired', 'wrench_guarded', 'stale_dropped',
-                                             'late_steps')}}
-        for k, (ros, wall) in self.sup.ages(now_ns, steady).items():
-            kv[f'age.{k}'] = f'{ros:.3f}'
-            kv[f'age_steady.{k}'] = f'{wall:.3f}'
-        st = DiagnosticStatus(level=level, name='controller', message=text, hardware_id=self.model.name,
-                              values=[KeyValue(key=k, value=str(v)) for k, v in kv.items()])
-        d = DiagnosticArray(status=[st])
-        d.header.stamp = self.get_clock().now().to_msg()
+        d, (self.rejected_reported, self.late_reported) = controller_diagnostics(
+            vehicle=self.model.name, sup=self.sup, failsafe_mode=self.failsafe_mode, counts=self.counts,
+            ended=self.ended, stepped=self.last_ns is not None, waiting_ref=self.waiting_ref,
+            reported=(self.rejected_reported, self.late_reported), now_ns=now_ns, steady=steady,
+            stamp=self.get_clock().now().to_msg())
         self.pub_diag.publish(d)
 
     # --- control ---------------------------------------------------------------------
