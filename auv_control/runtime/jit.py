@@ -8,9 +8,9 @@
   straight-line SIMD code and round the same (the same instructions, contracted to FMA the same way:
   test_ideal_unchanged). It suits the small leaves used many times and the big helpers used a few times (the
   dynamics, 5 copies). Not for deep chains: LLVM re-optimises an inlined helper in the library of every caller
-  up the chain (everything `JIT_CALLED` made LLVM 74 % of a longer compile). With `JIT_CALLED` the batch core's
-  cached object rounds differently from the code its compiling process runs (its parallel region, optimised
-  twice): every process loads it from the cache instead (`auv_sim.batch.cache`).
+  up the chain (everything `JIT_CALLED` made LLVM 74 % of a longer compile). The batch core's cached object
+  rounds differently from the code its compiling process runs (there the tile function's own library, optimised
+  once less): every process loads it from the cache instead (`auv_sim.batch.cache`).
 * Node entry points (`node_entries`): the single-vehicle kernels that the public core
   functions (and so the ROS nodes) call from Python are compiled without numba's IR-level
   inlining of the big helpers marked `node_called`. `inline='always'` makes numba type the

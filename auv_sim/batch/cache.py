@@ -1,17 +1,24 @@
 """The batch core as every process runs it: loaded from numba's on-disk cache.
 
-A prange kernel runs different machine code in the process that compiled it than in the
-processes that load it from the cache: the compiling process calls the parallel region's own
-library, a loading process the copy linked into the kernel's cached object, which LLVM has
-optimised a second time. Both are correct; their last bits differ where the second pass
-contracts other products into FMAs (the thruster_failure batch of test_ideal_unchanged: final
-states 2e-16 apart). So that a run's bits do not depend on whether its process was the first
-after a kernel edit, no process runs a batch core it compiled itself: `ensure_cached`
-compiles it in a separate process (``python -m auv_sim.warmup --batch-core``) when the cache
-does not hold it, and the caller then loads it (docs/performance.md). Every compile of it into
-one cache, the warm-up's too, holds `compile_lock`: a process that needs the core while another
-compiles it waits and loads it instead of compiling it a second time (the paper job beside the
-test session's background warm-up did).
+The batch core runs different machine code in the process that compiled it than in the
+processes that load it from the cache. Its kernel (`auv_sim.batch.kernels.run_chunk_k`) calls
+the tile function `run_tile_k`, a kernel of its own: the cached object holds a copy of it
+(linked in as a weak ``linkonce_odr`` definition, called, not inlined), which LLVM optimised a
+second time in the kernel's module; in the compiling process the tile function's own library
+is loaded first, and the kernel's call resolves to that one. Both are correct; their last bits
+differ where the second pass contracts other products into FMAs: 32 of the 154 digests of
+test_ideal_unchanged's batches and of pool-profile batches at both tile widths differed
+between a compiling and a loading process, none between two loading ones, and a loading
+process that had loaded the tile function's own cached library first ran the compiling
+process's bits. (Before, a numba parallel loop over the tiles compiled the tile function a
+third time, for its parallel region, with the same consequence.) So that a run's bits do not
+depend on whether its process was the first after a kernel edit, no process runs a batch
+core it compiled itself: `ensure_cached` compiles it in a separate process (``python -m
+auv_sim.warmup --batch-core``) when the cache does not hold it, and the caller then loads it
+(docs/performance.md). Every compile of it into one cache, the warm-up's too, holds
+`compile_lock`: a process that needs the core while another compiles it waits and loads it
+instead of compiling it a second time (the paper job beside the test session's background
+warm-up did).
 """
 from __future__ import annotations
 

@@ -11,7 +11,8 @@ the Gauss-Markov current and plant RK4 with substeps. The disturbances are the n
 and held over the period; a parametric change due in (t_{k-1}, t_k] acts from plant period k
 on, the sensors of t_k still seeing the plant of period k - 1. The headless loop
 (`auv_sim.batch.closed_loop.simulate`) is this core with one vehicle. LLVM compiles the loops
-over the lanes to SIMD code. Tiles run in parallel (numba prange); N is padded to a
+over the lanes to SIMD code. Tiles run in parallel: `threads` Python threads each run the
+kernel, which releases the GIL, on a contiguous range of the tiles, chunk by chunk; N is padded to a
 multiple of the tile width with copies of the last vehicle, without disturbances, that are
 dropped. The width is a compile-time constant of the kernels (one compile of the whole core
 per width): TILE lanes for a batch of NARROW_BELOW vehicles or more, one lane below that
@@ -41,6 +42,7 @@ profile, seed)`). A profile that models another vehicle than a case's is refused
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
@@ -191,27 +193,40 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
     estimator, failed thrusters and the thruster layout (of the first case's plant). With record=False only the
     final state is kept (memory O(N)); logs are (N, steps, ...) otherwise. `lanes` sets the
     tile width (1 or TILE; default `lane_count(N)`, or TILE where only that core is compiled:
-    `_width`); the results are the same bits at either.
+    `_width`); the results are the same bits at either. `threads` (default numba's thread count,
+    `numba.get_num_threads`) run the tiles side by side, at most one per 16 vehicles; the same
+    bits however many.
     """
     import numba
     L = _width(len(cases)) if lanes is None else lanes
     if L not in (1, TILE):
         raise ValueError(f'lanes must be 1 or {TILE}, got {L}')
     ensure_cached(run_chunk_k, lanes=L)  # every process runs the cached core (auv_sim.batch.cache)
-    before = numba.get_num_threads()
-    # no more threads than 16-lane tiles' worth of vehicles: an idle worker of the prange spins
-    # and, on a busy machine, takes CPU from the one that works (N = 1 ran 7x slower with 2
-    # threads; 2 to 4 one-lane tiles on 2 threads cost 2-3x their CPU on one)
+    # no more threads than 16-lane tiles' worth of vehicles (2 to 4 one-lane tiles on 2
+    # threads cost 2-3x their CPU on one)
     work = -(-len(cases) // TILE)
-    numba.set_num_threads(max(1, min(before if threads is None else threads, work)))
-    try:
-        return _simulate_batch(cases, reference, cfg, record, chunk, L)
-    finally:
-        numba.set_num_threads(before)
+    workers = max(1, min(numba.get_num_threads() if threads is None else threads, work))
+    if workers == 1:
+        return _simulate_batch(cases, reference, cfg, record, chunk, L, run_chunk_k)
+    with ThreadPoolExecutor(workers, thread_name_prefix='batch_core') as pool:
+        return _simulate_batch(cases, reference, cfg, record, chunk, L, _threaded(pool, workers))
+
+
+def _threaded(pool: ThreadPoolExecutor, workers: int):
+    """`run_chunk_k` over all tiles, split into `workers` contiguous ranges that the threads of
+    `pool` run side by side (the kernel releases the GIL); a tile's result does not depend on
+    which thread runs it, nor on the split."""
+    def run(b0, b1, *args):
+        cuts = np.linspace(b0, b1, workers + 1).round().astype(int)
+        futures = [pool.submit(run_chunk_k, int(lo), int(hi), *args)
+                   for lo, hi in zip(cuts[:-1], cuts[1:], strict=True) if hi > lo]
+        for f in futures:
+            f.result()
+    return run
 
 
 def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopConfig, record: bool,
-                    chunk: int, L: int) -> BatchResult:
+                    chunk: int, L: int, run_chunk) -> BatchResult:
     N = len(cases)
     Np = -(-N // L) * L
     pad = np.minimum(np.arange(Np), N - 1)  # padded vehicle -> case
@@ -322,8 +337,8 @@ def _simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopC
             if STL[i // L, S_FAIL * L + i % L] == 0.0:
                 CNZ[m, first:] = cur_rngs[i].standard_normal((K - first, 2))
         dist = Disturbances(HASD, CUR, CNZ, CROW, PUSH, NPUSH, WAVES, NWAVES)
-        run_chunk_k(a, b, loop, prof, tiles, vehicles, dist, alloc_rec, thr, np.ascontiguousarray(R_all[a:b]), LOG,
-                    record, (0,) * L)
+        run_chunk(0, nt, a, b, loop, prof, tiles, vehicles, dist, alloc_rec, thr, np.ascontiguousarray(R_all[a:b]),
+                  LOG, record, (0,) * L)
     logs: dict[str, np.ndarray] = {}
     if record:
         LOG = LOG[:N]

@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections import namedtuple
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from auv_control.allocation.allocator import SAT_TOL
 from auv_control.allocation.allocator_kernels import allocate_bounded_into, allocate_fast_t
@@ -71,7 +71,7 @@ LOG6 = ('eta', 'nu', 'eta_d', 'eta_hat', 'eta_dot_hat', 'sigma', 'k1', 'k2', 'la
 Loop = namedtuple('Loop', ('dt', 'substeps', 'mask', 'sd', 'cols', 'depth_mode', 'levant_L', 'bandwidth'))
 """Shared by the batch: control period, plant substeps, axis mask, noise sd (pressure, roll and
 pitch, gyro, accel, yaw), the noise rows drawn per step (of N_ROWS), the fields of the `Estimator` record
-(flat: numba's parallel loop takes no record of scalars inside a record)."""
+(flat: numba's parallel loop, which ran the tiles before, took no record of scalars inside a record)."""
 Tiles = namedtuple('Tiles', ('X', 'TH', 'TT', 'K1', 'LAM', 'INT', 'ST', 'TD', 'SD'))
 """State (lane arrays): plant x (13), thrusts (n), total wrench (6), k1, lambda, PID integral
 (6 each), scalar state (S_LEN), the delay lines of the thruster commands and of the sensor
@@ -268,12 +268,15 @@ def _log_row(row, j, L, tile, RF, pose, out, CMD, B):
         row[66 + n + u] = TH[u, j]
 
 
-@njit(cache=True, error_model='numpy', parallel=True)
-def run_chunk_k(k0, k1, loop, prof, tiles, vehicles, dist, alloc, thr, REF, LOG, do_log, lanes):
-    """Steps k0..k1-1 of every tile (prange over tiles): `run_tile_k` on row b of the lane
-    arrays of `tiles` and `vehicles`, and on the tile's rows of the per-vehicle arrays."""
+@njit(cache=True, error_model='numpy', nogil=True)
+def run_chunk_k(b0, b1, k0, k1, loop, prof, tiles, vehicles, dist, alloc, thr, REF, LOG, do_log, lanes):
+    """Steps k0..k1-1 of tiles b0..b1-1, one after another: `run_tile_k` on row b of the lane
+    arrays of `tiles` and `vehicles`, and on the tile's rows of the per-vehicle arrays. Without
+    the GIL, so that threads run disjoint ranges of tiles side by side (`auv_sim.batch.core`).
+    Not a numba parallel loop (prange): that had LLVM compile the tile function once more, for
+    its parallel region (a quarter of the core's compile CPU, docs/performance.md)."""
     L = len(lanes)
-    for b in prange(tiles.X.shape[0]):
+    for b in range(b0, b1):
         a, e = b * L, (b + 1) * L
         tile = Tiles(tiles.X[b], tiles.TH[b], tiles.TT[b], tiles.K1[b], tiles.LAM[b], tiles.INT[b], tiles.ST[b],
                      tiles.TD[b], tiles.SD[b])

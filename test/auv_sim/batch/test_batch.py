@@ -216,3 +216,36 @@ def test_a_small_batch_runs_one_lane_unless_only_the_wide_core_is_compiled(monke
     assert batch._width(1) == 1
     with pytest.raises(ValueError, match='lanes must be 1 or 16'):
         simulate_batch([], load_scenario('nominal').reference(), lanes=4)
+
+
+def test_a_vehicles_bits_do_not_depend_on_the_threads(monkeypatch):
+    # 40 vehicles: 3 tiles of 16 lanes (the last padded), run by 1, 2 (tiles split 2 + 1) and 3
+    # threads, each running its tiles with the GIL released; a parametric change cuts chunks
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from auv_sim.batch import core as batch
+    pools: list[set[tuple[int, int]]] = []  # per pool: the ranges of tiles its threads ran
+
+    class Pool(ThreadPoolExecutor):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.ran: set[tuple[int, int]] = set()
+            pools.append(self.ran)
+
+        def submit(self, fn, *args):
+            def run():
+                assert threading.current_thread() is not threading.main_thread()
+                self.ran.add(args[:2])
+                return fn(*args)
+            return super().submit(run)
+    monkeypatch.setattr(batch, 'ThreadPoolExecutor', Pool)
+    sc, cfg, cases = _cases('parametric', ('iagsta', 'agsta', 'gsta', 'pid') * 10, duration=2.0)
+    one = simulate_batch(cases, sc.reference(), cfg, chunk=97, threads=1)
+    assert not pools  # one thread: the caller's
+    many = [simulate_batch(cases, sc.reference(), cfg, chunk=97, threads=t) for t in (2, 3)]
+    assert pools == [{(0, 2), (2, 3)}, {(0, 1), (1, 2), (2, 3)}]
+    for got in many:
+        for f in FIELDS:
+            assert got.logs[f].tobytes() == one.logs[f].tobytes(), f
+        assert got.x.tobytes() == one.x.tobytes() and (got.status == one.status).all()
