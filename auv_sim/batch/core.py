@@ -202,8 +202,9 @@ def simulate_batch(cases: Sequence[BatchCase], reference: Reference, cfg: LoopCo
     if L not in (1, TILE):
         raise ValueError(f'lanes must be 1 or {TILE}, got {L}')
     ensure_cached(run_chunk_k, lanes=L)  # every process runs the cached core (auv_sim.batch.cache)
-    # no more threads than 16-lane tiles' worth of vehicles (2 to 4 one-lane tiles on 2
-    # threads cost 2-3x their CPU on one)
+    # no more threads than 16-lane tiles' worth of vehicles: a batch of up to 16 runs on the
+    # calling thread (under the prange before, 2 to 4 one-lane tiles on 2 threads cost 2-3x
+    # their CPU on one)
     work = -(-len(cases) // TILE)
     workers = max(1, min(numba.get_num_threads() if threads is None else threads, work))
     if workers == 1:

@@ -274,7 +274,7 @@ def run_chunk_k(b0, b1, k0, k1, loop, prof, tiles, vehicles, dist, alloc, thr, R
     arrays of `tiles` and `vehicles`, and on the tile's rows of the per-vehicle arrays. Without
     the GIL, so that threads run disjoint ranges of tiles side by side (`auv_sim.batch.core`).
     Not a numba parallel loop (prange): that had LLVM compile the tile function once more, for
-    its parallel region (a quarter of the core's compile CPU, docs/performance.md)."""
+    its parallel region (16-22 % of the core's compile CPU, docs/performance.md)."""
     L = len(lanes)
     for b in range(b0, b1):
         a, e = b * L, (b + 1) * L
