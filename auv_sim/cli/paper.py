@@ -22,7 +22,6 @@ import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import Any
 
 from auv_control.analysis.bag import read_run
 from auv_control.analysis.comparison import PaperTables, load_comparison, load_paper_tables
@@ -35,6 +34,7 @@ from auv_control.analysis.statistics import (  # the gain criteria, shared with 
 )
 from auv_control.analysis.tables import csv_text, json_text, markdown, paper_tables
 from auv_control.config.paths import config_dir
+from auv_sim.cli.paper_montecarlo import BESIDE, gain_files, monte_carlo, start_monte_carlo, write_cases
 
 __all__ = ['GAIN_TAIL', 'RUNS', 'beside_paper', 'claims', 'main', 'tuned_files']
 
@@ -272,86 +272,47 @@ def _compile_batch_core_beside() -> subprocess.Popen | None:
                             env=dict(os.environ, AUV_QUIET_COMPILE='1'))
 
 
-def _gain_files(params: dict[str, Path]) -> str:
-    root = config_dir().parent
-    return ', '.join(str(p.relative_to(root)) if p.is_relative_to(root) else str(p) for p in params.values())
-
-
-def _monte_carlo(args, params: dict[str, Path] | None, walls: dict[str, float], core: subprocess.Popen | None = None):
-    """The Monte Carlo (tuned gains when there are, then the defaults too), or (None, None);
-    first the batch core's compile beside the runs, if one was started, is waited for."""
-    from auv_sim.experiment.montecarlo import gains_from_params_file, run_montecarlo
-    if core is not None:
-        t0 = time.monotonic()
-        if core.wait() != 0:  # the Monte Carlo then compiles it (auv_sim.batch.cache)
-            print(f'paper: the batch core\'s compile beside the runs exited {core.returncode}', file=sys.stderr)
-        walls['batch core compile, waited for after the runs and the bag analysis'] = time.monotonic() - t0
-    if not args.mc_seeds:
-        return None, None
-    runs = {}
-    gain_sets: list[tuple[str, dict[str, Any] | None]] = [('defaults', None)]
-    if params:
-        tuned = {law: gains_from_params_file(p, law) for law, p in params.items()}
-        gain_sets.insert(0, (f'tuned ({_gain_files(params)})', tuned))
-    for label, gains in gain_sets:
-        t0 = time.monotonic()
-        runs[label] = run_montecarlo(args.mc_seeds, args.plant_profile, gains, label, args.duration)
-        suffix = {'tuned': ' (tuned gains)', 'defaults': ' (default gains)'}[label.split(' ')[0]] if params else ''
-        key = 'Monte Carlo' + suffix
-        walls[key] = time.monotonic() - t0
-        n = sum(len(r) for r in runs[label].seeds.values()) * 2
-        print(f'paper: {key}: {n} batch-core runs in {walls[key]:.1f} s', file=sys.stderr)
-    labels = [g[0] for g in gain_sets]
-    return runs[labels[0]], (runs[labels[1]] if len(labels) > 1 else None)
-
-
-def _write_cases(mc, path: Path) -> None:
-    import csv
-    import json
-    path.parent.mkdir(parents=True, exist_ok=True)
-    cols = list(dict.fromkeys(k for r in mc.rows for k in r))
-    with path.open('w', newline='') as f:
-        w = csv.DictWriter(f, fieldnames=cols, lineterminator='\n')
-        w.writeheader()
-        for r in mc.rows:
-            w.writerow({k: json.dumps(v) if isinstance(v, list) else v for k, v in r.items()})
-
-
 def write_report(out: Path, failed: list, walls: dict[str, float], compose: bool | None, args=None,
                  params: dict[str, Path] | None = None, core: subprocess.Popen | None = None) -> int:
-    """Analyse the bags in out/bags, run the Monte Carlo, write the tables, figures and report.md."""
-    from auv_sim.experiment.paper_mc import mc_figures, mc_section
+    """Analyse the bags in out/bags, run the Monte Carlo, write the tables, figures and report.md.
+
+    The Monte Carlo runs in processes of its own beside the bag analysis (`start_monte_carlo`);
+    its figures and the node-suite ones are written by `save_figures`' forked writers."""
+    from auv_sim.experiment.paper_mc import mc_figure_set, mc_section
     t_start = time.monotonic()
+    started = start_monte_carlo(args, params) if args is not None else []
     bad = {(f[0], f[1]) for f in failed}
     runs = [read_run(out / 'bags' / f'{s}_{c}') for s, c in RUNS
             if (s, c) not in bad and (out / 'bags' / f'{s}_{c}').exists()]
     results = [analyze_run(r) for r in runs]
     tables = paper_tables(results)
+    workers = min(2, os.cpu_count() or 1)
     save_figures({(n if n.endswith('.png') else f'{n}.png'): f for n, f in figures(runs, results).items()},
-                 out / 'figures', workers=min(2, os.cpu_count() or 1))
+                 out / 'figures', workers=workers)
     for t in tables:
         (out / f'table_{t.key}.csv').write_text(csv_text(t))
     (out / 'results.json').write_text(json_text(results, tables))
     walls['bag analysis and node-suite figures'] = time.monotonic() - t_start
-    mc, mc_defaults = _monte_carlo(args, params, walls, core) if args is not None else (None, None)
+    mc, mc_defaults = monte_carlo(args, params, walls, core, started) if args is not None else (None, None)
     t_mc_report = time.monotonic()
     mc_parts: dict = {}
     if mc is not None:
         mc_parts = mc_section(mc, results, mc_defaults)
-        mc_figures(mc, out / 'figures', results)
-        _write_cases(mc, out / 'montecarlo' / 'cases.csv')
+        mc_figs = mc_figure_set(mc, results)
+        write_cases(mc, out / 'montecarlo' / 'cases.csv')
         if mc_defaults is not None:
-            mc_figures(mc_defaults, out / 'figures', results, prefix='montecarlo_defaults')
-            _write_cases(mc_defaults, out / 'montecarlo' / 'cases_defaults.csv')
+            mc_figs.update(mc_figure_set(mc_defaults, results, prefix='montecarlo_defaults'))
+            write_cases(mc_defaults, out / 'montecarlo' / 'cases_defaults.csv')
+        save_figures(mc_figs, out / 'figures', workers=workers)
         walls['Monte Carlo statistics and figures'] = time.monotonic() - t_mc_report
     node_line = ('' if not walls.get('node-suite runs') else
-                 f' (gains: {_gain_files(params) + ", the same as the Monte Carlo" if params else "defaults"}; '
+                 f' (gains: {gain_files(params) + ", the same as the Monte Carlo" if params else "defaults"}; '
                  f'plant profile `{args.plant_profile}`, seed: each scenario\'s own, the Monte Carlo\'s first)')
     report = ['# The paper\'s comparison on the auv_control node suite', '']
     if mc_parts:
         report += ['## The paper\'s claims over the seeds (Monte Carlo)', '', *mc_parts['claims'], '']
     report += ['## Wall times', '', *(f'* {k}: {v:.1f} s' for k, v in walls.items()),
-               f'* total: {sum(walls.values()):.1f} s', '',
+               f'* total: {sum(v for k, v in walls.items() if not k.endswith(BESIDE)):.1f} s', '',
                f'{len(runs)} runs (scenarios nominal, parametric, pushes x IAGSTA, AGSTA) in lockstep on the full '
                f'node suite (simulator, trajectory, disturbance, controller, allocator, recorder'
                + {True: ' composed in one process per run', False: ' as separate processes', None: ''}[compose]

@@ -11,6 +11,11 @@ campaign metrics, the chatter and k1's drift over the tail among them); this mod
 case, the paper's metrics on the controller's pose and INT / N (`auv_sim.experiment.paper_signals`),
 k1 around each push and the k1 trajectories, kept every GAIN_STEP control steps for the bands.
 
+`MonteCarloProcess` runs `run_montecarlo` in a process of its own, so that a caller's
+other work (the paper job's bag analysis and figures, the other gain set's Monte Carlo) runs
+beside it: the rows are those of a run in the caller's process, since a row depends only on its
+case (`auv_sim.campaigns.campaign_task`), not on the process or the numba threads.
+
 Gains per law: the defaults, or a ROS params file (`gains_from_params_file`, e.g.
 config/params/controller_<law>_tuned.yaml), validated by the controller node's schema.
 """
@@ -19,7 +24,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Literal, Mapping, Sequence
 
 import numpy as np
 
@@ -28,7 +33,8 @@ from auv_control.config.params import params_to_flat
 from auv_control.errors import ConfigError
 from auv_sim.experiment.paper_signals import paper_signal_metrics
 
-__all__ = ['LAWS', 'MC_SCENARIOS', 'MonteCarlo', 'gains_from_params_file', 'mc_cases', 'mc_seeds', 'run_montecarlo']
+__all__ = ['LAWS', 'MC_SCENARIOS', 'MonteCarlo', 'MonteCarloProcess', 'gains_from_params_file', 'mc_cases', 'mc_seeds',
+           'run_montecarlo']
 
 MC_SCENARIOS = ('nominal', 'parametric', 'pushes')
 LAWS = ('iagsta', 'agsta')
@@ -207,3 +213,60 @@ def run_montecarlo(n_seeds: int = 100, profile: str = 'ideal', gains: Mapping[st
     mc.t_gain = np.arange(steps) * GAIN_STEP * dt
     mc.wall = time.monotonic() - t0
     return mc
+
+
+def _run_in_child(conn, kwargs: dict[str, Any]) -> None:
+    import traceback
+    try:
+        result: tuple[str, Any] = ('ok', run_montecarlo(**kwargs))
+    except BaseException:  # noqa: BLE001 (the parent raises it, with this traceback)
+        result = ('error', traceback.format_exc())
+    try:
+        conn.send(result)
+    finally:
+        conn.close()
+
+
+def _start_method() -> Literal['fork', 'spawn']:
+    """fork where it is safe: fork available, no other thread in this process and numba's
+    thread pool not started (its OpenMP layer does not survive a fork); the child then starts
+    with this process's imports (about 3 s CPU less than a fresh interpreter). Else spawn."""
+    import multiprocessing as mp
+    import threading
+
+    import numba
+    try:
+        numba.threading_layer()  # ValueError while no parallel kernel has run in this process
+        return 'spawn'
+    except ValueError:
+        pass
+    return 'fork' if 'fork' in mp.get_all_start_methods() and threading.active_count() == 1 else 'spawn'
+
+
+class MonteCarloProcess:
+    """`run_montecarlo(**kwargs)` in a process of its own (`_start_method`: forked where safe,
+    else spawned), started at construction; `result()` waits for it and returns its
+    MonteCarlo. The process is a daemon: it ends with its caller."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        import multiprocessing as mp
+        ctx = mp.get_context('fork') if _start_method() == 'fork' else mp.get_context('spawn')
+        self._conn, send = ctx.Pipe(duplex=False)
+        self._proc = ctx.Process(target=_run_in_child, args=(send, kwargs), daemon=True,
+                                 name=f'monte carlo ({kwargs.get("gains_label", "defaults")})')
+        self._proc.start()
+        send.close()  # the child's end: recv() then sees EOF when the child dies without a result
+
+    def result(self) -> MonteCarlo:
+        """The Monte Carlo's result; RuntimeError when it raised (with its traceback) or died."""
+        try:
+            status, value = self._conn.recv()
+        except EOFError:
+            self._proc.join()
+            raise RuntimeError(f'the Monte Carlo process exited {self._proc.exitcode} without a result') from None
+        finally:
+            self._conn.close()
+        self._proc.join()
+        if status != 'ok':
+            raise RuntimeError(f'the Monte Carlo process failed:\n{value}')
+        return value

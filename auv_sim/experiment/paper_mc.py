@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from auv_control.analysis import plots
 from auv_control.analysis.comparison import (
@@ -55,7 +56,7 @@ from auv_sim.experiment.paper_mc_tables import (
     tuning_table,
 )
 
-__all__ = ['Claim', 'SCREENING_SUMMARY', 'claims_table', 'mc_claims', 'mc_figures', 'mc_section']
+__all__ = ['Claim', 'SCREENING_SUMMARY', 'claims_table', 'mc_claims', 'mc_figure_set', 'mc_figures', 'mc_section']
 
 #: the factor screening's summary (docs/statistics.md, "The first screen"); its reason per claim id
 SCREENING_SUMMARY = config_dir().parent / 'docs' / 'screening-summary.json'
@@ -268,10 +269,11 @@ def claims_detail(claims: Sequence[Claim]) -> list[str]:
                 'TOST Holm p', 'note'], rows)
 
 
-def mc_figures(mc: MonteCarlo, out: Path, results=(), prefix: str = 'montecarlo') -> list[Path]:
-    """Box plots per metric (the bags as diamonds) and the k1 bands per scenario, as PNGs."""
+def mc_figure_set(mc: MonteCarlo, results=(), prefix: str = 'montecarlo') -> dict[str, Figure]:
+    """The figures of `mc_figures`, not yet written: name under the figures directory
+    (``<prefix>/box_<metric>.png``, ``<prefix>/gains_<scenario>.png``) -> figure."""
     bags = bag_values(results)
-    paths = []
+    figs: dict[str, Figure] = {}
     scenarios = list(mc.seeds)
     for m, (title, unit) in METRICS.items():
         values = {(sc, axis, law.upper()): mc.metric(sc, law, f'{m}_{axis}')
@@ -279,13 +281,17 @@ def mc_figures(mc: MonteCarlo, out: Path, results=(), prefix: str = 'montecarlo'
         bag = {(sc, axis, law.upper()): bags[(sc, law, f'{m}_{axis}')]
                for sc in scenarios for axis in AXES for law in LAWS if (sc, law, f'{m}_{axis}') in bags}
         label = 'node suite (bag)'
-        paths.append(plots.save(metric_boxes(title, unit, scenarios, AXES, values, bag, bag_label=label),
-                                out / prefix / f'box_{m}.png'))
+        figs[f'{prefix}/box_{m}.png'] = metric_boxes(title, unit, scenarios, AXES, values, bag, bag_label=label)
     for sc in scenarios:
         k1 = {law.upper(): mc.k1[(sc, law)] for law in LAWS if (sc, law) in mc.k1}
         if k1:
-            paths.append(plots.save(gain_band(sc, mc.t_gain, k1, AXES), out / prefix / f'gains_{sc}.png'))
-    return paths
+            figs[f'{prefix}/gains_{sc}.png'] = gain_band(sc, mc.t_gain, k1, AXES)
+    return figs
+
+
+def mc_figures(mc: MonteCarlo, out: Path, results=(), prefix: str = 'montecarlo') -> list[Path]:
+    """Box plots per metric (the bags as diamonds) and the k1 bands per scenario, as PNGs."""
+    return [plots.save(fig, out / name) for name, fig in mc_figure_set(mc, results, prefix).items()]
 
 
 def mc_section(mc: MonteCarlo, results=(), defaults: MonteCarlo | None = None,

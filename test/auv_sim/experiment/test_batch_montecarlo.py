@@ -67,6 +67,26 @@ def test_the_loop_result_error_is_tracking_error_on_every_row():
     assert np.array_equal(r.error, np.array([tracking_error(a, b) for a, b in zip(eta_d, eta, strict=True)]))
 
 
+@pytest.mark.parametrize('method', ['fork', 'spawn'])
+def test_a_monte_carlo_in_a_process_of_its_own_gives_the_rows_and_bands_of_one_run_here(method, monkeypatch):
+    import json
+
+    from auv_sim.experiment import montecarlo
+    monkeypatch.setattr(montecarlo, '_start_method', lambda: method)
+    kw = dict(n_seeds=2, profile='pool', duration=16.0, scenarios=('nominal', 'pushes'))  # a push at 15 s
+    there = montecarlo.MonteCarloProcess(**kw, threads=1).result()
+    here = run_montecarlo(**kw)
+    assert json.dumps(there.rows) == json.dumps(here.rows) and there.seeds == here.seeds
+    assert there.k1.keys() == here.k1.keys() and all(np.array_equal(there.k1[k], here.k1[k]) for k in here.k1)
+    assert np.array_equal(there.t_gain, here.t_gain)
+
+
+def test_a_monte_carlo_process_that_raises_raises_in_its_caller_with_the_traceback():
+    from auv_sim.experiment.montecarlo import MonteCarloProcess
+    with pytest.raises(RuntimeError, match='ConfigError: n_seeds must be an integer >= 1'):
+        MonteCarloProcess(n_seeds=0).result()
+
+
 @pytest.fixture(scope='module')
 def short_mc():
     # 26 s: the push at 15 s is judged (10 s after it), the later ones are not
@@ -161,7 +181,7 @@ def test_a_first_paper_job_compiles_the_batch_core_while_its_node_suite_runs_exe
     """Uncached, the batch core's compile (a process of its own, holding the core's compile lock)
     starts before the first node-suite run and is waited for before the Monte Carlo; cached, none."""
     from auv_sim.batch import cache as batch_cache
-    from auv_sim.cli import paper
+    from auv_sim.cli import paper, paper_montecarlo
     events: list = []
 
     class Compile:
@@ -188,6 +208,7 @@ def test_a_first_paper_job_compiles_the_batch_core_while_its_node_suite_runs_exe
             assert events[0] == ('compile', ('-m', 'auv_sim.warmup', '--batch-core'))
             assert events[-1][0] == 'report' and isinstance(events[-1][1], Compile)  # waited for there
     walls: dict = {}  # the Monte Carlo waits for it first (here with no seeds to run)
-    assert paper._monte_carlo(type('Args', (), {'mc_seeds': 0})(), None, walls, Compile(['py'], {})) == (None, None)
+    no_seeds = type('Args', (), {'mc_seeds': 0})()
+    assert paper_montecarlo.monte_carlo(no_seeds, None, walls, Compile(['py'], {})) == (None, None)
     assert events[-1] == ('waited',)
     assert list(walls) == ['batch core compile, waited for after the runs and the bag analysis']
