@@ -188,8 +188,9 @@ def run_montecarlo(n_seeds: int = 100, profile: str = 'ideal', gains: Mapping[st
     threads = threads or numba.get_num_threads()
     rows: list[dict[str, Any]] = []
     tasks = tasks_of(cases, CHUNK)
+    extra = _extra(pushes)  # one read of the push criteria, not one per task
     for n, task in enumerate(tasks, 1):
-        rows += run_task(task, duration, threads=threads, extra=_extra(pushes))
+        rows += run_task(task, duration, threads=threads, extra=extra)
         if progress:
             progress(n, len(tasks))
     mc = MonteCarlo(rows=rows, seeds=seeds, profile=profile, gains_label=gains_label, duration=duration,
