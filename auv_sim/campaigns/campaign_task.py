@@ -46,7 +46,7 @@ COLUMNS = CASE_COLUMNS + ('status', 'reason') + METRIC_COLUMNS + GAIN_COLUMNS  #
 def run_task(cases: Sequence[dict[str, Any]], duration: float | None, threads: int = 1,
              extra: Callable[[dict[str, Any], LoopResult], dict[str, Any]] | None = None) -> list[dict[str, Any]]:
     """Rows (COLUMNS) of cases of one scenario, evaluated together by the batch core on
-    `threads` threads (numba prange over tiles of 16 cases).
+    `threads` threads (Python threads over ranges of the tiles of 16 cases, `auv_sim.batch.core`).
 
     The plant profile is the scenario's, or the one the cases name (`plant_profile`, the
     same for every case of the task). `extra(case, result)` adds its own fields to
