@@ -147,8 +147,8 @@ def pytest_sessionstart(session):
 
 def pytest_collection_modifyitems(session, config, items):
     """SLOW_FIRST, then the rest, then the files that hold an `alone` test: such a test waits
-    for the test the other worker is running to end, and mid-session that may be one of the
-    long ones (test_paper's job: minutes of one idle worker); at the end of the session the
+    for the test the other worker is running to end, and in the middle of the run that may be one of the
+    long ones (test_paper's job: minutes of one idle worker); at the end of the run the
     other worker runs short tests or none."""
     rank = {name: i for i, name in enumerate(SLOW_FIRST)}
     alone = {Path(str(it.path)).name for it in items if it.get_closest_marker('alone') is not None}

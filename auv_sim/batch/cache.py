@@ -17,7 +17,7 @@ core it compiled itself: `ensure_cached` compiles it in a separate process (``py
 auv_sim.warmup --batch-core``) when the cache does not hold it, and the caller then loads it
 (docs/performance.md). Every compile of it into one cache, the warm-up's too, holds
 `compile_lock`: a process that needs the core while another compiles it waits and loads it
-instead of compiling it a second time (the paper job beside the test session's background
+instead of compiling it a second time (the paper job beside the test suite's background
 warm-up did).
 """
 from __future__ import annotations
