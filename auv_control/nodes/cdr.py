@@ -24,7 +24,8 @@ import numpy as np
 from auv_control.nodes.common import NS, stamp_to_ns
 
 __all__ = ['CDR_LE', 'Template', 'align', 'cdr_string', 'clock_from', 'decode', 'fluid_pressure_from', 'imu_from',
-           'joint_state_from', 'read_fluid_pressure', 'read_imu', 'read_joint_state', 'read_wrench', 'wrench_from']
+           'joint_state_from', 'read_clock', 'read_fluid_pressure', 'read_imu', 'read_joint_state', 'read_wrench',
+           'wrench_from']
 
 CDR_LE = b'\x00\x01'  # encapsulation: plain CDR, little endian (then 2 option bytes)
 _PRIMITIVES = {'int32': struct.Struct('<i'), 'uint32': struct.Struct('<I'), 'double': struct.Struct('<d')}
@@ -189,13 +190,20 @@ def read_joint_state(data: bytes) -> tuple[int, str, tuple[str, ...], np.ndarray
 _NOT_OURS = (ValueError, struct.error, UnicodeDecodeError)
 
 
-def decode(data: bytes, msg_type: Any, of_message: Callable[[Any], Any]) -> Any:
-    """``of_message`` of rclpy's deserialization of ``data`` as ``msg_type`` (for bytes a
-    ``read_*`` was not written for): the same tuple as the reader's, None when rclpy cannot
-    deserialize them either."""
-    from rclpy.serialization import deserialize_message
+def decode(data: bytes, read: Callable[[bytes], Any], msg_type: str, of_message: Callable[[Any], Any]) -> Any:
+    """``read(data)``; for bytes it was not written for, ``of_message`` of rclpy's
+    deserialization as ``msg_type`` (``'sensor_msgs.msg.Imu'``, imported then only): the same
+    tuple; None when rclpy cannot deserialize them either (malformed)."""
     try:
-        return of_message(deserialize_message(data, msg_type))
+        return read(data)
+    except _NOT_OURS:
+        pass
+    import importlib
+
+    from rclpy.serialization import deserialize_message
+    module, name = msg_type.rsplit('.', 1)
+    try:
+        return of_message(deserialize_message(data, getattr(importlib.import_module(module), name)))
     except Exception:  # noqa: BLE001  # rclpy raises its own error types for malformed bytes
         return None
 
@@ -214,47 +222,37 @@ def _wrench_of(m: Any) -> tuple[int, str, tuple[float, ...]]:
     return (*_header_of(m), (f.x, f.y, f.z, t.x, t.y, t.z))
 
 
+def _joint_state_of(m: Any) -> tuple[int, str, tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
+    t_ns, frame = _header_of(m)
+    pos, vel, eff = (np.asarray(a, dtype=float) for a in (m.position, m.velocity, m.effort))
+    return t_ns, frame, tuple(m.name), pos, vel, eff
+
+
+def read_clock(data: bytes) -> int:
+    """The time (ns) of a rosgraph_msgs/Clock."""
+    if len(data) != 12 or data[:2] != CDR_LE:
+        raise ValueError('not a little-endian Clock')
+    sec, nanosec = _STAMP.unpack_from(data, 4)
+    return sec * NS + nanosec
+
+
+# the loop's readers, each falling back to rclpy for other bytes (`decode`; None: malformed)
 def fluid_pressure_from(data: bytes) -> tuple[int, str, float] | None:
-    """`read_fluid_pressure`, or rclpy's deserialization of other bytes (None: malformed)."""
-    try:
-        return read_fluid_pressure(data)
-    except _NOT_OURS:
-        from sensor_msgs.msg import FluidPressure
-        return decode(data, FluidPressure, lambda m: (*_header_of(m), m.fluid_pressure))
+    return decode(data, read_fluid_pressure, 'sensor_msgs.msg.FluidPressure',
+                  lambda m: (*_header_of(m), m.fluid_pressure))
 
 
 def imu_from(data: bytes) -> tuple[int, str, tuple[float, ...]] | None:
-    """`read_imu`, or rclpy's deserialization of other bytes (None: malformed)."""
-    try:
-        return read_imu(data)
-    except _NOT_OURS:
-        from sensor_msgs.msg import Imu
-        return decode(data, Imu, _imu_of)
+    return decode(data, read_imu, 'sensor_msgs.msg.Imu', _imu_of)
 
 
 def wrench_from(data: bytes) -> tuple[int, str, tuple[float, ...]] | None:
-    """`read_wrench`, or rclpy's deserialization of other bytes (None: malformed)."""
-    try:
-        return read_wrench(data)
-    except _NOT_OURS:
-        from geometry_msgs.msg import WrenchStamped
-        return decode(data, WrenchStamped, _wrench_of)
+    return decode(data, read_wrench, 'geometry_msgs.msg.WrenchStamped', _wrench_of)
 
 
 def joint_state_from(data: bytes) -> tuple[int, str, tuple[str, ...], np.ndarray, np.ndarray, np.ndarray] | None:
-    """`read_joint_state`, or rclpy's deserialization of other bytes (None: malformed)."""
-    try:
-        return read_joint_state(data)
-    except _NOT_OURS:
-        from sensor_msgs.msg import JointState
-        return decode(data, JointState, lambda m: (
-            *_header_of(m), tuple(m.name), *(np.asarray(a, dtype=float) for a in (m.position, m.velocity, m.effort))))
+    return decode(data, read_joint_state, 'sensor_msgs.msg.JointState', _joint_state_of)
 
 
 def clock_from(data: bytes) -> int | None:
-    """The time (ns) of a rosgraph_msgs/Clock's bytes (None: malformed)."""
-    if len(data) == 12 and data[:2] == CDR_LE:
-        sec, nanosec = _STAMP.unpack_from(data, 4)
-        return sec * NS + nanosec
-    from rosgraph_msgs.msg import Clock
-    return decode(data, Clock, lambda m: stamp_to_ns(m.clock))
+    return decode(data, read_clock, 'rosgraph_msgs.msg.Clock', lambda m: stamp_to_ns(m.clock))

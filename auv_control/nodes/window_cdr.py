@@ -17,16 +17,12 @@ from __future__ import annotations
 import numpy as np
 
 from auv_control.model.kinematics import euler_from_quat, quat_from_euler
+from auv_control.nodes.cdr import CDR_LE, align, cdr_string
 from auv_control.nodes.common import NS
 
 __all__ = ['window_from_cdr', 'window_to_cdr']
 
-CDR_LE = b'\x00\x01'  # encapsulation: plain CDR, little endian
 Arrays = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-
-
-def _align(off: int, n: int) -> int:
-    return off + (-off) % n
 
 
 def _point(off: int) -> tuple[int, ...]:
@@ -35,11 +31,11 @@ def _point(off: int) -> tuple[int, ...]:
     count, 6 doubles, time_from_start (int32 sec, uint32 nanosec), the point's end. A point
     that starts 8-aligned is 184 bytes and ends 8-aligned; one that does not is 180 bytes and
     also ends 8-aligned, so only the first point can differ from the others."""
-    d_tr = _align(off + 4, 8)
+    d_tr = align(off + 4, 8)
     c_vel = d_tr + 56
-    d_vel = _align(c_vel + 4, 8)
+    d_vel = align(c_vel + 4, 8)
     c_acc = d_vel + 48
-    d_acc = _align(c_acc + 4, 8)
+    d_acc = align(c_acc + 4, 8)
     dur = d_acc + 48
     return off, d_tr, c_vel, d_vel, c_acc, d_acc, dur, dur + 8
 
@@ -64,12 +60,12 @@ def _parse(data: memoryview) -> Arrays | None:
         return int.from_bytes(body[off:off + 4], 'little')
 
     sec, nanosec = int.from_bytes(body[0:4], 'little', signed=True), u32(4)
-    off = _align(12 + u32(8), 4)  # after header.frame_id
+    off = align(12 + u32(8), 4)  # after header.frame_id
     names, off = u32(off), off + 4
     for _ in range(names):  # joint_names
-        off = _align(off, 4)
+        off = align(off, 4)
         off += 4 + u32(off)
-    off = _align(off, 4)
+    off = align(off, 4)
     n = u32(off)
     first = _point(off + 4)
     rest = _point(first[-1])  # points 1 .. n-1, all alike
@@ -99,13 +95,6 @@ def _parse(data: memoryview) -> Arrays | None:
     return times, eta, column(3, '<f8', 6), column(5, '<f8', 6)
 
 
-def _string(body: bytearray, text: str) -> None:
-    """Append a CDR string (aligned length with the NUL, the bytes, the NUL) to ``body``."""
-    body += bytes((-len(body)) % 4)
-    raw = text.encode() + b'\0'
-    body += len(raw).to_bytes(4, 'little') + raw
-
-
 def window_to_cdr(t0_ns: int, period_ns: int, eta: np.ndarray, eta_dot: np.ndarray, eta_ddot: np.ndarray,
                   frame_id: str, joint: str) -> bytes:
     """The serialized MultiDOFJointTrajectory of `convert.reference_window` (same arguments;
@@ -113,9 +102,9 @@ def window_to_cdr(t0_ns: int, period_ns: int, eta: np.ndarray, eta_dot: np.ndarr
     point, at the offsets `_point` gives."""
     n = len(eta)
     body = bytearray(int(t0_ns // NS).to_bytes(4, 'little', signed=True) + int(t0_ns % NS).to_bytes(4, 'little'))
-    _string(body, frame_id)
+    cdr_string(body, frame_id)
     body += bytes((-len(body)) % 4) + (1).to_bytes(4, 'little')
-    _string(body, joint)
+    cdr_string(body, joint)
     body += bytes((-len(body)) % 4) + n.to_bytes(4, 'little')
     first = _point(len(body))
     rest = _point(first[-1])
