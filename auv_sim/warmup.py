@@ -66,8 +66,8 @@ def warm_allocation() -> None:
 def warm_closed_loop() -> None:
     """The nodes' step functions over every scenario's vehicle, controller and estimator: the
     controller step (`auv_control.control.step`), allocation (both paths), the plant and sensors, the
-    simulator's plant period (`auv_sim.plant.plant.plant_period`; the headless loop `simulate` is
-    the batch core: `warm_batch`)."""
+    disturbance node's wrench and current, the simulator's plant period
+    (`auv_sim.plant.plant.plant_period`; the headless loop `simulate` is the batch core: `warm_batch`)."""
     from auv_control.allocation.allocator import Allocator
     from auv_control.config.params import CONTROLLER_TYPES, EstimatorParams, params_from_flat
     from auv_control.control.law import GainTable
@@ -103,6 +103,7 @@ def warm_closed_loop() -> None:
                     x = plant_step(x, v, alloc.B @ res.thrust, 0.005)
         alloc.allocate(np.full(6, 1e3))  # bounded path
         _warm_hardware(th, x, rng)
+        _warm_disturbance(sc)
         plant_period(x, np.zeros(th.n), v, alloc.B, th, np.zeros(th.n, dtype=bool), np.ones(th.n), np.zeros(6),
                      np.zeros(3), 0.01, 2)  # the simulator's plant period
 
@@ -116,6 +117,17 @@ def _warm_hardware(th, x, rng) -> None:
     for k in range(3):
         hw.thrust_targets(np.zeros(th.n), k)
         hw.readings(101325.0, imu_reading(x, np.zeros(3), SensorNoise(), rng), rng, k)
+
+
+def _warm_disturbance(sc) -> None:
+    """The disturbance node's path (`auv_sim.nodes.disturbance`): the scenario's wrench at a pose, a step of
+    its current."""
+    from auv_control.model.kinematics import rotation_from_quat
+    schedule = sc.disturbance()
+    schedule.wrench(0.0, rotation_from_quat(np.array([1.0, 0.0, 0.0, 0.0])), 0.0)
+    current = schedule.current_run()
+    if current is not None:
+        current.advance(0.01)
 
 
 def warm_batch(widths: tuple[int, ...] | None = None) -> None:
