@@ -10,15 +10,16 @@ misses the discovery deadlines of the tests).
 Passes: the headless loop over every scenario and controller; every public core function on
 node-like inputs (the controller's, `auv_control.runtime.warmup.warm_api`, and the plant's); with
 ``--batch`` the batch core (16 lanes per tile; ``--batch-core --lanes W ...``: the tile
-widths W); and, with ``--suite``, one short composed suite run per scenario over DDS (a
-private domain, localhost only), which takes the nodes' own code paths with
-their own argument types. The batch core, the longest compile, runs in a second process
-beside the other passes (the machine's second core), which then start with allocation: the
-batch core loads that from the cache (`warm_allocation`). A stamp (a hash of the sources of
-both packages, Python and numba versions) next to the cache skips the whole warm-up when
-nothing changed since the last one, and the parts an earlier run did (``./dev`` runs the node
-path and the batch core beside the rest of a first install, which they do not need, and the
-suite pass after it).
+widths W); and, with ``--suite`` (``./dev setup``), one short composed suite run per scenario
+over DDS (a private domain, localhost only), which takes the nodes' own code paths with their
+own argument types: a check more than a pass, since the node path covers every node (after it,
+a recorded run of every scenario on either plant profile compiles nothing; docs/performance.md).
+The batch core, the longest compile, runs in a second process beside the other passes (the
+machine's second core), which then start with allocation: the batch core loads that from the
+cache (`warm_allocation`). A stamp (a hash of the sources of both packages, Python and numba
+versions) next to the cache skips the whole warm-up when nothing changed since the last one,
+and the parts an earlier run did (``./dev`` runs the node path and the batch core beside the
+rest of a first install, which they do not need, and beside the static checks).
 
 It prints what it does: one line at the start, then one line per kernel group with the
 number of kernels compiled and their compile seconds (`auv_control.runtime.jit.compile_log`), so that

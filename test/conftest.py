@@ -1,9 +1,9 @@
 """Session set-up: numba kernels compiled and cached before any test starts node processes,
 and the order and company the tests run in (docs/performance.md, "The test suite").
 
-* The node path (`warmup --suite`) at session start, before the first test (under
-  pytest-xdist: once, in the controller, before the workers start). A no-op when nothing
-  changed since the last warm-up, e.g. right after `./dev test`'s.
+* The node path (`warmup`: every node's kernels for every scenario) at session start, before
+  the first test (under pytest-xdist: once, in the controller, before the workers start). A
+  no-op when nothing changed since the last warm-up, e.g. right after `./dev test`'s.
 * The batch core (`warmup --batch`, the longest compile) only when a collected test runs it
   (BATCH_TESTS) and the cache lacks it (`./dev test` of the whole suite compiles it beside its
   static checks, before pytest starts), and in the background: it compiles while the other tests run, and a batch
@@ -93,7 +93,7 @@ class _BatchWarmup:
             lock.close()
             return
         with _terminal(config):
-            # --batch only: the session's `--suite` ran already, and the stamp keeps both parts
+            # the session's node path ran already; the stamp keeps both parts
             self.proc = subprocess.Popen([sys.executable, '-m', 'auv_sim.warmup', '--batch'],
                                          pass_fds=(lock.fileno(),), cwd=ROOT)
         lock.close()  # the child's copy of the descriptor keeps the lock until it exits
@@ -142,7 +142,7 @@ def pytest_configure(config):
 
 def pytest_sessionstart(session):
     if not _is_worker(session.config):
-        _warmup(session.config, '--suite')
+        _warmup(session.config)
 
 
 def pytest_collection_modifyitems(session, config, items):

@@ -101,10 +101,12 @@ def tuned(tmp_path_factory):
     tmp = tmp_path_factory.mktemp('tuned')
     use_domain(53)
     lis = Listener(TOPICS, name='tuner')
-    proc = start_bringup('--scenario', 'nominal', '--duration', '30.0', domain_id=53, log_dir=tmp)
+    # the plant change inside the depth hold of 25-40 s (nominal.yaml): judged there, the wrench
+    # moves by the offset alone (in the ramp of 10-25 s its own change added 4-8 N)
+    proc = start_bringup('--scenario', 'nominal', '--duration', '45.0', domain_id=53, log_dir=tmp)
     run: dict = {}
     try:
-        lis.wait_for('controller/wrench', 800, timeout=300)
+        lis.wait_for('controller/wrench', 2750, timeout=300)  # t >= 27.5 s
         run['buoyancy'] = _set(lis.node, '/simulator', [Parameter('buoyancy_offset', value=40.0)])
         run['t_plant'] = stamp_to_ns(lis.get('controller/wrench')[-1].header.stamp) * 1e-9
         flipped = [1.0, -1.0, 1.0, 1.0, 1.0, 1.0]
@@ -137,7 +139,7 @@ def test_a_parametric_change_through_the_parameter_service_changes_the_plant(tun
     assert tuned['buoyancy'][0].successful and not tuned['damping'][0].successful
     t_set = tuned['t_plant']
     w = np.array([(stamp_to_ns(m.header.stamp) * 1e-9, m.wrench.force.z) for m in tuned['wrenches']])
-    before = w[(w[:, 0] > t_set - 4) & (w[:, 0] <= t_set), 1].mean()
+    before = w[(w[:, 0] > t_set - 1.5) & (w[:, 0] <= t_set), 1].mean()  # the hold, past the ramp's end
     after = w[(w[:, 0] > t_set + 4) & (w[:, 0] <= t_set + 8), 1].mean()
     assert after - before == pytest.approx(40.0, abs=8.0)  # the controller now holds 40 N more buoyancy down
 
