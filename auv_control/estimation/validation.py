@@ -160,11 +160,14 @@ def guard_wrench(tau: np.ndarray, limit: np.ndarray, fallback: np.ndarray | None
 
     A non-finite wrench becomes `fallback` (zero by default); an out-of-limit one is clipped.
     """
+    # the arrays' own methods and minimum/maximum (what np.clip computes): a third of numpy's
+    # functions' cost on these 6 and 8 element arrays, at every step of the loop
     tau = np.asarray(tau, dtype=float)
-    ok = bool(np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= limit))
-    if not np.all(np.isfinite(tau)):
+    finite = bool(np.isfinite(tau).all())
+    ok = finite and bool((np.abs(tau) <= limit).all())
+    if not finite:
         tau = np.zeros(6) if fallback is None else np.asarray(fallback, dtype=float)
-    return np.clip(tau, -limit, limit), ok
+    return np.minimum(np.maximum(tau, -limit), limit), ok
 
 
 def guard_thrust(u: np.ndarray, f_min: np.ndarray, f_max: np.ndarray,
@@ -172,10 +175,11 @@ def guard_thrust(u: np.ndarray, f_min: np.ndarray, f_max: np.ndarray,
     """Final guard: (thrusts within [f_min, f_max], exactly 0 for failed ones; True if u was
     already so). A non-finite u becomes all zeros."""
     u = np.asarray(u, dtype=float)
-    out = np.zeros_like(f_min, dtype=float) if u.shape != np.shape(f_min) or not np.all(np.isfinite(u)) \
-        else np.clip(u, f_min, f_max)
-    out[list(failed)] = 0.0
-    ok = out.shape == u.shape and bool(np.array_equal(out, u))
+    out = np.zeros_like(f_min, dtype=float) if u.shape != np.shape(f_min) or not np.isfinite(u).all() \
+        else np.minimum(np.maximum(u, f_min), f_max)
+    if failed:
+        out[list(failed)] = 0.0
+    ok = out.shape == u.shape and bool((out == u).all())
     return out, ok
 
 
@@ -185,9 +189,9 @@ def check_command(u: np.ndarray, f_min: np.ndarray, f_max: np.ndarray, rel_tol: 
     u = np.asarray(u, dtype=float)
     if u.shape != np.shape(f_min):
         return 'shape'
-    if not np.all(np.isfinite(u)):
+    if not np.isfinite(u).all():
         return 'non_finite'
-    if np.any(u > f_max * (1 + rel_tol) + 1e-9) or np.any(u < f_min * (1 + rel_tol) - 1e-9):
+    if (u > f_max * (1 + rel_tol) + 1e-9).any() or (u < f_min * (1 + rel_tol) - 1e-9).any():
         return 'oversize'
     return None
 

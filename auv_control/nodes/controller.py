@@ -83,7 +83,7 @@ FAILSAFE_FRAME = 'failsafe'  # header.frame_id of a failsafe wrench
 
 
 def _finite_state(st) -> bool:
-    return all(np.all(np.isfinite(a)) for a in (st.k1, st.lambda_, st.integral))
+    return bool(np.isfinite(st.k1).all() and np.isfinite(st.lambda_).all() and np.isfinite(st.integral).all())
 
 
 class ControllerNode(Node):
