@@ -181,7 +181,7 @@ def warm_api() -> None:
 
 SUITE_RUNS = (('nominal', 'iagsta'), ('pushes', 'agsta'), ('current', 'gsta'), ('parametric', 'pid'),
               ('thruster_failure', 'iagsta'))
-#: the ROS domain of the warm-up's suite runs (the test suite passes one it claimed)
+#: the ROS domain of the warm-up's suite runs (``--suite``; a caller may pass one it claimed)
 SUITE_DOMAIN = int(os.environ.get('AUV_WARMUP_DOMAIN', '29'))
 
 

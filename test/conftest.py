@@ -68,15 +68,10 @@ def _terminal(config):
         yield
 
 
-def _warmup(config, *parts: str) -> None:
-    sys.path.insert(0, str(ROOT / 'test' / 'integration'))
-    from harness import domain, release_domains  # a free ROS domain for the warm-up's suite runs
-    env = dict(os.environ, AUV_WARMUP_DOMAIN=str(domain(0)))
-    try:
-        with _terminal(config):
-            subprocess.run([sys.executable, '-m', 'auv_sim.warmup', *parts], check=False, env=env)
-    finally:
-        release_domains()
+def _warmup(config) -> None:
+    """The node path's warm-up (no DDS: it needs no ROS domain)."""
+    with _terminal(config):
+        subprocess.run([sys.executable, '-m', 'auv_sim.warmup'], check=False)
 
 
 class _BatchWarmup:
