@@ -106,7 +106,9 @@ def _run(tmp_path, domain_id: int, name: str, duration: float, stop_at: float | 
 
 def test_a_controller_stopped_beyond_every_timeout_gives_the_same_run_bit_for_bit(tmp_path):
     """Stays: the only test that holds a node past every wall-clock timeout of the graph."""
-    duration = 4.0
+    # 8.5 s of sim time after the stop: at a lockstep RTF of 3-10 that is 1-3 wall s, more than
+    # the test listener's lag (with 4 s in all, it once saw t = 1.5 s only as the run ended)
+    duration = 10.0
     st_a, _, lis_a = _run(tmp_path, 86, 'undisturbed', duration)
     st_b, stopped, lis_b = _run(tmp_path, 86, 'stopped', duration, stop_at=1.5, stop_for=2.5)
     a, b = _sequences(lis_a), _sequences(lis_b)
