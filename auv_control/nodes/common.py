@@ -168,8 +168,9 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
     files, presets, scenarios, bag paths). A node ends the loop itself with ``done = True``
     and sets its ``exit_code``; ``close()``, if it has one, runs before ``destroy_node``.
 
-    ``defer_signals``: a signal while ``factory`` runs does not interrupt it; the node is
-    built, then closed at once (the recorder: its bag is always complete). ``dds_profile``:
+    A signal while the node is built does not interrupt the build: the node is closed once
+    built, and a compile ends the process at once (`auv_control.runtime.stop`), unless
+    ``defer_signals`` (the recorder: its bag is always complete). ``dds_profile``:
     config/dds/NAME.xml for this process unless one is chosen (`use_dds_profile`; node.xml: a
     participant announced every 0.2 s for its first 30 s, docs/runtime.md)."""
     STOP.defer = defer_signals
@@ -188,26 +189,33 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
         return 2
     if dds_profile:
         use_dds_profile(dds_profile)
-    try:
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    except RuntimeError as err:  # rcl's argument parser (RCLError): a params file it rejects
-        print(f'{prog}: bad ROS arguments: {" ".join(str(err).split())}', file=sys.stderr)
-        return 2
     node = None
     executor = None
     code = 0
     try:
-        # a compile while the node is built (its kernels load there: kernel_load) says so
-        with CompileReport(getattr(factory, '__name__', prog), 'its start-up') as report:
-            node = factory()
-        report.done(node.get_logger())
-        _warn_unknown(node, files)
-        priority.apply(node)  # after the build: the kernels are loaded on the normal scheduler
-        executor = make_executor()
+        # A signal while rcl starts or the node is built ends the process once it is built (a
+        # compile: at once, Stop): a SystemExit raised into rclpy's constructors left half-built
+        # handles to the interpreter's finalisation, beside Fast DDS's threads ("double free")
+        with STOP.hold():
+            try:
+                rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+            except RuntimeError as err:  # rcl's argument parser (RCLError): a params file it rejects
+                print(f'{prog}: bad ROS arguments: {" ".join(str(err).split())}', file=sys.stderr)
+                return 2
+            # a compile while the node is built (its kernels load there: kernel_load) says so
+            with CompileReport(getattr(factory, '__name__', prog), 'its start-up') as report:
+                node = factory()
+            report.done(node.get_logger())
+            _warn_unknown(node, files)
+            priority.apply(node)  # after the build: the kernels are loaded on the normal scheduler
+            executor = make_executor()
         spin(executor, [node], lambda: getattr(node, 'done', False))
         code = getattr(node, 'exit_code', 0)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except SystemExit:  # the signal's, at the end of the hold: the node (if built) closes below
+        if not STOP.requested:
+            raise
     except (ConfigError, ParameterException, InvalidParameterException) as err:
         print(f'{prog}: {_error_line(err, files)}', file=sys.stderr)
         code = 2
@@ -222,7 +230,6 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, defe
         rclpy.try_shutdown()
         STOP.closing()
     return code
-
 
 
 def exit_node(code: int) -> NoReturn:

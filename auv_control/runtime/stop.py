@@ -4,9 +4,11 @@ rclpy's own handlers shut the context down from the signal, so callbacks still r
 fail ("context is not valid", "publisher's context is invalid") with tracebacks. Here a
 signal sets :attr:`Stop.requested`. While the executor spins, that is all it does (the spin
 loop ends, nodes close while the context is valid, then the context is shut down). Before
-(imports, node construction, kernel compilation) it also raises ``SystemExit(0)``; where
-that cannot propagate (numba's compiler calls back into Python through ctypes, which
-swallows it) the flag is still set and the spin loop never starts.
+(the imports) it also raises ``SystemExit(0)``; inside :meth:`Stop.hold` (rcl's start and the
+node's construction: `auv_control.nodes.common.run_node`) the SystemExit comes at the hold's
+end, so the node is built and then closed; where it cannot propagate (numba's compiler calls
+back into Python through ctypes, which swallows it) the flag is still set and the spin loop
+never starts.
 
 A signal while numba compiles ends the process at once (``os._exit(0)``): a compile runs
 for seconds in LLVM (C, where no Python handler runs) and in numba's compiler (which may
@@ -113,11 +115,13 @@ class Stop:
         return code
 
     def hold(self) -> Hold:
-        """Context manager around calls of compiled kernels before the spin (`load_kernels`):
-        a signal there sets the flag (a compile still ends at once) and the ``SystemExit(0)``
-        comes at the end of the block. numba's BLAS and LAPACK helpers import scipy's
-        wrappers from C at their first call, and a SystemExit raised into that import
-        aborted the process ("Fatal Python error: BLAS wrapper returned with an error")."""
+        """Context manager around what a SystemExit must not interrupt before the spin: rcl's
+        start and the node's construction (`run_node`), calls of compiled kernels
+        (`load_kernels`). A signal there sets the flag (a compile still ends at once) and the
+        ``SystemExit(0)`` comes at the end of the outermost block. numba's BLAS and LAPACK
+        helpers import scipy's wrappers from C at their first call, and a SystemExit raised
+        into that import aborted the process ("Fatal Python error: BLAS wrapper returned with
+        an error")."""
         return Hold(self)
 
     def _on_signal(self, _signum: int, _frame: Any) -> None:

@@ -137,6 +137,50 @@ def test_signal_during_a_compile_ends_the_node_and_keeps_what_is_compiled(sig, t
     assert second.returncode == 0, ''.join(lines)
 
 
+# a node whose construction takes a second, with a publisher and a subscription made before
+# the signal lands; an atexit hook shows whether the interpreter's finalisation ran
+BUILDING = """
+import atexit, sys, time
+from auv_control.runtime.stop import STOP
+STOP.install()
+from rclpy.node import Node
+from std_msgs.msg import String
+from auv_control.nodes.common import exit_node, run_node
+
+
+class Probe(Node):
+    def __init__(self):
+        super().__init__('probe_building')
+        self.create_publisher(String, 'probe', 10)
+        self.create_subscription(String, 'probe', lambda m: None, 10)
+        print('building', flush=True)
+        time.sleep(1.0)
+        print('built', flush=True)
+
+    def close(self):
+        print('closed', flush=True)
+
+
+atexit.register(print, 'finalised', flush=True)
+exit_node(run_node(Probe, [sys.argv[0]]))
+"""
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_a_signal_while_the_node_is_built_closes_it_once_built_and_skips_the_finalisation(sig, tmp_path):
+    """A SystemExit raised into the construction left half-built rclpy handles to the
+    interpreter's finalisation, beside Fast DDS's threads: once in a few hundred signals of
+    test_signals a node aborted there (`free(): double free detected`, exit -6)."""
+    proc = subprocess.Popen([sys.executable, '-c', BUILDING], env=ros_env(DOMAIN), cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    lines = _lines(proc, lambda line: 'building' in line, LIMIT)
+    _took, rest = _stop(proc, sig)
+    out = ''.join(lines) + rest
+    assert proc.returncode == 0, out
+    assert 'built' in out.split() and 'closed' in out.split(), out  # built to the end, then closed
+    assert 'finalised' not in out and not any(b in out for b in BAD), out
+
+
 def test_launchers_are_the_installed_node_executables():
     """scripts/ holds one launcher per node executable setup.py installs, each the same text
     but for its name and entry module."""
