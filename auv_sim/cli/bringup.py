@@ -226,7 +226,9 @@ def run(args: argparse.Namespace) -> int:
 
 def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
     """Create every node with cli_args and spin them until the simulator is done; SIGINT or
-    SIGTERM end the run cleanly (exit 130), the recorder (first created) closes last."""
+    SIGTERM end the run cleanly (exit 130), the recorder (first created) closes last. A signal
+    while the nodes are built lets the build finish (`auv_control.nodes.common.run_node`); the
+    process leaves without the interpreter's finalisation (`auv_control.runtime.stop`)."""
     STOP.install()
     from auv_control.runtime.entry import hide_unused_coverage
     hide_unused_coverage()
@@ -236,21 +238,26 @@ def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
 
     from auv_control.nodes import priority
     from auv_control.nodes.common import close_nodes, make_executor, spin
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     nodes: list = []
     executor = None
     code = 0
     try:
-        for exe in order:
-            module, _, cls = NODES[exe]
-            node_cls = getattr(importlib.import_module(module), cls)
-            nodes.append(node_cls(cli_args=['--ros-args', *ros_args[exe]]))
-        sim = nodes[order.index('simulator')]
-        priority.apply(*nodes)  # realtime: the chain's thread_priority for the whole process
-        executor = make_executor()
+        with STOP.hold():
+            rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+            for exe in order:
+                module, _, cls = NODES[exe]
+                node_cls = getattr(importlib.import_module(module), cls)
+                nodes.append(node_cls(cli_args=['--ros-args', *ros_args[exe]]))
+            sim = nodes[order.index('simulator')]
+            priority.apply(*nodes)  # realtime: the chain's thread_priority for the whole process
+            executor = make_executor()
         spin(executor, nodes, lambda: sim.done)
         code = 130 if STOP.requested else sim.exit_code
     except (KeyboardInterrupt, ExternalShutdownException):
+        code = 130
+    except SystemExit:  # the signal's, at the end of the hold
+        if not STOP.requested:
+            raise
         code = 130
     except ConfigError as err:
         print(f'bringup --compose: {err}', file=sys.stderr)
@@ -263,7 +270,7 @@ def run_composed(ros_args: dict[str, list[str]], order: list[str]) -> int:
             executor.shutdown()
         rclpy.try_shutdown()
         STOP.closing()
-    return code
+    return STOP.finish(code)
 
 
 def _priority(text: str) -> int:
