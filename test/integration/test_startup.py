@@ -108,8 +108,11 @@ def _stop(proc: subprocess.Popen, sig: int) -> tuple[float, str]:
     return time.monotonic() - t0, rest
 
 
-@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
-def test_signal_during_a_compile_ends_the_node_and_keeps_what_is_compiled(sig, tmp_path):
+def test_signal_during_a_compile_ends_the_node_and_keeps_what_is_compiled(tmp_path):
+    """SIGINT (Ctrl-C, and what `ros2 launch` sends first). SIGTERM takes the same handler and
+    the same watcher thread (auv_control.runtime.stop), and test_signals sends it in every
+    other trial; a second cold compile for it took 12-35 s of the suite."""
+    sig = signal.SIGINT
     cache = tmp_path / 'numba'  # empty: the allocator compiles its kernels while it is built
     first = _allocator(cache, tmp_path)
     lines = _lines(first, lambda line: '[cache] data saved' in line, 600.0)
@@ -179,6 +182,21 @@ def test_a_signal_while_the_node_is_built_closes_it_once_built_and_skips_the_fin
     assert proc.returncode == 0, out
     assert 'built' in out.split() and 'closed' in out.split(), out  # built to the end, then closed
     assert 'finalised' not in out and not any(b in out for b in BAD), out
+
+
+def test_a_signal_while_the_composed_nodes_are_built_ends_the_run_as_a_signal_does(tmp_path):
+    """`bringup --compose` signalled after its first node is built, before the others are:
+    the nodes are built, closed, and the run ends with the signal's exit code (130), as in its
+    spin; a SystemExit into the construction had ended it with 0 through the interpreter's
+    finalisation."""
+    proc = subprocess.Popen([sys.executable, '-m', 'auv_sim.cli.bringup', '--scenario', 'nominal', '--duration', '2',
+                             '--compose'], env=dict(ros_env(DOMAIN), PYTHONUNBUFFERED='1'), cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    lines = _lines(proc, lambda line: '[trajectory_generator]' in line, LIMIT)  # its constructor's last line
+    _took, rest = _stop(proc, signal.SIGINT)
+    out = ''.join(lines) + rest
+    assert proc.returncode == 130, out
+    assert 'finished:' not in out and not any(b in out for b in BAD), out
 
 
 def test_launchers_are_the_installed_node_executables():
