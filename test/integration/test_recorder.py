@@ -170,8 +170,10 @@ def test_the_recorder_refuses_an_existing_output_directory(tmp_path, recorder):
 # --------------------------------------------------------------------------- clean shutdown
 
 
-@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
-def test_everything_published_is_in_the_bag_after_a_signal(ros, recorder, sig, capfd):
+def test_everything_published_is_in_the_bag_after_a_signal(ros, recorder, capfd):
+    """SIGINT (Ctrl-C). SIGTERM takes the same handler and close (auv_control.runtime.stop), and
+    test_signals checks the recorder's bag after either, at every phase of a run."""
+    sig = signal.SIGINT
     node, executor = ros
     n = 50
     pubs = {

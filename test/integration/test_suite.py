@@ -1,10 +1,10 @@
 """The five nodes in lockstep over real DDS: live tuning and plant changes (one run serves
-both), and a composed run equal to separate processes.
+both). A composed run equals separate processes message for message in test_compose_bags.py.
 
 Tracking is the batch core's (test/auv_sim/batch/test_closed_loop.py), which the node suite
 equals to 1e-9 (test_node_batch_agreement.py); two runs of the same seed are bit-identical
 composed in test_paper.py (beside burners and without) and as separate processes in
-test_lockstep.py. Domains 53, 55.
+test_lockstep.py. Domain 53.
 """
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import time
 import numpy as np
 import pytest
 from geometry_msgs.msg import WrenchStamped
-from harness import Listener, bringup, start_bringup, use_domain
+from harness import Listener, start_bringup, use_domain
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -45,28 +45,6 @@ def errors(lis: Listener) -> tuple[np.ndarray, np.ndarray]:
         t.append(ns * 1e-9)
         e.append(tracking_error(ref[0], eta))
     return np.array(t), np.array(e)
-
-
-def _sequence(lis: Listener, topic: str) -> list[tuple[int, tuple]]:
-    """(stamp, values) of the real (not failsafe) messages in stamp order; start-up handshake
-    repeats of a stamp must be identical."""
-    out: dict[int, tuple] = {}
-    for m in lis.get(topic):
-        if m.header.frame_id == 'failsafe':  # counted by the simulator, never applied in lockstep
-            continue
-        vals = tuple(wrench_to_array(m.wrench)) if topic == 'controller/wrench' else tuple(m.effort)
-        ns = stamp_to_ns(m.header.stamp)
-        assert out.setdefault(ns, vals) == vals
-    return sorted(out.items())
-
-
-def _same_on_common_stamps(a: list[tuple[int, tuple]], b: list[tuple[int, tuple]], steps: int) -> None:
-    """Bit-identical values at every stamp both listeners received; each received nearly all
-    (a starved test listener may drop a few from its queue; the simulator counts its steps)."""
-    da, db = dict(a), dict(b)
-    common = sorted(da.keys() & db.keys())
-    assert len(common) >= 0.95 * steps
-    assert [da[t] for t in common] == [db[t] for t in common]
 
 
 def _set(node, target: str, params, timeout=10.0):
@@ -158,20 +136,3 @@ def test_live_tuning_takes_effect_and_invalid_values_change_nothing(tuned):
     after = [w for _, w in wrenches[tuned['n_after'] + 500:]]
     assert max(np.abs(w).max() for w in before) > 1.0
     assert max(np.abs(w).max() for w in after) <= 1.0 + 1e-12
-
-
-def test_composed_run_matches_separate_processes(tmp_path):
-    runs = []
-    for i, extra in enumerate(([], ['--compose'])):
-        use_domain(55)
-        lis = Listener(TOPICS)
-        try:
-            res = bringup('--scenario', 'pushes', '--duration', '6.0', *extra, domain_id=55, log_dir=tmp_path / str(i))
-            time.sleep(0.5)
-        finally:
-            lis.close()
-        assert res.returncode == 0, res.stderr
-        log = res.stdout + res.stderr + ''.join(f.read_text() for f in (tmp_path / str(i)).glob('simulator.log'))
-        assert 'finished: 600 steps' in log and '; reproducible' in log
-        runs.append([r for r in _sequence(lis, 'thrusters/command') if r[0] < 6_000_000_000])
-    _same_on_common_stamps(runs[0], runs[1], 600)
