@@ -51,7 +51,15 @@ def run_module(module_name: str, args: list[str] | None = None) -> int:
         if STOP.requested:  # the signal's SystemExit, wrapped by an extension module's init
             return 0
         raise
-    return STOP.finish(module.main(args))  # the node ran and closed: no interpreter finalisation
+    try:
+        code = module.main(args)
+    except SystemExit:
+        if not STOP.requested:  # the program's own exit
+            raise
+        # the signal's, out of a main that is not run_node's (replay): its finally blocks have
+        # closed what it opened; no finalisation beside the middleware's threads (stop)
+        STOP.leave(0)
+    return STOP.finish(code)  # the node ran and closed: no interpreter finalisation
 
 
 def run(executable: str, args: list[str] | None = None) -> int:

@@ -38,7 +38,7 @@ import sys
 TEARDOWN_LIMIT = 10.0  # s (wall) from the nodes' clean close to the process's exit
 TYPE_CHECKING = False  # typing is not imported at run time: a signal may come during the imports
 if TYPE_CHECKING:
-    from typing import Any
+    from typing import Any, NoReturn
 
 
 class Stop:
@@ -97,7 +97,7 @@ class Stop:
         process ends with its stacks on stderr and exit code 1."""
         faulthandler.dump_traceback_later(TEARDOWN_LIMIT, exit=True)
 
-    def leave(self, code: int) -> None:
+    def leave(self, code: int) -> NoReturn:
         """Exit with ``code`` at once (the nodes are closed, the context is shut down):
         stdio flushed, the interpreter's finalisation skipped."""
         for stream in (sys.stdout, sys.stderr):

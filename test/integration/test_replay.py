@@ -2,6 +2,7 @@
 --through-controller re-evaluates it and writes a bag the analysis reads."""
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
 
@@ -111,3 +112,29 @@ def test_bad_input_is_one_line_and_exit_2(source, args, message):
     assert res.returncode == 2
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
     assert lines and message in lines[-1] and 'Traceback' not in res.stderr
+
+
+# the `replay` executable's entry point (auv_control.runtime.entry), with an atexit hook that
+# shows whether the interpreter's finalisation ran
+ENTRY = ("import atexit, sys; atexit.register(print, 'finalised', flush=True); sys.argv = ['replay', *sys.argv[1:]]; "
+         "from auv_control.runtime.entry import run; sys.exit(run('replay'))")
+
+
+def test_ctrl_c_during_playback_exits_0_without_the_interpreters_finalisation(source):
+    """replay has its own main (not run_node's): the signal's SystemExit unwinds it, its finally
+    blocks destroy the node and shut rclpy down, and the process then leaves at once, not
+    through the finalisation that ran beside Fast DDS's threads."""
+    from rosgraph_msgs.msg import Clock
+    use_domain(REPLAY_DOMAIN)
+    listener = Listener({'/clock': Clock})
+    try:
+        proc = subprocess.Popen([sys.executable, '-c', ENTRY, source, '--rate', '0.25'],
+                                env=ros_env(REPLAY_DOMAIN), cwd=ROOT, stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True)
+        listener.wait_for('/clock', 5, timeout=120.0)  # playing (16 s of playback at rate 0.25)
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        listener.close()
+    assert proc.returncode == 0 and 'finalised' not in out and 'Traceback' not in out, out
