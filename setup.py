@@ -4,9 +4,12 @@ The node executables are the launchers in scripts/ (signals blocked from the int
 first instruction; docs/runtime.md), not console-script wrappers. `setup.py install` into
 its final prefix (what `colcon build` runs; not a wheel's or a package's staging root)
 then compiles the node path's numba kernels into the install's cache, so that the first
-launch loads them (docs/colcon.md; AUV_BUILD_WARMUP=0 skips it).
+launch loads them (docs/colcon.md; AUV_BUILD_WARMUP=0 skips it). What the source tree's own
+cache holds already (a clone where `./dev` has run) is carried into the install first, and
+only the rest is compiled.
 """
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -20,12 +23,41 @@ NODE_EXECUTABLES = ('simulator', 'trajectory', 'disturbance', 'controller', 'all
                     'viewer')
 
 
+KERNEL_PACKAGES = ('auv_control', 'auv_sim')
+
+
+def carry_kernel_cache(src: str, dst: str) -> int:
+    """Copy the numba cache files (``*.nbi``, ``*.nbc``) of the source tree's packages next to
+    their installed sources, where the install's nodes look, unless the install's copy is as
+    new; returns how many were copied. numba serves an entry only while its stamp, a hash of
+    the kernel's sources by relative path (auv_control.runtime.jit.sources_stamp), matches the
+    installed sources, so a stale one is compiled again, as in the tree."""
+    copied = 0
+    for package in KERNEL_PACKAGES:
+        for cache in glob(os.path.join(src, package, '**', '__pycache__'), recursive=True):
+            target = os.path.join(dst, os.path.relpath(cache, src))
+            for f in glob(os.path.join(cache, '*.nb[ic]')):
+                to = os.path.join(target, os.path.basename(f))
+                if os.path.exists(to) and os.path.getmtime(to) >= os.path.getmtime(f):
+                    continue
+                os.makedirs(target, exist_ok=True)
+                shutil.copy2(f, to)  # numba writes its cache files by rename: never a partial one
+                copied += 1
+    return copied
+
+
 class InstallAndWarm(install):
-    """`install`, then `python -m auv_sim.warmup` on the installed packages (their cache)."""
+    """`install`, the source tree's kernel cache carried over, then `python -m auv_sim.warmup`
+    on the installed packages (their cache)."""
 
     def run(self):
         super().run()
-        if self.root or os.environ.get('AUV_BUILD_WARMUP', '1') == '0':
+        if self.root:
+            return
+        carried = carry_kernel_cache(os.path.dirname(os.path.abspath(__file__)), self.install_lib)
+        if carried:
+            print(f'carried {carried} numba cache file(s) of the source tree into {self.install_lib}', flush=True)
+        if os.environ.get('AUV_BUILD_WARMUP', '1') == '0':
             return
         env = dict(os.environ, PYTHONPATH=os.pathsep.join([self.install_lib, os.environ.get('PYTHONPATH', '')]))
         env.pop('NUMBA_CACHE_DIR', None)  # the install's own cache, where its nodes look

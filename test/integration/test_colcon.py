@@ -1,9 +1,11 @@
 """`colcon build` of the package in a scratch workspace, and the installed package at work.
 
 The package (tracked and untracked, non-ignored files of this checkout) is copied to
-tmp/ws/src/auv_control and built with the venv's colcon against the venv as underlay. The
-build compiles the nodes' numba kernels into the install (setup.py), as a user's does: this
-module's fixture takes minutes, and it is the only test of that path.
+tmp/ws/src/auv_control and built with the venv's colcon against the venv as underlay, with
+this checkout's numba cache but for the node path's kernels (`_copy_kernel_cache`), as in a
+clone where `./dev` has compiled and a kernel of the nodes was edited since. The build
+carries the cache into the install and compiles what it lacks there (setup.py): the only test
+of both, and the first run after it compiles nothing.
 The installed executables then run with the environment colcon's setup scripts would
 give them (install prefix on AMENT_PREFIX_PATH, its site-packages on PYTHONPATH), from a
 directory outside the source tree, so that only the install can be what they use.
@@ -13,6 +15,7 @@ from __future__ import annotations
 import importlib.util
 import os
 import py_compile
+import re
 import shutil
 import subprocess
 import sys
@@ -44,6 +47,23 @@ def _copy_package(dst: Path) -> None:
             shutil.copy2(src, dst / rel)
 
 
+def _copy_kernel_cache(dst: Path) -> int:
+    """This checkout's numba cache files of the two packages, without those of the node
+    twins (the kernels the nodes call: `auv_control.runtime.jit.node_twin`, cached as
+    ``<name>__node``), into the same places under dst; returns how many were copied. The
+    checkout's cache holds what `./dev test`'s warm-up compiled, the node path and the batch
+    core among it."""
+    copied = 0
+    for package in ('auv_control', 'auv_sim'):
+        for f in (ROOT / package).rglob('__pycache__/*.nb[ic]'):
+            if '__node' not in f.name:
+                to = dst / f.relative_to(ROOT)
+                to.parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(f, to)
+                copied += 1
+    return copied
+
+
 def _build_env(tmp: Path) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if not k.startswith('COLCON_') and k != 'PYTHONPATH'}
     env.update(AMENT_PREFIX_PATH=str(VENV), PATH=f'{VENV / "bin"}{os.pathsep}{env.get("PATH", "")}',
@@ -63,6 +83,7 @@ def built(tmp_path_factory):
     tmp = tmp_path_factory.mktemp('colcon')
     ws = tmp / 'ws'
     _copy_package(ws / 'src' / PKG)
+    cached = _copy_kernel_cache(ws / 'src' / PKG)
     env = _build_env(tmp)
     listed = _run([sys.executable, '-m', 'colcon', 'list', '--base-paths', 'src'], cwd=ws, env=env)
     assert listed.returncode == 0, listed.stderr
@@ -76,7 +97,9 @@ def built(tmp_path_factory):
     site = prefix / rel
     assert site.is_dir() and site.match('lib/python3.*/site-packages'), site
     run_env = dict(env, AMENT_PREFIX_PATH=f'{prefix}{os.pathsep}{VENV}', PYTHONPATH=str(site))
-    return {'tmp': tmp, 'ws': ws, 'prefix': prefix, 'site': site, 'env': run_env, 'list': listed.stdout}
+    log = build.stdout + build.stderr
+    return {'tmp': tmp, 'ws': ws, 'prefix': prefix, 'site': site, 'env': run_env, 'list': listed.stdout,
+            'cached': cached, 'log': log}
 
 
 def test_colcon_sees_an_ament_python_package(built):
@@ -127,10 +150,24 @@ def test_installed_controller_fails_cleanly_on_unknown_preset(built):
     assert 'Traceback' not in out.stderr
 
 
+def test_the_build_carries_the_trees_kernel_cache_and_compiles_the_rest(built):
+    site = built['site']
+    assert built['cached'] > 0 and f'carried {built["cached"]} numba cache file(s) of the source tree into' \
+        in built['log'], built['log'][-3000:]
+    carried = {f.relative_to(site) for f in site.rglob('__pycache__/*.nb[ic]') if '__node' not in f.name}
+    assert len(carried) >= built['cached']
+    # the node path was not in the tree's cache: the build compiled it into the install; the
+    # allocation (no node twin: the batch core calls it too) was, and the build compiled none of it
+    assert re.search(r'warmup:   controller step \(estimation, then the law\): [1-9]\d* kernel\(s\) compiled',
+                     built['log']), built['log'][-3000:]
+    assert not re.search(r'warmup:   allocation: \d+ kernel\(s\) compiled', built['log']), built['log'][-3000:]
+    assert any('__node' in f.name for f in site.rglob('__pycache__/*.nbi')), 'no node twin compiled into the install'
+
+
 def test_first_run_after_the_build_compiles_nothing_and_logs_no_error(built):
-    """`colcon build` compiled the kernels into the install: a lockstep run of the installed
-    suite (one process per node, as `ros2 launch` starts them) loads them all, takes step 0 at
-    once and logs no ERROR and no failsafe."""
+    """`colcon build` carried the tree's kernels and compiled the node path into the install: a
+    lockstep run of the installed suite (one process per node, as `ros2 launch` starts them)
+    loads them all, takes step 0 at once and logs no ERROR and no failsafe."""
     from harness import domain
     logs = built['tmp'] / 'first_run'
     env = dict(built['env'], ROS_DOMAIN_ID=str(domain(68)), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
