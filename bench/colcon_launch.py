@@ -17,7 +17,12 @@ ros2run), with osrf-pycommon and psutil; launch_ros imports the interface packag
 composition_interfaces for composable nodes, which this launch file does not use, so DIR needs
 an importable one); it is put on PYTHONPATH, and DIR/bin/ros2 runs.
 
-Usage: .venv/bin/python bench/colcon_launch.py --ros2 DIR [--baseline SRC] [--launches 2]
+--with-cache copies each checkout's own numba cache (`*/__pycache__/*.nbi`, `*.nbc`) into its
+workspace beside the sources, as in a clone where `./dev` has compiled: the build then carries
+it into the install (setup.py) instead of compiling. Without it, the sources only: a fresh
+clone's build.
+
+Usage: .venv/bin/python bench/colcon_launch.py --ros2 DIR [--baseline SRC] [--launches 2] [--with-cache]
                                                [--work DIR] [--domain 150] [--json out.json]
 """
 from __future__ import annotations
@@ -61,9 +66,13 @@ except SystemExit:
 WORDS = {'errors': '[ERROR]', 'failsafe': 'failsafe', 'tracebacks': 'Traceback', 'compiling': 'compiling numba'}
 
 
-def copy_sources(src: Path, dst: Path) -> None:
+def copy_sources(src: Path, dst: Path, with_cache: bool = False) -> None:
     """The package sources of ``src`` (git's tracked and untracked non-ignored files when it is
-    a checkout, else the whole tree) into ``dst``."""
+    a checkout, else the whole tree) into ``dst``; with_cache: its numba cache files too."""
+    if with_cache:
+        for f in (f for pkg in ('auv_control', 'auv_sim') for f in (src / pkg).rglob('__pycache__/*.nb[ic]')):
+            (dst / f.relative_to(src)).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(f, dst / f.relative_to(src))
     try:
         listed = subprocess.run(['git', 'ls-files', '-co', '--exclude-standard', '-z'], cwd=src,
                                 capture_output=True, check=True).stdout.decode().split('\0')
@@ -85,10 +94,10 @@ def base_env() -> dict[str, str]:
     return env
 
 
-def build(src: Path, ws: Path) -> tuple[float, Path]:
+def build(src: Path, ws: Path, with_cache: bool = False) -> tuple[float, Path]:
     """colcon build of ``src`` in workspace ``ws`` (made anew); (wall s, install prefix)."""
     shutil.rmtree(ws, ignore_errors=True)
-    copy_sources(src, ws / 'src' / 'auv_control')
+    copy_sources(src, ws / 'src' / 'auv_control', with_cache)
     env = dict(base_env(), COLCON_HOME=str(ws / 'colcon_home'))
     t0 = time.monotonic()
     res = subprocess.run([sys.executable, '-m', 'colcon', 'build', '--base-paths', 'src'], cwd=ws, env=env,
@@ -155,12 +164,15 @@ def main() -> int:
     ap.add_argument('--work', type=Path, default=Path('/tmp/auv_colcon_launch'), help='scratch directory')
     ap.add_argument('--domain', type=int, default=150)
     ap.add_argument('--limit', type=float, default=300.0, help='wall s a launch may take to step')
+    ap.add_argument('--with-cache', action='store_true', help="each checkout's numba cache beside its sources")
     a = ap.parse_args()
+    if not (a.ros2 / 'bin' / 'ros2').is_file():
+        ap.error(f'--ros2 {a.ros2}: no bin/ros2 there (see the module docstring)')
     cases = {'this': ROOT, **({'baseline': a.baseline.resolve()} if a.baseline else {})}
     print(f'machine: {machine()}; load {os.getloadavg()[0]:.2f}', flush=True)
     prefixes, figures = {}, {}
     for name, src in cases.items():
-        took, prefixes[name] = build(src, a.work / name / 'ws')
+        took, prefixes[name] = build(src, a.work / name / 'ws', a.with_cache)
         figures[f'{name}: colcon build'] = {'wall_s': took, 'load': os.getloadavg()[0]}
         print(f'{name}: colcon build {took:.1f} s (load {os.getloadavg()[0]:.2f})', flush=True)
     for i in range(a.launches):
