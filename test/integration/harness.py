@@ -174,6 +174,7 @@ class Listener:
         self.ready_node = None
         self.ready_deadline = time.monotonic() + ready_timeout
         self.msgs: dict[str, list] = defaultdict(list)
+        self.received = 0  # messages taken so far, every topic
         self.lock = threading.Lock()
         self.subs = []
         # deep enough that a listener starved of CPU for seconds drops nothing (a run's length)
@@ -203,6 +204,7 @@ class Listener:
         def store(msg):
             with self.lock:
                 self.msgs[topic].append(msg)
+                self.received += 1
         return store
 
     def _spin(self):
@@ -221,6 +223,20 @@ class Listener:
                 return self.get(topic)
             time.sleep(0.02)
         raise TimeoutError(f'{topic}: fewer than {count} messages within {timeout} s')
+
+    def drain(self, quiet: float = 0.5, timeout: float = 60.0) -> None:
+        """Wait until no message has arrived for `quiet` s (at most `timeout` s): a listener
+        starved of CPU while the graph ran takes what its reader still holds before `close`."""
+        deadline = time.monotonic() + timeout
+        seen, since = -1, time.monotonic()
+        while time.monotonic() < deadline:
+            with self.lock:
+                n = self.received
+            if n != seen:
+                seen, since = n, time.monotonic()
+            elif time.monotonic() - since >= quiet:
+                return
+            time.sleep(0.05)
 
     def close(self) -> None:
         import rclpy

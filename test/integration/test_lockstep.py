@@ -92,7 +92,7 @@ def _run(tmp_path, domain_id: int, name: str, duration: float, stop_at: float | 
             procs['controller'].send_signal(signal.SIGCONT)
             stopped['wall'] = time.monotonic() - t0
         procs['simulator'].wait(timeout=SAFETY)
-        time.sleep(0.5)
+        lis.drain()
     finally:
         if 'controller' in procs and procs['controller'].poll() is None:
             procs['controller'].send_signal(signal.SIGCONT)
@@ -108,9 +108,9 @@ def test_a_controller_stopped_beyond_every_timeout_gives_the_same_run_bit_for_bi
     """Stays: the only test that holds a node past every wall-clock timeout of the graph."""
     # 8.5 s of sim time after the stop: at a lockstep RTF of 3-10 that is 1-3 wall s, more than
     # the test listener's lag (with 4 s in all, it once saw t = 1.5 s only as the run ended)
-    duration = 10.0
+    duration, stop_at = 10.0, 1.5
     st_a, _, lis_a = _run(tmp_path, 86, 'undisturbed', duration)
-    st_b, stopped, lis_b = _run(tmp_path, 86, 'stopped', duration, stop_at=1.5, stop_for=2.5)
+    st_b, stopped, lis_b = _run(tmp_path, 86, 'stopped', duration, stop_at=stop_at, stop_for=2.5)
     a, b = _sequences(lis_a), _sequences(lis_b)
     print(f'\n--- controller SIGSTOPped for {stopped["wall"]:.2f} s at sim t >= 1.5 s (allocator '
           f'wrench_timeout 0.5 s, controller sensor_timeout 1 s, simulator fault_timeout 10 s)')
@@ -124,10 +124,18 @@ def test_a_controller_stopped_beyond_every_timeout_gives_the_same_run_bit_for_bi
     assert st_b['reproducible'] and st_b['faults'] == 0 and st_b['failsafe_steps'] == 0
     assert st_b['failsafe_commands'] >= 1  # the allocator's timeout did fire ...
     assert stopped['failsafe_seen'] >= 1  # ... and answered nothing (failsafe_steps 0, the sequences below)
-    for topic in a:  # the simulator counted every step; a starved test listener may drop a few samples
+    # the simulator counted every step. The test listener may miss a run's first samples (the
+    # controller's writer can match it after the listener has seen the writer and the run has
+    # started); from the stop on, where a failsafe would show, it must hold nearly every step
+    after = set(range(round(stop_at * 100) * 10_000_000, steps * 10_000_000 + 1, 10_000_000))
+    for topic in a:
         da, db = dict(a[topic]), dict(b[topic])
         common = sorted(da.keys() & db.keys())
-        assert len(common) >= 0.95 * (steps + 1), topic
+        missing = sorted(set(range(0, steps * 10_000_000 + 1, 10_000_000)) - set(common))
+        where = f'{topic}: {len(missing)} steps not in both runs, sim t {missing[0] * 1e-9 if missing else 0:.2f}-' \
+                f'{missing[-1] * 1e-9 if missing else 0:.2f} s'
+        print(f'  {where}')
+        assert len(common) >= 0.85 * (steps + 1) and len(after & set(common)) >= 0.95 * len(after), where
         assert [da[t] for t in common] == [db[t] for t in common], f'{topic} differs'
 
 
