@@ -9,7 +9,6 @@ cache holds already (a clone where `./dev` has run) is carried into the install 
 only the rest is compiled.
 """
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -23,29 +22,6 @@ NODE_EXECUTABLES = ('simulator', 'trajectory', 'disturbance', 'controller', 'all
                     'viewer')
 
 
-KERNEL_PACKAGES = ('auv_control', 'auv_sim')
-
-
-def carry_kernel_cache(src: str, dst: str) -> int:
-    """Copy the numba cache files (``*.nbi``, ``*.nbc``) of the source tree's packages next to
-    their installed sources, where the install's nodes look, unless the install's copy is as
-    new; returns how many were copied. numba serves an entry only while its stamp, a hash of
-    the kernel's sources by relative path (auv_control.runtime.jit.sources_stamp), matches the
-    installed sources, so a stale one is compiled again, as in the tree."""
-    copied = 0
-    for package in KERNEL_PACKAGES:
-        for cache in glob(os.path.join(src, package, '**', '__pycache__'), recursive=True):
-            target = os.path.join(dst, os.path.relpath(cache, src))
-            for f in glob(os.path.join(cache, '*.nb[ic]')):
-                to = os.path.join(target, os.path.basename(f))
-                if os.path.exists(to) and os.path.getmtime(to) >= os.path.getmtime(f):
-                    continue
-                os.makedirs(target, exist_ok=True)
-                shutil.copy2(f, to)  # numba writes its cache files by rename: never a partial one
-                copied += 1
-    return copied
-
-
 class InstallAndWarm(install):
     """`install`, the source tree's kernel cache carried over, then `python -m auv_sim.warmup`
     on the installed packages (their cache)."""
@@ -54,7 +30,8 @@ class InstallAndWarm(install):
         super().run()
         if self.root:
             return
-        carried = carry_kernel_cache(os.path.dirname(os.path.abspath(__file__)), self.install_lib)
+        from auv_control.runtime.kernel_cache import copy_kernel_cache  # the source tree's (stdlib only)
+        carried = copy_kernel_cache(os.path.dirname(os.path.abspath(__file__)), self.install_lib)
         if carried:
             print(f'carried {carried} numba cache file(s) of the source tree into {self.install_lib}', flush=True)
         if os.environ.get('AUV_BUILD_WARMUP', '1') == '0':

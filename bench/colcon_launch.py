@@ -38,6 +38,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import machine, parser, report
 
+from auv_control.runtime.kernel_cache import copy_kernel_cache
+
 ROOT = Path(__file__).resolve().parents[1]
 VENV = Path(sys.prefix)
 PROBE = r'''
@@ -70,9 +72,7 @@ def copy_sources(src: Path, dst: Path, with_cache: bool = False) -> None:
     """The package sources of ``src`` (git's tracked and untracked non-ignored files when it is
     a checkout, else the whole tree) into ``dst``; with_cache: its numba cache files too."""
     if with_cache:
-        for f in (f for pkg in ('auv_control', 'auv_sim') for f in (src / pkg).rglob('__pycache__/*.nb[ic]')):
-            (dst / f.relative_to(src)).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(f, dst / f.relative_to(src))
+        copy_kernel_cache(src, dst)
     try:
         listed = subprocess.run(['git', 'ls-files', '-co', '--exclude-standard', '-z'], cwd=src,
                                 capture_output=True, check=True).stdout.decode().split('\0')

@@ -1,3 +1,3 @@
 """Numba set-up, entry points, signal handling and the kernels' warm-up.
-`jit` and `stop` import nothing of the package, `lanes` (the rows of a lane array) only `jit`; `warmup` may
-import every core subpackage."""
+`jit`, `stop` and `kernel_cache` (cache files copied between trees) import nothing of the package, `lanes`
+(the rows of a lane array) only `jit`; `warmup` may import every core subpackage."""

@@ -174,7 +174,6 @@ class Listener:
         self.ready_node = None
         self.ready_deadline = time.monotonic() + ready_timeout
         self.msgs: dict[str, list] = defaultdict(list)
-        self.received = 0  # messages taken so far, every topic
         self.lock = threading.Lock()
         self.subs = []
         # deep enough that a listener starved of CPU for seconds drops nothing (a run's length)
@@ -204,7 +203,6 @@ class Listener:
         def store(msg):
             with self.lock:
                 self.msgs[topic].append(msg)
-                self.received += 1
         return store
 
     def _spin(self):
@@ -231,7 +229,7 @@ class Listener:
         seen, since = -1, time.monotonic()
         while time.monotonic() < deadline:
             with self.lock:
-                n = self.received
+                n = sum(map(len, self.msgs.values()))
             if n != seen:
                 seen, since = n, time.monotonic()
             elif time.monotonic() - since >= quiet:

@@ -2,7 +2,7 @@
 
 The package (tracked and untracked, non-ignored files of this checkout) is copied to
 tmp/ws/src/auv_control and built with the venv's colcon against the venv as underlay, with
-this checkout's numba cache but for the node path's kernels (`_copy_kernel_cache`), as in a
+this checkout's numba cache but for the node path's kernels, as in a
 clone where `./dev` has compiled and a kernel of the nodes was edited since. The build
 carries the cache into the install and compiles what it lacks there (setup.py): the only test
 of both, and the first run after it compiles nothing.
@@ -22,6 +22,8 @@ import sys
 from pathlib import Path
 
 import pytest
+
+from auv_control.runtime.kernel_cache import copy_kernel_cache
 
 ROOT = Path(__file__).resolve().parents[2]
 PKG = 'auv_control'
@@ -47,23 +49,6 @@ def _copy_package(dst: Path) -> None:
             shutil.copy2(src, dst / rel)
 
 
-def _copy_kernel_cache(dst: Path) -> int:
-    """This checkout's numba cache files of the two packages, without those of the node
-    twins (the kernels the nodes call: `auv_control.runtime.jit.node_twin`, cached as
-    ``<name>__node``), into the same places under dst; returns how many were copied. The
-    checkout's cache holds what `./dev test`'s warm-up compiled, the node path and the batch
-    core among it."""
-    copied = 0
-    for package in ('auv_control', 'auv_sim'):
-        for f in (ROOT / package).rglob('__pycache__/*.nb[ic]'):
-            if '__node' not in f.name:
-                to = dst / f.relative_to(ROOT)
-                to.parent.mkdir(parents=True, exist_ok=True)
-                shutil.copy2(f, to)
-                copied += 1
-    return copied
-
-
 def _build_env(tmp: Path) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if not k.startswith('COLCON_') and k != 'PYTHONPATH'}
     env.update(AMENT_PREFIX_PATH=str(VENV), PATH=f'{VENV / "bin"}{os.pathsep}{env.get("PATH", "")}',
@@ -83,7 +68,9 @@ def built(tmp_path_factory):
     tmp = tmp_path_factory.mktemp('colcon')
     ws = tmp / 'ws'
     _copy_package(ws / 'src' / PKG)
-    cached = _copy_kernel_cache(ws / 'src' / PKG)
+    # this checkout's cache but for the node twins (`auv_control.runtime.jit.node_twin`, cached as
+    # `<name>__node`): what `./dev test`'s warm-up compiled, the batch core among it
+    cached = copy_kernel_cache(ROOT, ws / 'src' / PKG, keep=lambda name: '__node' not in name)
     env = _build_env(tmp)
     listed = _run([sys.executable, '-m', 'colcon', 'list', '--base-paths', 'src'], cwd=ws, env=env)
     assert listed.returncode == 0, listed.stderr
